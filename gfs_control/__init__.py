@@ -1,0 +1,19 @@
+"""gfs_control: shaping filters from power spectra by generalized Fourier series.
+
+Akcay & Turkay's Algorithm 3 on top of python-control: samples of a power
+spectrum in, a stable minimum-phase ``control.TransferFunction`` out.
+"""
+
+from .exceptions import *  # noqa: F401,F403
+from .bilinear import *  # noqa: F401,F403
+from .basis import *  # noqa: F401,F403
+from .response import *  # noqa: F401,F403
+from .coefficients import *  # noqa: F401,F403
+from .summand import *  # noqa: F401,F403
+from .reduction import *  # noqa: F401,F403
+from .positivity import *  # noqa: F401,F403
+from .factor import *  # noqa: F401,F403
+
+
+__version__ = "0.1.0"
+from .fit import *  # noqa: F401,F403

@@ -1,0 +1,194 @@
+"""Generalized Fourier coefficients of a spectrum: least squares (26)-(28)
+and the inverse DFT (34) of Section V.
+
+Both return ``c = [c_0, c_1, ..., c_M]`` with the estimated spectrum
+``S(theta) = c_0 + 2 sum_k c_k Re B~_k(e^{j theta})``.
+"""
+
+import numpy as np
+import scipy.linalg as sla
+from scipy.interpolate import CubicSpline
+
+__all__ = ["regressor", "lstsq_coefficients", "dft_grid_size",
+           "uniform_grid_samples", "dft_coefficients"]
+
+_CHUNK = 32768
+
+
+def regressor(basis, theta):
+    """Regressor matrix Theta_N of eq. (28).
+
+    Rows ``[1, 2 Re B~_1(e^{j theta_k}), ..., 2 Re B~_M(e^{j theta_k})]``.
+
+    Parameters
+    ----------
+    basis : OrthonormalBasis
+    theta : array_like, shape (N,)
+
+    Returns
+    -------
+    ndarray, shape (N, M + 1)
+
+    Examples
+    --------
+    >>> gfs.regressor(gfs.fir(2), [0.0, np.pi])
+    array([[ 1.,  2.,  2.],
+           [ 1., -2.,  2.]])
+    """
+    theta = np.asarray(theta, dtype=float).ravel()
+    out = np.empty((theta.size, len(basis) + 1))
+    out[:, 0] = 1.0
+    out[:, 1:] = 2.0 * basis.freqresp(theta).real.T
+    return out
+
+
+def lstsq_coefficients(basis, theta, S, weights=None):
+    """Least-squares coefficients, eq. (26), without normal equations.
+
+    Solves ``min || W (Theta_N c - S) ||_2`` with a QR factorization that is
+    accumulated over blocks of rows (TSQR), so memory stays at
+    O(block * M) for any number of samples N and time is O(N M^2).
+
+    Parameters
+    ----------
+    basis : OrthonormalBasis
+    theta : array_like, shape (N,)
+        Angles ``2 arctan(omega / lam)`` of the samples, eq. (27).
+    S : array_like, shape (N,)
+        Real spectrum samples.
+    weights : array_like, shape (N,), optional
+        Row weights W (e.g. ``1 / S`` for relative error).
+
+    Returns
+    -------
+    c : ndarray, shape (M + 1,)
+
+    Raises
+    ------
+    ValueError
+        If there are fewer samples than coefficients, ``N < M + 1``.
+
+    Examples
+    --------
+    >>> th = np.linspace(0, np.pi, 20)
+    >>> c = gfs.lstsq_coefficients(gfs.fir(2), th, 3 + 2 * np.cos(th))
+    >>> np.allclose(c, [3, 1, 0])
+    True
+    """
+    theta = np.asarray(theta, dtype=float).ravel()
+    S = np.asarray(S, dtype=float).ravel()
+    N, m = theta.size, len(basis) + 1
+    if N < m:
+        raise ValueError(
+            f"least squares needs at least as many samples as coefficients: "
+            f"got N={N} samples for M+1={m} coefficients; use a smaller "
+            f"basis or method='dft'")
+    w = None if weights is None else np.asarray(weights, dtype=float).ravel()
+    R = np.zeros((0, m))
+    qb = np.zeros(0)
+    for k in range(0, N, _CHUNK):
+        sl = slice(k, k + _CHUNK)
+        X, y = regressor(basis, theta[sl]), S[sl]
+        if w is not None:
+            X, y = X * w[sl, None], y * w[sl]
+        Q, R = sla.qr(np.vstack([R, X]), mode="economic",
+                      overwrite_a=True, check_finite=False)
+        qb = Q.T @ np.concatenate([qb, y])
+    # R is (m x m) triangular; an SVD solve copes with a rank-deficient basis.
+    c, *_ = np.linalg.lstsq(R, qb, rcond=None)
+    return c
+
+
+def dft_grid_size(M):
+    """Half-length K of the uniform grid for an FIR basis of size M.
+
+    The grid is ``theta_l = pi l / K``, ``l = 0..K``, evenly extended to 2K
+    points; K is the smallest power of two with ``K >= M + 2``.  For the
+    paper's ``M = 126`` this is Section V's 129/256-point grid.
+
+    Examples
+    --------
+    >>> gfs.dft_grid_size(126)
+    128
+    """
+    return int(2 ** np.ceil(np.log2(M + 2)))
+
+
+def uniform_grid_samples(theta, S, K, *, kind="linear", s_pi=0.0):
+    """Spectrum interpolated onto ``theta_l = pi l / K``, ``l = 0..K``.
+
+    As in Section V: the value ``s_pi`` (0 in the paper) is placed at
+    ``theta = pi``; if the first sample is above ``theta = 0`` the line
+    through the first two samples is extended to ``theta = 0``.
+
+    Parameters
+    ----------
+    theta, S : array_like
+        Samples, theta in [0, pi), sorted increasing.
+    K : int
+        Half-length of the grid.
+    kind : {'linear', 'cubic'}
+        Piecewise-linear (the paper's) or cubic-spline interpolation.
+    s_pi : float or None
+        Value at ``theta = pi``; None holds the last sample.
+
+    Returns
+    -------
+    ndarray, shape (K + 1,)
+
+    Examples
+    --------
+    >>> gfs.uniform_grid_samples([np.pi / 4, np.pi / 2], [3.0, 2.0], 2)
+    array([4., 2., 0.])
+    """
+    th = np.asarray(theta, dtype=float)
+    s = np.asarray(S, dtype=float)
+    if th[0] > 0:
+        s0 = s[0] - (s[1] - s[0]) / (th[1] - th[0]) * th[0] if th.size > 1 \
+            else s[0]
+        th, s = np.r_[0.0, th], np.r_[s0, s]
+    if th[-1] < np.pi:
+        th, s = np.r_[th, np.pi], np.r_[s, s[-1] if s_pi is None else s_pi]
+    grid = np.pi * np.arange(K + 1) / K
+    if kind == "linear":
+        return np.interp(grid, th, s)
+    if kind == "cubic":
+        return CubicSpline(th, s)(grid)
+    raise ValueError(f"kind must be 'linear' or 'cubic', got {kind=!r}")
+
+
+def dft_coefficients(theta, S, M, *, n_grid=None, kind="linear", s_pi=0.0):
+    """FIR coefficients by the inverse DFT of uniformly resampled data, eq. (34).
+
+    The samples are interpolated onto ``K + 1`` uniform points on [0, pi]
+    (:func:`uniform_grid_samples`), extended evenly to 2K points
+    (``S~_{K+l} = S~_{K-l}``), and ``c_k = (1/2K) sum_l S~_l e^{j 2 pi k l/2K}``.
+
+    Parameters
+    ----------
+    theta, S : array_like
+        Samples, theta in [0, pi), sorted increasing.
+    M : int
+        Number of FIR basis functions.
+    n_grid : int, optional
+        K; default :func:`dft_grid_size` (M); must be at least ``M + 1``.
+    kind, s_pi
+        See :func:`uniform_grid_samples`.
+
+    Returns
+    -------
+    c : ndarray, shape (M + 1,)
+
+    Examples
+    --------
+    >>> th = np.pi * np.arange(8) / 8
+    >>> c = gfs.dft_coefficients(th, 1 + np.cos(th), 2)
+    >>> np.allclose(c, [1, 0.5, 0])
+    True
+    """
+    K = dft_grid_size(M) if n_grid is None else int(n_grid)
+    if K < M + 1:
+        raise ValueError(f"n_grid must be at least M + 1 = {M + 1}, got {n_grid=}")
+    half = uniform_grid_samples(theta, S, K, kind=kind, s_pi=s_pi)
+    full = np.concatenate([half, half[-2:0:-1]])
+    return np.fft.ifft(full).real[: M + 1]

@@ -1,0 +1,87 @@
+"""Spectral factorization of a positive-real summand, eq. (30)-(32) (Step 4).
+
+For ``H = (A, F, C, E/2)`` strictly positive real, the Riccati equation (30)::
+
+    P = A P A^T + (F - A P C^T)(E - C P C^T)^{-1}(F - A P C^T)^T
+
+has a stabilizing solution; ``B = (F - A P C^T)(E - C P C^T)^{-1/2}`` (31) and
+``D = (E - C P C^T)^{1/2}`` (32) give the factor ``G(z) = D + C (zI-A)^{-1} B``,
+stable and minimum phase with ``G(z) G(1/z) = H(z) + H(1/z)``.  (30) is the
+dual of python-control's ``dare``: ``X = -P`` for ``dare(A^T, C^T, 0, E, S=F)``.
+"""
+
+import numpy as np
+import control as ct
+
+from .exceptions import NotPositiveRealError
+from .positivity import spectrum_minimum
+
+__all__ = ["spectral_factor"]
+
+
+def _not_pr_error(H, m=None):
+    m = spectrum_minimum(H) if m is None else m
+    return NotPositiveRealError(
+        f"the spectral summand is not strictly positive real: its spectrum "
+        f"reaches {m.value:.4g} at theta={m.theta:.6g} rad, so Riccati "
+        f"equation (30) has no stabilizing solution",
+        min_value=m.value, theta=m.theta)
+
+
+def spectral_factor(H, *, check=True):
+    """Stable, minimum-phase spectral factor of a discrete summand.
+
+    Parameters
+    ----------
+    H : control.StateSpace
+        Discrete-time SISO spectral summand ``(A, F, C, E/2)``, stable.
+    check : bool
+        Test strict positive realness on the whole circle first (exact, see
+        :func:`spectrum_minimum`), and the factor's stability and minimum
+        phase after.
+
+    Returns
+    -------
+    Gd : control.StateSpace
+        ``(A, B, C, D)`` from (31)-(32), discrete time.
+
+    Raises
+    ------
+    NotPositiveRealError
+        If H is not strictly positive real (the error says how negative its
+        spectrum gets and where).
+
+    Examples
+    --------
+    >>> G0 = ct.ss(0.5, 1.0, 0.6, 1.0, dt=True)
+    >>> Gd = gfs.spectral_factor(gfs.spectral_summand(gfs.fir(1), [1.0, 0.25]))
+    >>> th = np.linspace(0, np.pi, 5)
+    >>> np.allclose(gfs.filter_spectrum(Gd, th), 1 + 0.5 * np.cos(th))
+    True
+    """
+    H = ct.ss(H)
+    A, F, C, D = (np.atleast_2d(np.asarray(m, dtype=float))
+                  for m in (H.A, H.B, H.C, H.D))
+    E = 2.0 * D
+    n = A.shape[0]
+    if check:
+        m = spectrum_minimum(H)
+        if not m.value > 0:
+            raise _not_pr_error(H, m)
+    if n == 0:
+        return ct.ss([], [], [], np.sqrt(E), dt=H.dt)
+    try:
+        X, _, _ = ct.dare(A.T, C.T, np.zeros((n, n)), E, S=F)
+    except Exception as exc:  # no stabilizing solution
+        raise _not_pr_error(H) from exc
+    P = -X
+    Re = float((E - C @ P @ C.T).item())
+    if not Re > 0:
+        raise _not_pr_error(H)
+    Bh = (F - A @ P @ C.T) / np.sqrt(Re)
+    Gd = ct.ss(A, Bh, C, np.sqrt(Re), dt=H.dt)
+    if check:
+        zeros = np.linalg.eigvals(A - Bh @ C / np.sqrt(Re))
+        if np.max(np.abs(zeros), initial=0.0) >= 1.0:
+            raise _not_pr_error(H)
+    return Gd

@@ -1,0 +1,143 @@
+"""Balanced realization and truncation of discrete-time models (Step 3).
+
+python-control 0.10.2's ``balred`` and ``hsvd`` treat every model as
+continuous time (``balred`` of a discrete summand returns an untruncated
+continuous-time model; ``hsvd`` raises), so the discrete case is done here
+from the discrete Gramians with the square-root method.
+"""
+
+import numpy as np
+import scipy.linalg as sla
+import control as ct
+
+from .bilinear import c2d_bilinear, d2c_bilinear
+
+__all__ = ["gramians", "hankel_singular_values", "balanced_truncation"]
+
+
+def _check_dt(sys):
+    sys = ct.ss(sys)
+    if not ct.isdtime(sys, strict=True):
+        raise ValueError(
+            f"sys must be a discrete-time system, got dt={sys.dt}; for "
+            "continuous time use control.balred")
+    return sys
+
+
+def gramians(sys, *, input_normal=False):
+    """Controllability and observability Gramians of a stable discrete system.
+
+    ``P = A P A^T + B B^T`` and ``Q = A^T Q A + C^T C``.
+
+    Parameters
+    ----------
+    sys : control.StateSpace
+        Stable discrete-time system.
+    input_normal : bool
+        If True the realization is known to satisfy ``A A^T + B B^T = I``
+        (as every basis and summand of this package does) and ``P = I`` is
+        used without solving for it.
+
+    Returns
+    -------
+    P, Q : ndarray
+
+    Examples
+    --------
+    >>> P, Q = gfs.gramians(ct.ss(0.5, 1, 1, 0, dt=True))
+    >>> float(P[0, 0]), float(Q[0, 0])
+    (1.333..., 1.333...)
+    """
+    sys = _check_dt(sys)
+    A, B, C = (np.asarray(m, dtype=float) for m in (sys.A, sys.B, sys.C))
+    if np.max(np.abs(np.linalg.eigvals(A)), initial=0.0) >= 1.0:
+        raise ValueError("sys must be stable (all poles inside the unit circle)")
+    if input_normal:
+        P = np.eye(A.shape[0])
+    else:
+        P = sla.solve_discrete_lyapunov(A, B @ B.T, method="bilinear")
+    Q = sla.solve_discrete_lyapunov(A.T, C.T @ C, method="bilinear")
+    return P, Q
+
+
+def _sqrt_factor(X):
+    # X = L L^T for a symmetric positive semidefinite X known to rounding.
+    w, V = np.linalg.eigh((X + X.T) / 2.0)
+    return V * np.sqrt(np.clip(w, 0.0, None))
+
+
+def _balance(sys, input_normal=False):
+    """Square-root balancing: Hankel singular values and projections."""
+    P, Q = gramians(sys, input_normal=input_normal)
+    Lc = np.eye(P.shape[0]) if input_normal else _sqrt_factor(P)
+    Lo = _sqrt_factor(Q)
+    U, hsv, Vt = np.linalg.svd(Lo.T @ Lc)
+    return hsv, Lc, Lo, U, Vt
+
+
+def hankel_singular_values(sys, *, input_normal=False):
+    """Hankel singular values of a stable discrete-time system, descending.
+
+    ``sqrt(eig(P Q))`` from the discrete Gramians; for a continuous-time
+    system use ``control.hsvd``.  The bilinear map :func:`d2c_bilinear`
+    leaves them unchanged.
+
+    Examples
+    --------
+    >>> gfs.hankel_singular_values(ct.ss(0.5, 1, 1, 0, dt=True))
+    array([1.333...])
+    """
+    return _balance(sys, input_normal)[0]
+
+
+def balanced_truncation(sys, order, *, input_normal=False):
+    """Balanced truncation of a stable discrete-time system to `order` states.
+
+    Keeps the `order` largest Hankel singular values (square-root method);
+    the result is balanced (its Gramians are ``diag(hsv[:order])``),
+    discrete time with the same ``dt`` as `sys`, its error obeys
+    ``||G - Gr||_inf <= 2 sum_{k > order} hsv_k``, and it is exact at
+    ``z = -1`` (``theta = pi``).  This is continuous-time balanced truncation
+    of the bilinear image of `sys`, mapped back.
+
+    Parameters
+    ----------
+    sys : control.StateSpace
+        Stable discrete-time system.
+    order : int
+        Number of states to keep, ``1 <= order <= sys.nstates``; it must
+        not exceed the number of nonzero Hankel singular values.
+    input_normal : bool
+        See :func:`gramians`.
+
+    Returns
+    -------
+    sysr : control.StateSpace
+
+    Examples
+    --------
+    >>> H = gfs.spectral_summand(gfs.fir(4), [1.0, 0.5, 0.1, 0.01, 0.001])
+    >>> Hr = gfs.balanced_truncation(H, 2, input_normal=True)
+    >>> Hr.nstates, Hr.dt
+    (2, True)
+    """
+    sys = _check_dt(sys)
+    n = sys.nstates
+    order = int(order)
+    if not 1 <= order <= n:
+        raise ValueError(f"order must be between 1 and {n}, got {order=}")
+    hsv, Lc, Lo, U, Vt = _balance(sys, input_normal)
+    if hsv[order - 1] <= hsv[0] * 1e3 * np.finfo(float).eps * n:
+        raise ValueError(
+            f"order={order} exceeds the numerical rank of sys (Hankel "
+            f"singular values {hsv[:order]})")
+    s = hsv[:order] ** -0.5
+    Tr = Lc @ Vt[:order].T * s           # right projection, n x r
+    Tl = (s[:, None] * U[:, :order].T) @ Lo.T  # left projection, r x n
+    # Truncate the bilinear image: its Gramians are the discrete ones, and a
+    # truncated continuous balanced model stays balanced (a directly
+    # truncated discrete one does not), with H(-1) kept exactly.
+    sc = d2c_bilinear(sys, 1.0)
+    red = ct.ss(Tl @ sc.A @ Tr, Tl @ sc.B, sc.C @ Tr, sc.D)
+    red = c2d_bilinear(red, 1.0)
+    return ct.ss(red.A, red.B, red.C, red.D, dt=sys.dt)
