@@ -13,7 +13,13 @@ from .summand import *  # noqa: F401,F403
 from .reduction import *  # noqa: F401,F403
 from .positivity import *  # noqa: F401,F403
 from .factor import *  # noqa: F401,F403
-
+from .prior import *  # noqa: F401,F403
+from .refine import *  # noqa: F401,F403
+from .fit import *  # noqa: F401,F403
 
 __version__ = "0.1.0"
-from .fit import *  # noqa: F401,F403
+from .plot import *  # noqa: F401,F403
+from .filter_io import *  # noqa: F401,F403
+from . import road  # noqa: F401
+from .simulate import *  # noqa: F401,F403
+from .quartercar import *  # noqa: F401,F403

@@ -1,42 +1,214 @@
-"""Command line: ``python -m gfs_control`` fits the road example of Section V."""
+"""Command line: shaping filters from power spectrum samples.
+
+``python -m gfs_control`` (or ``gfs-control``) with no command fits the road
+spectrum of Akcay & Turkay's Section V; ``python -m gfs_control fit FILE``
+fits a table of frequency and spectrum samples.  Both print the filter
+(zeros, poles, gain), the error over the band and the Hankel singular values,
+and can write the filter as JSON (:func:`save_filter`) and a PNG figure.
+
+Exit status: 0 on success, 1 if the fit fails (for example
+:class:`NotPositiveRealError`), 2 for bad arguments or an unreadable or
+malformed input file.  Errors are one line on stderr.
+"""
 
 import argparse
+import os
+import sys
 
 import numpy as np
 
-from .basis import fir
-from .fit import fit_spectrum
+from . import road
+from .exceptions import NotPositiveRealError
+from .filter_io import read_spectrum, save_filter
+from .fit import fit_spectrum, paper_recipe
 
 __all__ = ["main"]
 
+_PROG = "python -m gfs_control"
 
-def _road_example():
-    # Section V of Akcay & Turkay: split power law, N = 63, 0.01-10 cycles/m
-    kappa, n0, d1, d2 = 0.76e-5, 0.15708, 1.6, 1.1
-    n = np.logspace(-2, 1, 63)
-    S = np.where(n < n0, kappa * (n / n0) ** (-2 * d1),
-                 kappa * (n / n0) ** (-2 * d2))
-    return 2 * np.pi * n, S
+
+def _fit(w, S, *, order, lam, fallback=False):
+    """The fit the command runs; returns (fit, note or None)."""
+    try:
+        return fit_spectrum(w, S, order=order, lam=lam), None
+    except NotPositiveRealError as e:
+        if not fallback:
+            raise
+        note = (f"package defaults failed ({_one_line(e)}); used the paper's "
+                "Section V recipe (gfs.paper_recipe())")
+        return fit_spectrum(w, S, order=order, **paper_recipe()), note
+
+
+def _one_line(e):
+    return " ".join(str(e).split())
+
+
+def _fmt_roots(roots):
+    """Roots, one conjugate pair per entry, sorted by magnitude."""
+    roots = np.asarray(roots, dtype=complex)
+    out = []
+    for r in sorted(roots, key=lambda r: (abs(r), r.imag)):
+        if r.imag < 0 and np.any(np.isclose(roots, r.conjugate())):
+            continue  # printed with its partner
+        if r.imag > 0:
+            out.append(f"{r.real:.6g} ± {r.imag:.6g}j")
+        else:
+            out.append(f"{r.real:.6g}")
+    return out
+
+
+def _report(fit, title, unit, note=None):
+    G = fit.G
+    print(title)
+    print(f"  {len(fit.omega)} samples, omega = {fit.omega.min():.4g} .. "
+          f"{fit.omega.max():.4g} rad/{unit}")
+    print(f"Filter G(s), order {fit.order}, lam = {fit.lam:.6g}, "
+          f"method {fit.method!r}, basis {fit.basis!r}")
+    num = np.trim_zeros(np.asarray(G.num[0][0], float), "f")
+    den = np.trim_zeros(np.asarray(G.den[0][0], float), "f")
+    print(f"  gain: {num[0] / den[0]:.6g}")
+    for name, roots in (("zeros", G.zeros()), ("poles", G.poles())):
+        print(f"  {name}:")
+        for r in _fmt_roots(roots):
+            print(f"    {r}")
+    err = fit.error_db()
+    err = err[np.isfinite(err)]
+    print("Error 10 log10(|G(j omega)|^2 / S) over the band: "
+          f"max |e| = {np.max(np.abs(err)):.3g} dB, "
+          f"RMS = {np.sqrt(np.mean(err**2)):.3g} dB")
+    for name, sv in (("Hankel singular values of the summand", fit.hsv),
+                     ("Stochastic singular values of the factor",
+                      getattr(fit, "ssv", None))):
+        if sv is not None:
+            sv = np.asarray(sv)
+            shown = " ".join(f"{h:.3g}" for h in sv[:12])
+            more = f" ... ({sv.size} in all)" if sv.size > 12 else ""
+            print(f"{name}: {shown}{more}")
+    for n in ([note] if note else []) + list(fit.notes):
+        print(f"Note: {n}")
+
+
+def _save_plot(fit, path, cycles):
+    from matplotlib.figure import Figure
+
+    from .plot import plot_fit
+
+    fig = Figure(figsize=(6.4, 5.6), layout="constrained")
+    axs = fig.subplots(2, 1, sharex=True, height_ratios=[3, 1])
+    plot_fit(fit, ax=axs, cycles=cycles)
+    fig.savefig(os.fspath(path), format="png", dpi=100)
+
+
+def _parser():
+    p = argparse.ArgumentParser(
+        prog=_PROG,
+        description="Fit a stable, minimum-phase shaping filter G(s) with "
+                    "|G(j omega)|^2 ~ S(omega) to power spectrum samples "
+                    "(Akcay & Turkay's generalized Fourier series).",
+        epilog="With no command, runs 'road'. Exit status: 0 success, 1 fit "
+               "failed, 2 bad arguments or input file.")
+    sub = p.add_subparsers(dest="command", metavar="{road,fit}")
+
+    def outputs(q):
+        q.add_argument("--lam", type=float, default=None, metavar="L",
+                       help="scaling of the bilinear map (default: the "
+                            "package's)")
+        q.add_argument("--json", metavar="OUT",
+                       help="write the filter as JSON (gfs.load_filter reads "
+                            "it)")
+        q.add_argument("--plot", metavar="PNG",
+                       help="write data, fit and error in dB as a PNG figure")
+
+    road_p = sub.add_parser(
+        "road", help="fit the road spectrum of the paper's Section V "
+                     "(default)",
+        description="Fit the split power law road spectrum of Akcay & "
+                    "Turkay, Section V (63 samples, 0.01-10 cycles/m).")
+    road_p.add_argument("--order", type=int, default=8, metavar="N",
+                        help="filter order (default 8)")
+    outputs(road_p)
+
+    fit_p = sub.add_parser(
+        "fit", help="fit a table of frequency and spectrum samples",
+        description="Fit a two-column table (CSV or white space) of "
+                    "frequency and spectrum samples; '#' comments and one "
+                    "header line allowed.")
+    fit_p.add_argument("file", metavar="FILE", help="input table")
+    fit_p.add_argument("--order", type=int, default=None, metavar="N",
+                       help="filter order (default: the package's automatic "
+                            "choice)")
+    fit_p.add_argument("--cycles", action="store_true",
+                       help="first column in cycles per unit (omega = 2 pi "
+                            "n) instead of rad per unit")
+    outputs(fit_p)
+    return p
 
 
 def main(argv=None):
     """Run the command line; returns the exit status.
 
+    Parameters
+    ----------
+    argv : list of str, optional
+        Arguments (default ``sys.argv[1:]``).
+
+    Returns
+    -------
+    int
+        0 on success, 1 if the fit fails, 2 for bad arguments or input.
+
     Examples
     --------
     >>> from gfs_control.cli import main
-    >>> main(["--order", "2"])  # doctest: +ELLIPSIS
+    >>> main(["road", "--order", "1"])  # doctest: +ELLIPSIS
     Road spectrum ...
     0
     """
-    p = argparse.ArgumentParser(prog="python -m gfs_control",
-                                description=__doc__)
-    p.add_argument("--order", type=int, default=8)
-    args = p.parse_args(argv)
-    w, S = _road_example()
-    # the paper's recipe: lam = 0.2, FIR M = 126, 256-point DFT
-    fit = fit_spectrum(w, S, order=args.order, lam=0.2, basis=fir(126),
-                       method="dft")
-    print(f"Road spectrum (Section V), {len(w)} samples: {fit!r}")
-    print(fit.G)
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if not argv or (argv[0].startswith("-") and argv[0] not in ("-h",
+                                                                "--help")):
+        argv.insert(0, "road")
+    try:
+        args = _parser().parse_args(argv)
+    except SystemExit as e:  # argparse: --help (0) or a usage error (2)
+        return e.code if isinstance(e.code, int) else 2
+
+    try:
+        if args.command == "fit":
+            w, S = read_spectrum(args.file, cycles=args.cycles)
+            title = f"Spectrum from {args.file}"
+            unit = "unit"
+        else:
+            w, S = road.road_example()
+            title = ("Road spectrum (Akcay & Turkay, Section V): split power "
+                     "law, kappa = 0.76e-5, n0 = 0.15708 cycles/m")
+            unit = "m"
+    except OSError as e:
+        return _error(f"cannot read {args.file}: {e.strerror or e}", 2)
+    except ValueError as e:  # malformed table, including bad UTF-8
+        return _error(_one_line(e), 2)
+
+    try:
+        fit, note = _fit(w, S, order=args.order, lam=args.lam,
+                         fallback=args.command == "road")
+    except ValueError as e:  # includes NotPositiveRealError
+        return _error(f"fit failed: {_one_line(e)}", 1)
+
+    _report(fit, title, unit, note)
+    try:
+        if args.json:
+            save_filter(args.json, fit, command=args.command,
+                        source=getattr(args, "file", "road example"))
+            print(f"Wrote {args.json}")
+        if args.plot:
+            _save_plot(fit, args.plot,
+                       cycles=args.command == "road" or args.cycles)
+            print(f"Wrote {args.plot}")
+    except OSError as e:
+        return _error(f"cannot write {e.filename}: {e.strerror or e}", 2)
     return 0
+
+
+def _error(message, status):
+    print(f"{_PROG}: error: {message}", file=sys.stderr)
+    return status

@@ -8,9 +8,11 @@ Both return ``c = [c_0, c_1, ..., c_M]`` with the estimated spectrum
 import numpy as np
 import scipy.linalg as sla
 from scipy.interpolate import CubicSpline
+from scipy.optimize import nnls
 
-__all__ = ["regressor", "lstsq_coefficients", "dft_grid_size",
-           "uniform_grid_samples", "dft_coefficients"]
+__all__ = ["regressor", "lstsq_coefficients", "constrained_lstsq_coefficients",
+           "dft_grid_size", "uniform_grid_samples", "dft_coefficients",
+           "dft_weights"]
 
 _CHUNK = 32768
 
@@ -75,6 +77,14 @@ def lstsq_coefficients(basis, theta, S, weights=None):
     >>> np.allclose(c, [3, 1, 0])
     True
     """
+    R, qb = _triangular_lstsq(basis, theta, S, weights)
+    # R is (m x m) triangular; an SVD solve copes with a rank-deficient basis.
+    c, *_ = np.linalg.lstsq(R, qb, rcond=None)
+    return c
+
+
+def _triangular_lstsq(basis, theta, S, weights=None):
+    """TSQR: ``(R, Q^T W S)`` of ``W Theta_N = Q R``, block by block."""
     theta = np.asarray(theta, dtype=float).ravel()
     S = np.asarray(S, dtype=float).ravel()
     N, m = theta.size, len(basis) + 1
@@ -94,8 +104,80 @@ def lstsq_coefficients(basis, theta, S, weights=None):
         Q, R = sla.qr(np.vstack([R, X]), mode="economic",
                       overwrite_a=True, check_finite=False)
         qb = Q.T @ np.concatenate([qb, y])
-    # R is (m x m) triangular; an SVD solve copes with a rank-deficient basis.
-    c, *_ = np.linalg.lstsq(R, qb, rcond=None)
+    return R, qb
+
+
+def _lsi(R, qb, G, h):
+    """``min ||R c - qb||`` subject to ``G c >= h`` (Lawson & Hanson, LSI).
+
+    Reduced to least distance programming with ``z = Sigma V^T c - U^T qb``
+    and solved exactly by NNLS (Lawson & Hanson, "Solving Least Squares
+    Problems", 1974, ch. 23).  Returns None if the constraints are
+    infeasible.
+    """
+    U, sv, Vt = np.linalg.svd(R, full_matrices=False)
+    keep = sv > sv[0] * 1e-13
+    U, sv, Vt = U[:, keep], sv[keep], Vt[keep]
+    K = Vt.T / sv                       # c = K (z + U^T qb)
+    c0 = K @ (U.T @ qb)                 # unconstrained solution
+    Gz = G @ K
+    hz = h - G @ c0
+    scale = np.maximum(np.abs(hz), np.linalg.norm(Gz, axis=1)) + 1e-300
+    Gz, hz = Gz / scale[:, None], hz / scale
+    E = np.vstack([Gz.T, hz[None, :]])
+    f = np.zeros(E.shape[0])
+    f[-1] = 1.0
+    u, _ = nnls(E, f, maxiter=50 * E.shape[1])
+    r = E @ u - f
+    if abs(r[-1]) < 1e-12:
+        return None
+    z = -r[:-1] / r[-1]
+    return c0 + K @ z
+
+
+def constrained_lstsq_coefficients(basis, theta, S, theta_c, floor, *,
+                                   weights=None):
+    """Least squares (26) subject to ``S_hat(theta_c) >= floor``.
+
+    Solves ``min ||W (Theta_N c - S)||`` subject to
+    ``Theta(theta_c) c >= floor`` exactly (LSI by NNLS).  Use it through
+    :func:`enforce_positive_real`, which picks the constraint points so that
+    the result is strictly positive real on the whole circle.
+
+    Parameters
+    ----------
+    basis : OrthonormalBasis
+    theta, S, weights
+        As in :func:`lstsq_coefficients`.
+    theta_c : array_like, shape (L,)
+        Constraint angles.
+    floor : array_like, shape (L,)
+        Lower bounds of the estimated spectrum there.
+
+    Returns
+    -------
+    c : ndarray, shape (M + 1,)
+
+    Raises
+    ------
+    ValueError
+        If the constraints cannot be met with this basis.
+
+    Examples
+    --------
+    >>> th = np.linspace(0, np.pi, 50)
+    >>> S = np.where(th < 1.5, 1.0, 0.0)        # a step: LS overshoots below 0
+    >>> c = gfs.constrained_lstsq_coefficients(gfs.fir(6), th, S, th,
+    ...                                        np.full(50, 0.01))
+    >>> bool(np.all(gfs.regressor(gfs.fir(6), th) @ c >= 0.01 - 1e-12))
+    True
+    """
+    R, qb = _triangular_lstsq(basis, theta, S, weights)
+    c = _lsi(R, qb, regressor(basis, theta_c),
+             np.asarray(floor, dtype=float).ravel())
+    if c is None:
+        raise ValueError(
+            "the positivity constraints cannot be met with this basis")
     return c
 
 
@@ -190,5 +272,28 @@ def dft_coefficients(theta, S, M, *, n_grid=None, kind="linear", s_pi=0.0):
     if K < M + 1:
         raise ValueError(f"n_grid must be at least M + 1 = {M + 1}, got {n_grid=}")
     half = uniform_grid_samples(theta, S, K, kind=kind, s_pi=s_pi)
+    return _dft_of_grid(half, M)
+
+
+def _dft_of_grid(half, M):
+    """Eq. (34) on grid values ``half`` at ``theta_l = pi l / K``, l = 0..K."""
     full = np.concatenate([half, half[-2:0:-1]])
     return np.fft.ifft(full).real[: M + 1]
+
+
+def dft_weights(K):
+    """Row weights that make least squares on the K+1 grid points equal (34).
+
+    The even extension repeats every interior point, so the 2K-point DFT is
+    the least-squares fit with weight sqrt(2) on ``l = 1..K-1`` and 1 at the
+    ends (the cosines are orthogonal on the grid).  Used when a DFT fit has
+    to be constrained.
+
+    Examples
+    --------
+    >>> gfs.dft_weights(2)
+    array([1.        , 1.41421356, 1.        ])
+    """
+    w = np.full(K + 1, np.sqrt(2.0))
+    w[0] = w[-1] = 1.0
+    return w

@@ -12,15 +12,24 @@ import operator
 import numpy as np
 import control as ct
 
-from .basis import OrthonormalBasis, fir
-from .bilinear import omega_to_theta, d2c_bilinear, _check_lam
-from .coefficients import lstsq_coefficients, dft_coefficients
-from .summand import spectral_summand
-from .reduction import hankel_singular_values, balanced_truncation
+from .basis import OrthonormalBasis, fir, takenaka_malmquist
+from .bilinear import (omega_to_theta, theta_to_omega, c2d_bilinear,
+                       d2c_bilinear, poles_to_discrete, _check_lam)
+from .coefficients import (lstsq_coefficients, dft_coefficients,
+                           dft_grid_size, dft_weights, uniform_grid_samples)
+from .exceptions import NotPositiveRealError
 from .factor import spectral_factor
+from .positivity import (PositiveRealFit, enforce_positive_real,
+                         is_positive_real, spectrum_minimum)
+from .prior import check_prior, decay_prior, relative_degree
+from .reduction import (balanced_truncation, hankel_singular_values,
+                        _project, _stochastic_balance)
+from .refine import filter_from_roots, refine_filter
 from .response import filter_spectrum, summand_spectrum
+from .summand import spectral_summand
 
-__all__ = ["SpectrumFit", "fit_spectrum", "shaping_filter", "default_lam"]
+__all__ = ["SpectrumFit", "fit_spectrum", "shaping_filter", "paper_recipe",
+           "default_lam", "default_basis", "find_resonances"]
 
 _METHODS = ("auto", "lstsq", "dft")
 
@@ -90,11 +99,6 @@ def default_lam(omega):
     return float(np.sqrt(w.min() * w.max()))
 
 
-def _default_order(hsv, rtol=1e-3, max_order=20):
-    # Keep the Hankel singular values above rtol * the largest.
-    return int(max(1, min(max_order, np.sum(hsv > rtol * hsv[0]))))
-
-
 class SpectrumFit:
     """Result of :func:`fit_spectrum`.
 
@@ -104,32 +108,50 @@ class SpectrumFit:
         Continuous-time shaping filter, stable and minimum phase;
         ``|G(j omega)|^2`` approximates the data.
     G_ss : control.StateSpace
-        The same filter in state-space form (better conditioned than `G` for
-        high orders).
+        The same filter in state-space form (a series of first- and
+        second-order sections, better conditioned than `G` at high order).
     Gd : control.StateSpace
-        Discrete-time spectral factor from (30)-(32), before the inverse
-        bilinear map.
+        Its discrete-time image under the bilinear map (10).
     H : control.StateSpace
-        Full spectral summand (25), ``len(basis)`` states.
+        Full spectral summand (25), ``len(basis)`` states, strictly positive
+        real (after the positivity fix, if one was needed).
+    H_raw : control.StateSpace
+        The summand straight from the coefficient estimator.
     H_reduced : control.StateSpace
-        Balanced truncation of `H` to `order` states, the one factored.
+        The summand factored: `H` itself with ``reduction='stochastic'``,
+        its balanced truncation with ``reduction='summand'``.
     hsv : ndarray
         Hankel singular values of `H`, descending.
+    ssv : ndarray or None
+        Stochastic singular values of the full-order factor
+        (``reduction='stochastic'``).
     coefficients : ndarray
-        ``[c_0, ..., c_M]``.
+        ``[c_0, ..., c_M]`` of `H`.
     lam : float
         Scaling of the bilinear map.
     basis : OrthonormalBasis
     order : int
-        Number of states of `Gd` (and of `G`).
-    method : str
-        ``'lstsq'`` or ``'dft'``, the estimator used.
+        Order of the fitted factor (of `G` unless an explicit prior adds its
+        own states).
+    method, weighting, reduction : str
+        The options used.
+    positivity : PositiveRealFit
+        Whether and how the summand was made strictly positive real
+        (``positivity.scheme == 'none'``: it already was), and the exact
+        minimum of its spectrum.
+    refined : RefinedFilter or None
+        The refinement step, with its objective before and after.
+    prior : control.StateSpace or None
+        The prior factor W divided out of the data (explicit, or
+        ``(a/(s+a))^r`` for a detected relative degree r).
+    relative_degree : int
+        The relative degree detected with ``prior='auto'`` (0 otherwise).
     omega, S : ndarray
         The samples used (sorted; real part of S).
     theta : ndarray
         ``2 arctan(omega / lam)``.
     notes : list of str
-        What the fit did beyond the plain algorithm.
+        What the fit did beyond the plain algorithm, in words.
     """
 
     def __init__(self, **fields):
@@ -157,11 +179,23 @@ class SpectrumFit:
     def summand_spectrum(self, omega=None, *, reduced=False):
         """Spectrum ``2 Re H(e^{j theta})`` of the (full or reduced) summand.
 
-        This is the fit before factorization, eq. (24).
+        This is the estimate before factorization and reduction, eq. (24),
+        times ``|W|^2`` when a prior W was divided out, so that it compares
+        with the data.
         """
         w = self.omega if omega is None else np.asarray(omega, dtype=float)
         H = self.H_reduced if reduced else self.H
-        return summand_spectrum(H, omega_to_theta(w, self.lam))
+        out = summand_spectrum(H, omega_to_theta(w, self.lam))
+        return out if self.prior is None else out * filter_spectrum(self.prior, w)
+
+    def plot(self, **kwargs):
+        """Data and fitted spectrum, error in dB beneath; see :func:`plot_fit`.
+
+        Returns the array of the two Axes.
+        """
+        from .plot import plot_fit
+
+        return plot_fit(self, **kwargs)
 
     def error_db(self, omega=None, S=None):
         """Error ``10 log10(|G|^2 / S)`` in dB (default: at the samples).
@@ -174,15 +208,194 @@ class SpectrumFit:
             return 10.0 * np.log10(self.spectrum(w) / np.where(s > 0, s, np.nan))
 
 
+_REDUCTIONS = ("auto", "stochastic", "summand")
+_POSITIVITY = ("auto", "constrained", "lift", "raise")
+_REFINE = ("auto", "lsq", "minimax", False, None)
+_WEIGHTING = ("auto", "relative", "absolute", None)
+_FLOOR = 0.1      # positivity floor: -10 dB below the data envelope
+
+
+def default_basis(omega, lam, *, S=None, per_decade=4, extend=0.0,
+                  max_size=None):
+    """Basis with poles placed from the data (the paper's "prior knowledge").
+
+    Real continuous-time poles ``-omega_k`` log-spaced at `per_decade` per
+    decade over the band (extended by `extend` decades on each side), plus,
+    when `S` is given, a complex pair at each resonance peak found in the
+    data (:func:`find_resonances`); all mapped to the disc with
+    :func:`poles_to_discrete`.  Real poles this dense approximate the
+    power laws of road and wind spectra to a fraction of a dB.
+
+    Parameters
+    ----------
+    omega : array_like
+        Sample frequencies; the band is their positive range.
+    lam : float
+        Scaling of the bilinear map.
+    S : array_like, optional
+        Samples, to locate resonances.
+    per_decade : float
+    extend : float
+    max_size : int, optional
+        Cap on the number of poles (default: half the number of samples,
+        so that least squares stays well determined).
+
+    Returns
+    -------
+    OrthonormalBasis
+
+    Examples
+    --------
+    >>> b = gfs.default_basis(np.logspace(-1, 1, 60), lam=1.0)
+    >>> len(b)
+    8
+    """
+    w = np.asarray(omega, dtype=float)
+    w = w[w > 0]
+    lo, hi = np.log10(w.min()) - extend, np.log10(w.max()) + extend
+    cap = max(1, (w.size - 1) // 2) if max_size is None else int(max_size)
+    pairs = [] if S is None else find_resonances(omega, S)
+    n_real = int(np.clip(np.ceil(per_decade * (hi - lo)), 1,
+                         max(1, cap - 2 * len(pairs))))
+    pc = list(-np.logspace(lo, hi, n_real))
+    for p in pairs[: max(0, (cap - n_real) // 2)]:
+        pc += [p, np.conj(p)]
+    return takenaka_malmquist(poles_to_discrete(pc, lam))
+
+
+def find_resonances(omega, S, *, min_db=3.0):
+    """Lightly damped peaks in spectrum samples, as continuous-time poles.
+
+    A sample that is a local maximum and lies at least `min_db` above the
+    log-log line through its neighbours two samples away counts as a peak;
+    its half-power width gives the damping, ``zeta ~ (w2 - w1) / (2 w0)``.
+
+    Returns
+    -------
+    ndarray of complex
+        One pole ``-zeta w0 + j w0 sqrt(1 - zeta^2)`` per peak (upper half
+        plane), strongest first.
+
+    Examples
+    --------
+    >>> w = np.logspace(-1, 1, 200)
+    >>> S = gfs.filter_spectrum(ct.tf([1], [1, 0.05, 1]), w)
+    >>> p = gfs.find_resonances(w, S)
+    >>> len(p), bool(abs(abs(p[0]) - 1) < 0.02), bool(abs(p[0].real) < 0.05)
+    (1, True, True)
+    """
+    w = np.asarray(omega, dtype=float)
+    s = np.asarray(S, dtype=float)
+    ok = (w > 0) & (s > 0)
+    w, s = w[ok], s[ok]
+    if w.size < 5:
+        return np.zeros(0, dtype=complex)
+    lw, ls = np.log(w), 10 * np.log10(s)
+    out = []
+    for k in range(2, w.size - 2):
+        if not (ls[k] >= ls[k - 1] and ls[k] >= ls[k + 1]):
+            continue
+        t = (lw[k] - lw[k - 2]) / (lw[k + 2] - lw[k - 2])
+        base = ls[k - 2] + t * (ls[k + 2] - ls[k - 2])
+        height = ls[k] - base
+        if height < min_db:
+            continue
+        half = ls[k] - 3.0
+        i = k
+        while i > 0 and ls[i] > half:
+            i -= 1
+        j = k
+        while j < w.size - 1 and ls[j] > half:
+            j += 1
+        zeta = float(np.clip((w[j] - w[i]) / (2 * w[k]), 1e-4, 0.7))
+        out.append((height, -zeta * w[k] + 1j * w[k] * np.sqrt(1 - zeta**2)))
+    out.sort(key=lambda hp: -hp[0])
+    return np.array([p for _, p in out], dtype=complex)
+
+
+def _reference(s):
+    """Smooth positive version of the samples, for weights and floors."""
+    ref = s.copy()
+    pos = ref > 0
+    if not np.any(pos):
+        raise ValueError("S has no positive sample to fit")
+    # non-positive (noise) samples take the nearest positive neighbour
+    idx = np.flatnonzero(pos)
+    near = idx[np.clip(np.searchsorted(idx, np.arange(ref.size)), 0,
+                       idx.size - 1)]
+    ref = np.where(pos, ref, ref[near])
+    if ref.size >= 10:  # running median of 5 in log, against noisy weights
+        lr = np.log(ref)
+        pad = np.r_[lr[:2][::-1], lr, lr[-2:][::-1]]
+        win = np.lib.stride_tricks.sliding_window_view(pad, 5)
+        ref = np.exp(np.median(win, axis=1))
+    return ref
+
+
+def _floor_function(theta, ref):
+    """``floor(t) = _FLOOR * envelope``: the data, interpolated in theta."""
+    lr = np.log(ref)
+
+    def floor(t):
+        return _FLOOR * np.exp(np.interp(t, theta, lr))
+
+    return floor
+
+
+def _zpk(G):
+    """Zeros, poles and gain of a biproper SISO StateSpace."""
+    A, B, C = (np.asarray(m, dtype=float) for m in (G.A, G.B, G.C))
+    D = float(np.asarray(G.D).item())
+    return (np.linalg.eigvals(A - B @ C / D), np.linalg.eigvals(A), D)
+
+
+def _drop_zeros(zeros, r, a):
+    """Remove r zeros nearest -a (log distance); a pair counts as one real."""
+    z = list(np.asarray(zeros, dtype=complex))
+    for _ in range(r):
+        if not z:
+            break
+        d = [abs(np.log(abs(q) / a)) + abs(np.angle(-q)) for q in z]
+        k = int(np.argmin(d))
+        q = z.pop(k)
+        if abs(q.imag) > 1e-9 * abs(q):  # replace the pair by one real zero
+            j = int(np.argmin([abs(x - np.conj(q)) for x in z]))
+            z.pop(j)
+            z.append(complex(-abs(q)))
+    return np.array(z, dtype=complex)
+
+
+def _fit_gain(zeros, poles, omega, S):
+    """Gain minimizing the RMS dB error for fixed zeros and poles."""
+    ok = S > 0
+    jw = 1j * omega[ok]
+    lg = (np.sum(np.log(np.abs(jw[:, None] - zeros[None, :]) ** 2), axis=1)
+          - np.sum(np.log(np.abs(jw[:, None] - poles[None, :]) ** 2), axis=1))
+    return float(np.exp(np.mean(np.log(S[ok]) - lg) / 2.0))
+
+
+def _db_error(G, omega, S_ref):
+    return 10.0 * np.log10(filter_spectrum(G, omega) / S_ref)
+
+
 def fit_spectrum(omega, S, *, order=None, lam=None, basis=None, method="auto",
-                 n_grid=None, interpolation="linear", s_pi=0.0):
+                 weighting="auto", prior="auto", positivity="auto",
+                 reduction="auto", refine="auto", tol_db=1.0, n_grid=None,
+                 interpolation="linear", s_pi=0.0):
     """Fit a stable, minimum-phase shaping filter to power spectrum samples.
 
     Akcay & Turkay's Algorithm 3: ``theta = 2 arctan(omega/lam)`` (27); the
     coefficients of the spectrum on a rational orthonormal basis by least
-    squares (26) or inverse DFT (34); the spectral summand (25); balanced
-    truncation to `order`; the Riccati factorization (30)-(32); and the
-    inverse bilinear map (10).
+    squares (26) or inverse DFT (34); the spectral summand (25); a summand
+    made strictly positive real where the fit is not; the Riccati factor
+    (30)-(32); a reduction to `order`; and the inverse bilinear map (10).
+
+    With the defaults the fit is made for spectra read on log-log axes:
+    poles placed from the data, relative-error least squares, factorization
+    at full order followed by balanced stochastic truncation (relative
+    error), and a short refinement of the dB error.  The paper's recipe is
+    ``lam=0.2, basis=gfs.fir(126), method='dft', prior=None,
+    reduction='summand', refine=False`` (see :func:`paper_recipe`).
 
     Parameters
     ----------
@@ -193,20 +406,55 @@ def fit_spectrum(omega, S, *, order=None, lam=None, basis=None, method="auto",
         are allowed (eq. 7): the imaginary part is treated as noise and only
         the real part is fitted; negative values from noise are allowed.
     order : int, optional
-        Order of the filter.  Default: the number of Hankel singular values
-        of the summand above 1e-3 times the largest (at most 20).
+        Order of the filter (of the fitted factor when an explicit `prior`
+        is given: ``G = prior * G_hat`` then has ``order + prior order``
+        states).  Default: the smallest order whose reduced filter is
+        within `tol_db` of the full-order fit over the data band.
     lam : float, optional
-        Scaling of the bilinear map.  Default :func:`default_lam`, the
+        Scaling of the bilinear map; default :func:`default_lam`, the
         geometric mean of the positive frequencies.
     basis : OrthonormalBasis, optional
-        Default ``fir(min(64, N // 2))``.
+        Default :func:`default_basis` (data-placed poles).
     method : {'auto', 'lstsq', 'dft'}
-        Coefficient estimator.  ``'auto'`` is least squares.  ``'dft'``
-        needs an FIR basis and follows Section V.
+        Coefficient estimator; 'auto' is least squares.  'dft' needs an FIR
+        basis and follows Section V (uniform grid, see
+        :func:`dft_coefficients`).
+    weighting : {'auto', 'relative', 'absolute'}
+        Least-squares weights: 'relative' (default) weighs sample k by
+        ``1/S_k`` (smoothed), so small values count as much as large ones;
+        'absolute' is the paper's (26).  Ignored by 'dft'.
+    prior : 'auto', None or control.TransferFunction
+        'auto': read the decay at the top of the band
+        (:func:`relative_degree`); a spectrum falling like
+        ``omega^(-2r)`` is fitted as ``S |W_r|^-2`` with
+        ``W_r = (lam/(s+lam))^r`` (on the circle this divides out exactly
+        the zero of order 2r at ``theta = pi``, ``|W_r|^2 = cos(theta/2)^2r``),
+        and the filter gets relative degree r.  None: no prior.  A stable, minimum-phase
+        continuous-time W: fit ``S/|W|^2`` and return ``W G_hat``.
+    positivity : {'auto', 'constrained', 'lift', 'raise'}
+        What to do when the summand is not strictly positive real on the
+        whole circle (exact test, :func:`spectrum_minimum`): 'constrained'
+        (default) solves the least squares again subject to
+        ``S_hat >= 0.1 x`` the data envelope, exchanging constraint points
+        until the exact test passes (:func:`enforce_positive_real`); 'lift'
+        raises ``c_0``; 'raise' raises :class:`NotPositiveRealError`.
+    reduction : {'auto', 'stochastic', 'summand'}
+        'stochastic' (default): factor at full order, then balanced
+        stochastic truncation (:func:`stochastic_truncation`), which keeps
+        stability and minimum phase and bounds the relative error, so
+        positivity is never lost.  'summand': the paper's Step 3, balanced
+        truncation of the summand (absolute error); if that loses
+        positivity, `positivity` is applied again to the truncated summand
+        (its poles as a basis).
+    refine : {'auto', 'lsq', 'minimax', False}
+        Refinement of the dB error from the GFS estimate
+        (:func:`refine_filter`), kept only if it improves: 'lsq' (default)
+        the RMS error, 'minimax' also the largest error; False: none.
+    tol_db : float
+        Tolerance of the automatic order (``order=None``).
     n_grid, interpolation, s_pi
         Options of the DFT estimator (:func:`dft_coefficients`): grid
-        half-length, ``'linear'`` or ``'cubic'``, value put at
-        ``theta = pi`` (0 as in the paper).
+        half-length, 'linear' or 'cubic', value at ``theta = pi``.
 
     Returns
     -------
@@ -217,30 +465,36 @@ def fit_spectrum(omega, S, *, order=None, lam=None, basis=None, method="auto",
     ValueError
         For malformed input; the message names the argument.
     NotPositiveRealError
-        If the reduced summand is not strictly positive real.
+        With ``positivity='raise'``, if the summand is not strictly
+        positive real.
 
     See Also
     --------
-    shaping_filter
+    shaping_filter, paper_recipe
 
     Examples
     --------
-    A first-order filter ``G0 = (s + 2)/(s + 1)`` recovered from its spectrum:
+    A filter ``G0 = (s + 2)/(s + 1)`` recovered from its spectrum:
 
     >>> w = np.logspace(-2, 2, 50)
     >>> G0 = ct.tf([1, 2], [1, 1])
-    >>> S = gfs.filter_spectrum(G0, w)
-    >>> p = gfs.poles_to_discrete(ct.poles(G0), lam=1.0)
-    >>> fit = gfs.fit_spectrum(w, S, order=1, lam=1.0,
-    ...                        basis=gfs.takenaka_malmquist(p))
-    >>> np.allclose(fit.G.poles(), -1.0)
+    >>> fit = gfs.fit_spectrum(w, gfs.filter_spectrum(G0, w), order=1)
+    >>> bool(np.allclose(fit.G.poles(), -1.0, rtol=1e-6))
     True
     """
     w, s = _as_samples(omega, S)
     lam = default_lam(w) if lam is None else _check_lam(lam)
-    if basis is None:
-        basis = fir(max(1, min(64, w.size // 2)))
-    elif not isinstance(basis, OrthonormalBasis):
+    for name, val, allowed in (("method", method, _METHODS),
+                               ("weighting", weighting, _WEIGHTING),
+                               ("positivity", positivity, _POSITIVITY),
+                               ("reduction", reduction, _REDUCTIONS),
+                               ("refine", refine, _REFINE)):
+        if not any(val is a or (isinstance(val, str) and val == a)
+                   for a in allowed):
+            raise ValueError(f"{name} must be one of {allowed}, got {val!r}")
+    if not (np.isfinite(tol_db) and tol_db > 0):
+        raise ValueError(f"tol_db must be a positive number, got {tol_db=}")
+    if basis is not None and not isinstance(basis, OrthonormalBasis):
         raise ValueError(
             f"basis must be an OrthonormalBasis (gfs.fir, gfs.laguerre, "
             f"gfs.kautz, gfs.takenaka_malmquist), got {type(basis).__name__}")
@@ -251,42 +505,190 @@ def fit_spectrum(omega, S, *, order=None, lam=None, basis=None, method="auto",
             raise ValueError(f"order must be an integer, got {order=!r}") from None
         if order < 1:
             raise ValueError(f"order must be a positive integer, got {order=}")
-        if order > len(basis):
+        if basis is not None and order > len(basis):
             raise ValueError(
                 f"order must not exceed the basis size M={len(basis)}, "
                 f"got {order=}")
-    if method not in _METHODS:
-        raise ValueError(f"method must be one of {_METHODS}, got {method=!r}")
-    if method == "dft" and not basis.is_fir:
+    if method == "dft" and not (basis is not None and basis.is_fir):
         raise ValueError(
-            f"method='dft' needs an FIR basis (gfs.fir(M)), got basis={basis!r}")
+            f"method='dft' needs an FIR basis (basis=gfs.fir(M)), got "
+            f"basis={basis!r}")
     method = "lstsq" if method == "auto" else method
+    if weighting == "auto":
+        weighting = "relative"
+    positivity = "constrained" if positivity == "auto" else positivity
+    reduction = "stochastic" if reduction == "auto" else reduction
+    refine = "lsq" if refine == "auto" else refine
+    notes = []
+
+    # Known factors: explicit prior, or the relative degree read off the data.
+    W, r_auto = None, 0
+    if isinstance(prior, str):
+        if prior != "auto":
+            raise ValueError(f"prior must be 'auto', None or a system, got {prior!r}")
+        r_auto, slope = relative_degree(w, s)
+        if r_auto:
+            W = decay_prior(r_auto, lam)
+            notes.append(f"data fall off like omega^{slope:.2f} at the top of "
+                         f"the band: fitted with relative degree {r_auto}")
+    elif prior is not None:
+        W = check_prior(prior)
+    s_fit = s if W is None else s / filter_spectrum(W, w)
+    ref = _reference(s_fit)
 
     theta = omega_to_theta(w, lam)
+    if basis is None:
+        basis = default_basis(w, lam, S=s_fit)
+        if order is not None and order > len(basis):
+            raise ValueError(
+                f"order must not exceed the basis size M={len(basis)} "
+                f"(set by the {w.size} samples), got {order=}")
     if method == "lstsq":
-        c = lstsq_coefficients(basis, theta, s)
+        if w.size < len(basis) + 1:
+            raise ValueError(
+                f"least squares needs at least M+1={len(basis) + 1} samples "
+                f"for this basis, got {w.size}; use a smaller basis or "
+                "method='dft'")
+        th_ls, s_ls = theta, s_fit
+        wt = 1.0 / ref if weighting == "relative" else None
+        c = lstsq_coefficients(basis, th_ls, s_ls, wt)
     else:
-        c = dft_coefficients(theta, s, len(basis), n_grid=n_grid,
+        K = dft_grid_size(len(basis)) if n_grid is None else int(n_grid)
+        c = dft_coefficients(theta, s_fit, len(basis), n_grid=K,
                              kind=interpolation, s_pi=s_pi)
-    H = spectral_summand(basis, c)
-    hsv = hankel_singular_values(H, input_normal=True)
-    notes = []
-    if order is None:
-        order = _default_order(hsv)
-        notes.append(f"order {order} chosen from the Hankel singular values")
-    rank = int(np.sum(hsv > hsv[0] * 1e3 * np.finfo(float).eps * len(hsv)))
-    if order > rank:
-        notes.append(f"order {order} lowered to {rank}, the numerical rank of "
-                     "the summand")
-        order = rank
-    Hr = H if order == len(basis) else balanced_truncation(
-        H, order, input_normal=True)
-    Gd = spectral_factor(Hr)
-    G_ss = d2c_bilinear(Gd, lam)
-    return SpectrumFit(G=ct.tf(G_ss), G_ss=G_ss, Gd=Gd, H=H, H_reduced=Hr,
-                       hsv=hsv, coefficients=c, lam=lam, basis=basis,
-                       order=order, method=method, omega=w, S=s, theta=theta,
+        th_ls = np.pi * np.arange(K + 1) / K
+        s_ls = uniform_grid_samples(theta, s_fit, K, kind=interpolation,
+                                    s_pi=s_pi)
+        wt = dft_weights(K)
+    H_raw = spectral_summand(basis, c)
+    floor = _floor_function(theta, ref)
+    margin = 1e-3 * _FLOOR * ref.min()
+
+    def make_pr(b, c0):
+        """Positivity policy applied to the summand of basis b, coefs c0."""
+        Hc = spectral_summand(b, c0)
+        if is_positive_real(Hc, floor=margin):
+            return PositiveRealFit(np.asarray(c0), Hc, None, 0, "none")
+        m = spectrum_minimum(Hc)
+        where = float(theta_to_omega(m.theta, lam))
+        if positivity == "raise":
+            raise NotPositiveRealError(
+                f"the spectral summand is not strictly positive real: its "
+                f"spectrum reaches {m.value:.4g} at theta={m.theta:.6g} rad "
+                f"(omega={where:.6g}); use positivity='constrained' or "
+                "'lift' to enforce it",
+                min_value=m.value, theta=m.theta, omega=where)
+        fix = enforce_positive_real(b, th_ls, s_ls, floor, weights=wt,
+                                    scheme=positivity, coefficients=c0,
+                                    margin=margin)
+        notes.append(
+            f"summand not strictly positive real (min {m.value:.3g} at "
+            f"omega={where:.4g}); fixed by {fix.scheme!r} in {fix.rounds} "
+            "round(s)")
+        return fix
+
+    ssv = None
+    if reduction == "summand":
+        # The paper's order: truncate the summand (Step 3), then test and if
+        # need be fix positivity of the truncated one only (Step 4).
+        H = H_raw
+        hsv = hankel_singular_values(H, input_normal=True)
+        if order is None:
+            order = int(max(1, min(20, np.sum(hsv > 1e-3 * hsv[0]))))
+            notes.append(f"order {order} chosen from the Hankel singular values")
+        rank = int(np.sum(hsv > hsv[0] * 1e3 * np.finfo(float).eps * len(hsv)))
+        order = min(order, rank)
+        Hr = H if order == len(basis) else balanced_truncation(
+            H, order, input_normal=True)
+        pr = PositiveRealFit(c, H, None, 0, "none")
+        if not is_positive_real(Hr, floor=margin):
+            pb = takenaka_malmquist(np.linalg.eigvals(Hr.A))
+            notes.append("the truncated summand is not strictly positive "
+                         "real: refitted on its own poles")
+            pr = make_pr(pb, lstsq_coefficients(pb, th_ls, s_ls, wt))
+            Hr = pr.H
+        G_hat = d2c_bilinear(spectral_factor(Hr, check=False), lam)
+    else:
+        pr = make_pr(basis, c)
+        H = pr.H
+        hsv = hankel_singular_values(H, input_normal=True)
+        G_full = d2c_bilinear(spectral_factor(H, check=False), lam)
+        abcd, ssv, Lc, Lo, U, Vt = _stochastic_balance(G_full)
+        nmax = int(np.sum(ssv > 1e3 * np.finfo(float).eps * len(ssv)))
+
+        def truncate(n):
+            return G_full if n >= len(ssv) else _project(abcd, Lc, Lo, U, ssv,
+                                                         Vt, n)
+        if order is None:
+            S_full = filter_spectrum(G_full, w)
+            for n in range(1, nmax + 1):
+                if np.max(np.abs(_db_error(truncate(n), w, S_full))) <= tol_db:
+                    break
+            order = n
+            notes.append(f"order {order}: the smallest within tol_db={tol_db} "
+                         "dB of the full-order fit")
+        order = min(order, nmax)
+        G_hat = truncate(order)
+        Hr = H
+
+    # Back to one filter: zeros, poles, gain.
+    z, p, k = _zpk(G_hat)
+    if r_auto:
+        z = _drop_zeros(z, r_auto, lam)
+        k = _fit_gain(z, p, w, s)
+        target = s
+    elif W is not None:
+        target = s_fit
+    else:
+        target = s
+    refined = None
+    if refine:
+        refined = refine_filter(z, p, k, w, target, objective=refine)
+        z, p, k = refined.zeros, refined.poles, refined.gain
+    if W is not None and not r_auto:
+        wz, wp, wk = _zpk_tf(W)
+        z, p, k = np.r_[z, wz], np.r_[p, wp], k * wk
+    G, G_ss = filter_from_roots(z, p, k)
+    if np.any(np.real(p) >= 0) or np.any(np.real(z) >= 0):
+        raise RuntimeError(  # cannot happen by construction: never silent
+            "internal error: the filter is not stable and minimum phase")
+    Gd = c2d_bilinear(G_ss, lam)
+    return SpectrumFit(G=G, G_ss=G_ss, Gd=Gd, H=H, H_raw=H_raw, H_reduced=Hr,
+                       hsv=hsv, ssv=ssv, coefficients=pr.coefficients,
+                       lam=lam, basis=basis, order=order, method=method,
+                       weighting=weighting, reduction=reduction,
+                       positivity=pr, refined=refined, prior=W,
+                       relative_degree=r_auto, omega=w, S=s, theta=theta,
                        notes=notes)
+
+
+def _zpk_tf(W):
+    Ws = ct.ss(W)
+    z = ct.zeros(Ws)
+    p = Ws.poles()
+    tf = ct.tf(Ws)
+    num, den = np.trim_zeros(tf.num[0][0], "f"), tf.den[0][0]
+    return z, p, float(num[0] / den[0])
+
+
+def paper_recipe():
+    """Keyword arguments of the paper's Section V recipe, for :func:`fit_spectrum`.
+
+    ``lam = 0.2``, FIR basis with ``M = 126``, 129/256-point DFT (34) after
+    linear interpolation with ``S = 0`` at ``theta = pi``, balanced truncation
+    of the summand (Step 3), no prior, no refinement.  Positivity is left to
+    the caller (the default fixes it, ``positivity='raise'`` is the bare
+    algorithm).
+
+    Examples
+    --------
+    >>> w, S = gfs.road.road_example()
+    >>> fit = gfs.fit_spectrum(w, S, order=8, **gfs.paper_recipe())
+    >>> fit.order, fit.method, fit.reduction
+    (8, 'dft', 'summand')
+    """
+    return dict(lam=0.2, basis=fir(126), method="dft", prior=None,
+                reduction="summand", refine=False)
 
 
 def shaping_filter(omega, S, **kwargs):

@@ -21,10 +21,15 @@ import scipy.linalg as sla
 from scipy.optimize import minimize_scalar
 import control as ct
 
-from .response import summand_spectrum
+from .coefficients import (lstsq_coefficients, regressor, _triangular_lstsq,
+                           _lsi)
+from .exceptions import NotPositiveRealError
+from .summand import spectral_summand
+from .response import evaluator, summand_spectrum
 
 __all__ = ["SpectrumMinimum", "level_crossings", "spectrum_minimum",
-           "is_positive_real"]
+           "is_positive_real", "lift_summand", "PositiveRealFit",
+           "enforce_positive_real"]
 
 # |z| within this of 1 counts as on the circle (a tangency splits a double
 # eigenvalue by about sqrt(eps)); extra candidates are only evaluated.
@@ -131,11 +136,15 @@ def spectrum_minimum(H, *, rtol=1e-10, maxiter=60):
     """
     A, B, C, D = _abcd(H)
     n = A.shape[0]
-    grid = np.linspace(0.0, np.pi, 32 * (n + 1) + 1)
+    ev = evaluator(H)
+
+    def spec(t):
+        return 2.0 * ev(np.exp(1j * np.atleast_1d(t))).real
+
+    grid = np.linspace(0.0, np.pi, 16 * (n + 1) + 1)
     if n:
-        ang = np.abs(np.angle(np.linalg.eigvals(A)))
-        grid = np.union1d(grid, ang)
-    vals = summand_spectrum(H, grid)
+        grid = np.union1d(grid, np.abs(np.angle(np.linalg.eigvals(A))))
+    vals = spec(grid)
     k = int(np.argmin(vals))
     best, where = float(vals[k]), float(grid[k])
     scale = max(np.max(np.abs(vals)), np.finfo(float).tiny)
@@ -145,33 +154,33 @@ def spectrum_minimum(H, *, rtol=1e-10, maxiter=60):
         mids = (pts[:-1] + pts[1:]) / 2.0
         if mids.size == 0:
             break
-        mv = summand_spectrum(H, mids)
+        mv = spec(mids)
         j = int(np.argmin(mv))
         if mv[j] < best - rtol * scale:
             best, where = float(mv[j]), float(mids[j])
         else:
             break
     # Local polish around the best point (the level sets bracket it).
-    h = np.pi / (32 * (n + 1))
+    h = np.pi / (16 * (n + 1))
     lo, hi = max(0.0, where - h), min(np.pi, where + h)
     if hi > lo:
-        res = minimize_scalar(lambda t: summand_spectrum(H, [t])[0],
-                              bounds=(lo, hi), method="bounded",
-                              options={"xatol": 1e-12})
+        res = minimize_scalar(lambda t: spec(t)[0], bounds=(lo, hi),
+                              method="bounded", options={"xatol": 1e-12})
         if res.fun < best:
             best, where = float(res.fun), float(res.x)
-    for t in (0.0, np.pi):
-        v = float(summand_spectrum(H, [t])[0])
+    ends = spec(np.array([0.0, np.pi]))
+    for t, v in zip((0.0, np.pi), ends):
         if v < best:
-            best, where = v, t
-    return SpectrumMinimum(best, where, level_crossings(H, 0.0))
+            best, where = float(v), t
+    crossings = level_crossings(H, 0.0) if best <= 0 else np.zeros(0)
+    return SpectrumMinimum(best, where, crossings)
 
 
 def is_positive_real(H, *, floor=0.0):
     """True if ``2 Re H(e^{j theta}) > floor`` for every theta (exact test).
 
-    Combines the global minimum of :func:`spectrum_minimum` with the absence
-    of unit-circle crossings of the level `floor`.
+    One pencil (:func:`level_crossings` at the level `floor`): no crossing
+    on the circle and one value above `floor` prove it by continuity.
 
     Examples
     --------
@@ -180,5 +189,159 @@ def is_positive_real(H, *, floor=0.0):
     >>> gfs.is_positive_real(gfs.spectral_summand(gfs.fir(1), [1.0, 0.75]))
     False
     """
+    if summand_spectrum(H, [0.0])[0] <= floor:
+        return False
+    return bool(level_crossings(H, floor).size == 0)
+
+
+def lift_summand(H, min_value):
+    """Raise the constant term of a summand so its spectrum's minimum is `min_value`.
+
+    The baseline positivity fix: ``c_0`` grows by ``min_value - min S``, so
+    ``S`` shifts up by the same amount everywhere.  Cheap and always works,
+    but it swamps a spectrum's small values (a road spectrum's high-frequency
+    end).
+
+    Parameters
+    ----------
+    H : control.StateSpace
+        Discrete-time summand.
+    min_value : float
+        Wanted minimum of ``2 Re H``, > 0.
+
+    Returns
+    -------
+    control.StateSpace
+
+    Examples
+    --------
+    >>> H = gfs.spectral_summand(gfs.fir(1), [1.0, 0.75])   # min S = -0.5
+    >>> round(gfs.spectrum_minimum(gfs.lift_summand(H, 0.1)).value, 12)
+    0.1
+    """
     m = spectrum_minimum(H)
-    return bool(m.value > floor and level_crossings(H, floor).size == 0)
+    shift = float(min_value) - m.value
+    return ct.ss(H.A, H.B, H.C, np.asarray(H.D, dtype=float) + shift / 2.0,
+                 dt=H.dt)
+
+
+class PositiveRealFit:
+    """Result of :func:`enforce_positive_real`.
+
+    Attributes
+    ----------
+    coefficients : ndarray
+        Coefficients of a strictly positive-real summand.
+    H : control.StateSpace
+        That summand.
+    minimum : SpectrumMinimum
+        Exact minimum of its spectrum (> 0).
+    rounds : int
+        Constraint-exchange rounds used (0 if the input was already PR).
+    scheme : str
+        ``'none'``, ``'constrained'`` or ``'lift'``.
+    """
+
+    def __init__(self, coefficients, H, minimum, rounds, scheme):
+        self.coefficients, self.H, self._minimum = coefficients, H, minimum
+        self.rounds, self.scheme = rounds, scheme
+
+    @property
+    def minimum(self):
+        """Exact minimum of the summand's spectrum (computed on first use)."""
+        if self._minimum is None:
+            self._minimum = spectrum_minimum(self.H)
+        return self._minimum
+
+    def __repr__(self):
+        return (f"PositiveRealFit(scheme={self.scheme!r}, rounds={self.rounds}, "
+                f"min={self.minimum.value:.4g})")
+
+
+def enforce_positive_real(basis, theta, S, floor, *, weights=None,
+                          scheme="constrained", coefficients=None,
+                          theta_c=None, margin=0.0, max_rounds=12):
+    """Coefficients of a strictly positive-real summand close to the data.
+
+    Parameters
+    ----------
+    basis : OrthonormalBasis
+    theta, S, weights
+        The least-squares problem (26), as in :func:`lstsq_coefficients`.
+    floor : callable
+        ``floor(theta) > 0``: the lowest admissible estimated spectrum.
+    scheme : {'constrained', 'lift'}
+        ``'constrained'``: least squares subject to ``S_hat >= floor`` on a
+        set of angles, enlarged by the points where the exact test of
+        :func:`spectrum_minimum` still finds ``S_hat <= 0`` until it finds
+        none (an exchange method).  ``'lift'``: raise ``c_0`` until
+        ``min S_hat = min floor`` (:func:`lift_summand`).
+    coefficients : array_like, optional
+        Unconstrained solution, if already computed; returned unchanged when
+        it is strictly positive real.
+    theta_c : array_like, optional
+        Initial constraint angles; default a uniform grid on [0, pi] plus
+        the sample angles.
+    margin : float
+        The summand counts as positive real when its spectrum exceeds
+        `margin` (>= 0) everywhere, so that Riccati (30) is well
+        conditioned.
+    max_rounds : int
+        Bound on exchange rounds.
+
+    Returns
+    -------
+    PositiveRealFit
+
+    Raises
+    ------
+    NotPositiveRealError
+        If no strictly positive-real summand is found within `max_rounds`.
+
+    Examples
+    --------
+    >>> th = np.linspace(0.01, 3.1, 60)
+    >>> S = np.exp(-3 * th)                   # falls to 1e-4 at theta = pi
+    >>> res = gfs.enforce_positive_real(gfs.fir(8), th, S,
+    ...                                 lambda t: 0.5 * np.exp(-3 * t))
+    >>> res.minimum.value > 0, res.scheme
+    (True, 'constrained')
+    """
+    if coefficients is None:
+        coefficients = lstsq_coefficients(basis, theta, S, weights)
+    c = np.asarray(coefficients, dtype=float)
+    H = spectral_summand(basis, c)
+    if is_positive_real(H, floor=margin):
+        return PositiveRealFit(c, H, None, 0, "none")
+    if scheme == "lift":
+        grid = np.linspace(0.0, np.pi, 1025)
+        H = lift_summand(H, max(float(np.min(floor(grid))), 2 * margin))
+        c = c.copy()
+        c[0] = 2.0 * float(np.asarray(H.D).item())
+        return PositiveRealFit(c, H, None, 1, "lift")
+    if scheme != "constrained":
+        raise ValueError(
+            f"scheme must be 'constrained' or 'lift', got {scheme=!r}")
+    R, qb = _triangular_lstsq(basis, theta, S, weights)
+    if theta_c is None:
+        theta_c = np.union1d(np.linspace(0.0, np.pi, 16 * len(basis) + 65),
+                             np.asarray(theta, dtype=float))
+    tc = np.asarray(theta_c, dtype=float)
+    for rounds in range(1, max_rounds + 1):
+        c = _lsi(R, qb, regressor(basis, tc), floor(tc))
+        if c is None:
+            break
+        H = spectral_summand(basis, c)
+        cross = level_crossings(H, margin)
+        if cross.size == 0 and summand_spectrum(H, [0.0])[0] > margin:
+            return PositiveRealFit(c, H, None, rounds, "constrained")
+        # constrain the crossings and the middle of every interval between
+        pts = np.unique(np.r_[0.0, cross, np.pi])
+        mids = (pts[:-1] + pts[1:]) / 2.0
+        tc = np.union1d(tc, np.r_[cross, mids])
+    m = spectrum_minimum(H)
+    raise NotPositiveRealError(
+        f"no strictly positive-real summand found by scheme={scheme!r} in "
+        f"{max_rounds} rounds (spectrum minimum {m.value:.4g} at "
+        f"theta={m.theta:.6g}); try positivity='lift' or a different basis",
+        min_value=m.value, theta=m.theta)

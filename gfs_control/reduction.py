@@ -12,7 +12,8 @@ import control as ct
 
 from .bilinear import c2d_bilinear, d2c_bilinear
 
-__all__ = ["gramians", "hankel_singular_values", "balanced_truncation"]
+__all__ = ["gramians", "hankel_singular_values", "balanced_truncation",
+           "stochastic_singular_values", "stochastic_truncation"]
 
 
 def _check_dt(sys):
@@ -131,13 +132,114 @@ def balanced_truncation(sys, order, *, input_normal=False):
         raise ValueError(
             f"order={order} exceeds the numerical rank of sys (Hankel "
             f"singular values {hsv[:order]})")
-    s = hsv[:order] ** -0.5
-    Tr = Lc @ Vt[:order].T * s           # right projection, n x r
-    Tl = (s[:, None] * U[:, :order].T) @ Lo.T  # left projection, r x n
     # Truncate the bilinear image: its Gramians are the discrete ones, and a
     # truncated continuous balanced model stays balanced (a directly
     # truncated discrete one does not), with H(-1) kept exactly.
     sc = d2c_bilinear(sys, 1.0)
-    red = ct.ss(Tl @ sc.A @ Tr, Tl @ sc.B, sc.C @ Tr, sc.D)
-    red = c2d_bilinear(red, 1.0)
+    abcd = tuple(np.atleast_2d(np.asarray(m, dtype=float))
+                 for m in (sc.A, sc.B, sc.C, sc.D))
+    red = c2d_bilinear(_project(abcd, Lc, Lo, U, hsv, Vt, order), 1.0)
     return ct.ss(red.A, red.B, red.C, red.D, dt=sys.dt)
+
+
+def _check_ct_biproper(G):
+    G = ct.ss(G)
+    if not ct.isctime(G, strict=True):
+        raise ValueError(f"G must be a continuous-time system, got dt={G.dt}")
+    if G.ninputs != 1 or G.noutputs != 1:
+        raise ValueError("G must be SISO")
+    D = float(np.asarray(G.D).item())
+    if D == 0.0:
+        raise ValueError("G must be biproper (D != 0) for stochastic truncation")
+    return G
+
+
+def _stochastic_balance(G):
+    """Gramians of balanced stochastic truncation (Desai & Pal; Green 1988).
+
+    P: controllability Gramian of G.  Q: stabilizing solution of
+    ``A^T Q + Q A + (C - Bw^T Q)^T (D D^T)^{-1} (C - Bw^T Q) = 0`` with
+    ``Bw = P C^T + B D^T``; it is the observability Gramian of the phase
+    matrix W^{-T} G, whose Hankel singular values are ``<= 1``.
+    """
+    A, B, C, D = (np.atleast_2d(np.asarray(m, dtype=float))
+                  for m in (G.A, G.B, G.C, G.D))
+    P = sla.solve_continuous_lyapunov(A, -B @ B.T)
+    R = D @ D.T
+    Ri = np.linalg.inv(R)
+    Bw = P @ C.T + B @ D.T
+    # With X = -Q this is a standard CARE; its stabilizing solution is -Q.
+    X = sla.solve_continuous_are(A - Bw @ Ri @ C, Bw, -C.T @ Ri @ C, R)
+    Lc, Lo = _sqrt_factor(P), _sqrt_factor(-X)
+    U, ssv, Vt = np.linalg.svd(Lo.T @ Lc)
+    return (A, B, C, D), ssv, Lc, Lo, U, Vt
+
+
+def _project(abcd, Lc, Lo, U, sv, Vt, order):
+    A, B, C, D = abcd
+    s = sv[:order] ** -0.5
+    Tr = Lc @ Vt[:order].T * s
+    Tl = (s[:, None] * U[:, :order].T) @ Lo.T
+    return ct.ss(Tl @ A @ Tr, Tl @ B, C @ Tr, D)
+
+
+def stochastic_singular_values(G):
+    """Stochastic (phase-matrix Hankel) singular values of a shaping filter.
+
+    For a stable, minimum-phase, biproper continuous-time G they lie in
+    [0, 1]; truncating those after `r` bounds the relative error of the
+    reduced filter (see :func:`stochastic_truncation`).
+
+    Examples
+    --------
+    >>> G = ct.tf([1, 2], [1, 1])
+    >>> ssv = gfs.stochastic_singular_values(G)
+    >>> bool(0 < ssv[0] < 1)
+    True
+    """
+    G = _check_ct_biproper(G)
+    return _stochastic_balance(G)[1]
+
+
+def stochastic_truncation(G, order):
+    """Balanced stochastic truncation of a continuous-time shaping filter.
+
+    Reduces a stable, minimum-phase, biproper G to `order` states.  The
+    result is again stable and minimum phase, and its relative error obeys
+    ``||G^{-1}(G - Gr)||_inf <= prod_{k > order} (1 + s_k)/(1 - s_k) - 1``
+    with `s` the :func:`stochastic_singular_values` (Green 1988), which is
+    the error that matters on the log axes spectra are read on; balanced
+    truncation of the summand bounds only the absolute error.
+
+    Parameters
+    ----------
+    G : control.StateSpace or control.TransferFunction
+        Stable, minimum-phase continuous-time SISO system with ``D != 0``.
+    order : int
+        States to keep, ``1 <= order <= G.nstates``.
+
+    Returns
+    -------
+    Gr : control.StateSpace
+
+    References
+    ----------
+    M. Green, "A relative error bound for balanced stochastic truncation",
+    IEEE Trans. Automatic Control 33(10):961-965, 1988.
+
+    Examples
+    --------
+    >>> G = ct.tf([1, 3, 2.5], [1, 1.2, 0.2])
+    >>> Gr = gfs.stochastic_truncation(G, 1)
+    >>> Gr.nstates, bool(np.all(Gr.poles().real < 0))
+    (1, True)
+    """
+    G = _check_ct_biproper(G)
+    n = G.nstates
+    order = int(order)
+    if not 1 <= order <= n:
+        raise ValueError(f"order must be between 1 and {n}, got {order=}")
+    abcd, ssv, Lc, Lo, U, Vt = _stochastic_balance(G)
+    if ssv[order - 1] <= 1e3 * np.finfo(float).eps * n:
+        raise ValueError(f"order={order} exceeds the numerical rank of G")
+    return _project(abcd, Lc, Lo, U, ssv, Vt, order)

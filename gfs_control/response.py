@@ -11,7 +11,7 @@ import numpy as np
 import scipy.linalg as sla
 import control as ct
 
-__all__ = ["ss_response", "summand_spectrum", "filter_spectrum"]
+__all__ = ["ss_response", "evaluator", "summand_spectrum", "filter_spectrum"]
 
 
 def ss_response(sys, points):
@@ -35,28 +35,46 @@ def ss_response(sys, points):
     >>> gfs.ss_response(G, [1j])
     array([0.5-0.5j])
     """
+    pts = np.asarray(points, dtype=complex)
+    return evaluator(sys)(pts.ravel()).reshape(pts.shape)
+
+
+def evaluator(sys):
+    """A function ``p -> sys(p)`` for 1-D arrays of points, Schur form cached.
+
+    Use it where one system is evaluated many times (minimization, level
+    sets); :func:`ss_response` is ``evaluator(sys)(points)``.
+
+    Examples
+    --------
+    >>> f = gfs.evaluator(ct.tf([1], [1, 1]))
+    >>> f(np.array([0j, 1j]))
+    array([1. +0.j , 0.5-0.5j])
+    """
     sys = ct.ss(sys)
     if sys.ninputs != 1 or sys.noutputs != 1:
         raise ValueError(
             f"sys must be SISO, got {sys.ninputs} inputs and "
             f"{sys.noutputs} outputs")
-    pts = np.asarray(points, dtype=complex)
-    shape = pts.shape
-    p = pts.ravel()
     D = complex(np.asarray(sys.D).item())
     n = sys.nstates
     if n == 0:
-        return np.full(shape, D)
+        return lambda p: np.full(np.shape(p), D)
     T, Z = sla.schur(np.asarray(sys.A, dtype=float), output="complex")
     b = Z.conj().T @ np.asarray(sys.B, dtype=float)[:, 0]
     c = np.asarray(sys.C, dtype=float)[0] @ Z
-    # Back substitution of (p I - T) x = b for all points at once.
-    x = np.empty((n, p.size), dtype=complex)
-    for i in range(n - 1, -1, -1):
-        acc = b[i] + T[i, i + 1:] @ x[i + 1:] if i < n - 1 else np.full(
-            p.size, b[i])
-        x[i] = acc / (p - T[i, i])
-    return (D + c @ x).reshape(shape)
+    diag = np.diag(T).copy()
+
+    def f(p):
+        p = np.asarray(p, dtype=complex)
+        # back substitution of (p I - T) x = b for all points at once
+        x = np.empty((n, p.size), dtype=complex)
+        x[n - 1] = b[n - 1] / (p - diag[n - 1])
+        for i in range(n - 2, -1, -1):
+            x[i] = (b[i] + T[i, i + 1:] @ x[i + 1:]) / (p - diag[i])
+        return D + c @ x
+
+    return f
 
 
 def summand_spectrum(H, theta):

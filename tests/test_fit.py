@@ -55,8 +55,12 @@ def test_result_object():
     S = gfs.filter_spectrum(G0, OMEGA)
     fit = gfs.fit_spectrum(OMEGA, S, order=2, lam=lam, basis=gfs.kautz(
         gfs.poles_to_discrete(ct.poles(G0), lam)[0], 6))
-    assert fit.H.nstates == 6 and fit.H_reduced.nstates == 2
+    assert fit.H.nstates == 6 and fit.G_ss.nstates == 2
     assert fit.Gd.dt is True and fit.G_ss.dt == 0
+    assert fit.ssv.shape == (6,) and np.all((fit.ssv >= 0) & (fit.ssv <= 1 + 1e-9))
+    paper = gfs.fit_spectrum(OMEGA, S, order=2, lam=lam, basis=fit.basis,
+                             reduction="summand", refine=False)
+    assert paper.H_reduced.nstates == 2 and paper.H.nstates == 6
     assert fit.hsv.shape == (6,) and np.all(np.diff(fit.hsv) <= 0)
     assert fit.coefficients.shape == (7,)
     np.testing.assert_allclose(fit.theta, gfs.omega_to_theta(OMEGA, lam))
@@ -75,8 +79,13 @@ def test_defaults_are_documented_values():
     S = gfs.filter_spectrum(G0, OMEGA)
     fit = gfs.fit_spectrum(OMEGA, S)
     assert fit.lam == pytest.approx(np.sqrt(OMEGA[0] * OMEGA[-1]))
-    assert fit.basis.is_fir and len(fit.basis) == 64
-    assert fit.order >= 1 and any("Hankel" in n for n in fit.notes)
+    # data-placed poles: 4 per decade over the band
+    assert len(fit.basis) == 16
+    pc = np.sort(-gfs.poles_to_continuous(fit.basis.poles, fit.lam).real)
+    np.testing.assert_allclose(pc, np.logspace(-2, 2, 16), rtol=1e-9)
+    assert fit.order == 1 and any("tol_db" in n for n in fit.notes)
+    assert fit.weighting == "relative" and fit.reduction == "stochastic"
+    assert fit.relative_degree == 0 and fit.prior is None
     assert np.all(fit.G.poles().real < 0) and np.all(fit.G.zeros().real < 0)
 
 

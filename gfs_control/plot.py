@@ -1,0 +1,218 @@
+"""Plots of a fit: spectrum and error, Bode plot of the filter, Hankel values.
+
+Every helper takes ``ax=`` to draw into existing axes (so several fits can
+share a figure) and returns the axes it drew on.  Frequencies are angular
+(rad per unit); ``cycles=True`` puts ``n = omega / (2 pi)`` on the x axis, as
+road engineers read a spectrum.  Only the axis is rescaled: the plotted
+spectrum values are the ones fitted, ``|G(j 2 pi n)|^2`` as in the paper's
+figures.
+"""
+
+import numpy as np
+import control as ct
+
+from .response import filter_spectrum
+
+__all__ = ["plot_fit", "bode_filter", "plot_hsv"]
+
+
+def _xscale(cycles):
+    return (1.0 / (2 * np.pi), "n [cycles/unit]") if cycles else (
+        1.0, r"$\omega$ [rad/unit]")
+
+
+def _new_axes(nrows, **kwargs):
+    import matplotlib.pyplot as plt
+
+    fig, axs = plt.subplots(nrows, 1, squeeze=False, **kwargs)
+    return axs[:, 0]
+
+
+def _axes_pair(ax):
+    if ax is None:
+        return _new_axes(2, sharex=True, height_ratios=[3, 1],
+                         figsize=(6.4, 5.6))
+    axs = np.asarray(ax, dtype=object).ravel()
+    if axs.size != 2:
+        raise ValueError(
+            f"ax must be a pair of Axes (spectrum, error), got {axs.size} "
+            "axes")
+    return axs
+
+
+def _default_omega(omega):
+    w = np.asarray(omega, dtype=float)
+    w = w[w > 0]
+    return np.logspace(np.log10(w.min()), np.log10(w.max()), 400)
+
+
+def plot_fit(fit, *, ax=None, omega=None, cycles=False, label=None,
+             show_data=True):
+    """Data and fitted spectrum on log-log axes, the error in dB beneath.
+
+    Parameters
+    ----------
+    fit : SpectrumFit
+        Result of :func:`fit_spectrum`.
+    ax : pair of matplotlib Axes, optional
+        Axes for the spectrum and for the error (for example from
+        ``plt.subplots(2, 1, sharex=True)``).  Default: a new figure.
+    omega : array_like, optional
+        Angular frequencies at which to draw the fitted spectrum.  Default:
+        400 log-spaced points over the positive sample frequencies.
+    cycles : bool
+        Plot against ``n = omega / (2 pi)`` instead of `omega`.
+    label : str, optional
+        Legend label of the fitted curve.  Default ``"order <n>"``.
+    show_data : bool
+        Draw the samples (positive values only, on log axes).
+
+    Returns
+    -------
+    axes : ndarray of 2 Axes
+        ``[spectrum axes, error axes]``.
+
+    See Also
+    --------
+    SpectrumFit.plot, SpectrumFit.error_db
+
+    Examples
+    --------
+    >>> w = np.logspace(-1, 1, 30)
+    >>> fit = gfs.fit_spectrum(w, (4 + w**2) / (1 + w**2), order=1)
+    >>> axs = gfs.plot_fit(fit, label="first order")
+    >>> axs.shape, axs[1].get_ylabel()
+    ((2,), 'error [dB]')
+    """
+    ax_s, ax_e = _axes_pair(ax)
+    scale, xlabel = _xscale(cycles)
+    w = _default_omega(fit.omega) if omega is None else np.asarray(
+        omega, dtype=float)
+    if label is None:
+        label = f"order {fit.order}"
+
+    if show_data:
+        pos = fit.S > 0  # noisy samples may be <= 0: not on a log axis
+        ax_s.loglog(fit.omega[pos] * scale, fit.S[pos], "o", ms=3,
+                    color="0.4", label="data")
+    (line,) = ax_s.loglog(w * scale, fit.spectrum(w), label=label)
+    err = fit.error_db()
+    ax_e.semilogx(fit.omega * scale, err, ".-", color=line.get_color(),
+                  label=label)
+    ax_e.axhline(0.0, color="0.6", lw=0.8)
+    ax_s.set_ylabel(r"spectrum $|G(j\omega)|^2$")
+    ax_e.set_ylabel("error [dB]")
+    ax_e.set_xlabel(xlabel)
+    ax_s.legend()
+    for a in (ax_s, ax_e):
+        a.grid(True, which="both", alpha=0.3)
+    return np.array([ax_s, ax_e], dtype=object)
+
+
+def bode_filter(G, omega=None, *, ax=None, data=None, cycles=False,
+                label=None, **kwargs):
+    """Bode plot of a shaping filter through :func:`control.bode_plot`.
+
+    Parameters
+    ----------
+    G : control.TransferFunction or control.StateSpace
+        SISO filter.
+    omega : array_like, optional
+        Angular frequencies.  Default: the sample frequencies of `data` if
+        given, else python-control's choice.
+    ax : pair of Axes, optional
+        Magnitude and phase axes (as ``ct.bode_plot`` takes them).
+    data : tuple (omega, S), optional
+        Spectrum samples; ``sqrt(S)``, the magnitude they ask of `G`, is
+        drawn as markers on the magnitude axes.
+    cycles : bool
+        Frequency axis in cycles per unit (python-control's ``Hz=True``).
+    label : str, optional
+        Legend label of `G`.
+    **kwargs
+        Passed to :func:`control.bode_plot` (``dB=``, ``deg=``, ...).
+
+    Returns
+    -------
+    axes : ndarray of 2 Axes
+        ``[magnitude axes, phase axes]``.
+
+    Examples
+    --------
+    >>> G = ct.tf([1, 2], [1, 1])
+    >>> w = np.logspace(-2, 2, 20)
+    >>> axs = gfs.bode_filter(G, data=(w, gfs.filter_spectrum(G, w)))
+    >>> len(axs), len(axs[0].get_lines()) >= 2
+    (2, True)
+    """
+    if data is not None:
+        wd, Sd = (np.asarray(x, dtype=float) for x in data)
+        if wd.shape != Sd.shape or wd.ndim != 1:
+            raise ValueError(
+                "data must be a pair (omega, S) of 1-D arrays of the same "
+                f"length, got shapes {wd.shape} and {Sd.shape}")
+        if omega is None:
+            omega = _default_omega(wd)
+    if ax is not None:
+        ax = np.asarray(ax, dtype=object).reshape(2, 1)
+    cplt = ct.bode_plot(G, omega, ax=ax, Hz=cycles, label=label, **kwargs)
+    axs = np.asarray(cplt.axes, dtype=object)[:, 0]
+    if data is not None:
+        pos = (Sd > 0) & (wd > 0)
+        scale = _xscale(cycles)[0]
+        mag = np.sqrt(Sd[pos])
+        if kwargs.get("dB", False):
+            mag = 20 * np.log10(mag)
+        axs[0].plot(wd[pos] * scale, mag, "o", ms=3, color="0.4",
+                    label=r"$\sqrt{S}$ (data)", zorder=1)
+        axs[0].legend()
+    return axs
+
+
+def plot_hsv(fit, *, ax=None, which="hankel"):
+    """Singular values that guide the order, log scale, chosen order marked.
+
+    Parameters
+    ----------
+    fit : SpectrumFit
+    ax : Axes, optional
+    which : {'hankel', 'stochastic'}
+        Hankel singular values of the summand (``fit.hsv``, step 3 of
+        Algorithm 3), or the stochastic singular values of the full-order
+        factor (``fit.ssv``, when the fit used balanced stochastic
+        truncation).
+
+    Returns
+    -------
+    ax : matplotlib Axes
+
+    Examples
+    --------
+    >>> w = np.logspace(-1, 1, 30)
+    >>> fit = gfs.fit_spectrum(w, (4 + w**2) / (1 + w**2), order=1)
+    >>> ax = gfs.plot_hsv(fit)
+    >>> ax.get_yscale()
+    'log'
+    """
+    names = {"hankel": ("hsv", "Hankel singular values"),
+             "stochastic": ("ssv", "stochastic singular values")}
+    if which not in names:
+        raise ValueError(f"which must be one of {tuple(names)}, got {which=!r}")
+    attr, label = names[which]
+    sv = getattr(fit, attr, None)
+    if sv is None:
+        raise ValueError(f"this fit has no {label} (fit.{attr} is None)")
+    if ax is None:
+        ax = _new_axes(1)[0]
+    sv = np.asarray(sv, dtype=float)
+    k = np.arange(1, sv.size + 1)
+    pos = sv > 0
+    ax.semilogy(k[pos], sv[pos], "o", ms=4, label=label)
+    ax.vlines(k[pos], sv[pos].min() / 10, sv[pos], lw=0.8, alpha=0.5)
+    ax.axvline(fit.order + 0.5, color="C3", ls="--",
+               label=f"order {fit.order}")
+    ax.set_xlabel("index")
+    ax.set_ylabel(r"$\sigma_k$")
+    ax.legend()
+    ax.grid(True, which="both", alpha=0.3)
+    return ax

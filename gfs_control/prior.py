@@ -1,0 +1,125 @@
+"""Known factors of the spectrum: priors and the relative degree at infinity.
+
+A strictly proper shaping filter (every physical one) has ``S(inf) = 0``: the
+discrete spectrum then vanishes at ``theta = pi`` and Riccati (30) becomes
+singular (``E - C P C^T -> 0``).  Two ways around it, both on purpose:
+
+* ``prior=W``: a known stable, minimum-phase factor (the paper's convergence
+  factor ``chi(s) = 0.3/(s + 0.3)`` is one).  ``S / |W|^2`` is fitted and
+  ``W G_hat`` returned.
+* automatic: :func:`relative_degree` reads the slope of the data at the top
+  of the band; a spectrum falling like ``omega^(-2r)`` is divided by
+  ``|W_r|^2`` with ``W_r = (lam/(s+lam))^r`` for the fit, and the final
+  filter gets relative degree r.  Under the bilinear map
+  ``|W_r(j omega)|^2 = cos(theta/2)^(2r)``: the division removes exactly the
+  zero of order 2r that the discrete spectrum has at ``theta = pi``.
+"""
+
+import numpy as np
+import control as ct
+
+from .response import filter_spectrum
+
+__all__ = ["relative_degree", "decay_prior", "check_prior"]
+
+
+def relative_degree(omega, S, *, top=0.15, max_degree=4):
+    """Relative degree r suggested by the decay of S at the top of the band.
+
+    The log-log slope of the positive samples in the top `top` fraction of
+    the band (in decades, at least 4 samples) is fitted by least squares; a
+    slope ``<= -(2r - 0.5)`` gives r (so ``omega^-2`` and ``omega^-2.2`` give 1,
+    ``omega^-4`` gives 2, a flat or slowly falling spectrum 0).
+
+    Parameters
+    ----------
+    omega, S : array_like
+        Samples, omega > 0 used.
+    top : float
+        Fraction of the band (in log frequency) used.
+    max_degree : int
+        Upper bound on r.
+
+    Returns
+    -------
+    r : int
+    slope : float
+        The fitted slope ``d log S / d log omega``.
+
+    Examples
+    --------
+    >>> w = np.logspace(-1, 2, 40)
+    >>> gfs.relative_degree(w, 1 / (1 + w**2))[0]
+    1
+    >>> gfs.relative_degree(w, (4 + w**2) / (1 + w**2))[0]
+    0
+    """
+    w = np.asarray(omega, dtype=float)
+    s = np.asarray(S, dtype=float)
+    ok = (w > 0) & (s > 0)
+    w, s = np.log10(w[ok]), np.log10(s[ok])
+    if w.size < 4:
+        return 0, 0.0
+    sel = w >= w.max() - top * (w.max() - w.min())
+    if sel.sum() < 4:
+        sel = np.zeros_like(sel)
+        sel[-4:] = True
+    slope = float(np.polyfit(w[sel], s[sel], 1)[0])
+    r = int(np.clip(np.floor((0.5 - slope) / 2.0), 0, max_degree))
+    return r, slope
+
+
+def decay_prior(r, a):
+    """``W(s) = (a / (s + a))^r``, unit DC gain, relative degree r.
+
+    Examples
+    --------
+    >>> W = gfs.decay_prior(2, 10.0)
+    >>> W.poles(), float(W.dcgain())
+    (array([-10.+0.j, -10.+0.j]), 1.0)
+    """
+    W = ct.tf([1.0], [1.0])
+    for _ in range(int(r)):
+        W = W * ct.tf([a], [1.0, a])
+    return W
+
+
+def check_prior(W):
+    """Validate a prior factor: continuous-time, SISO, stable, minimum phase.
+
+    Returns it as a StateSpace.
+
+    Examples
+    --------
+    >>> gfs.check_prior(ct.tf([0.3], [1, 0.3])).nstates
+    1
+    >>> gfs.check_prior(ct.tf([1, -1], [1, 2]))
+    Traceback (most recent call last):
+    ...
+    ValueError: prior must be minimum phase (zeros in the open left half-plane), found zeros [1.]
+    """
+    try:
+        Ws = ct.ss(W)
+    except Exception:
+        raise ValueError(
+            f"prior must be a control.TransferFunction or StateSpace, got "
+            f"{type(W).__name__}") from None
+    if not ct.isctime(Ws, strict=True):
+        raise ValueError(f"prior must be continuous time, got dt={Ws.dt}")
+    if Ws.ninputs != 1 or Ws.noutputs != 1:
+        raise ValueError("prior must be SISO")
+    p = Ws.poles()
+    if np.any(p.real >= 0):
+        raise ValueError(
+            f"prior must be stable (poles in the open left half-plane), "
+            f"found poles {p}")
+    z = ct.zeros(Ws)
+    if np.any(z.real >= 0):
+        raise ValueError(
+            f"prior must be minimum phase (zeros in the open left "
+            f"half-plane), found zeros {np.real_if_close(z)}")
+    return Ws
+
+
+def _divide_prior(W, omega, S):
+    return S / filter_spectrum(W, omega)

@@ -1,0 +1,308 @@
+"""Optional refinement of the log-spectral error of a shaping filter.
+
+Started from the GFS estimate, a bounded local search on
+``e_k = 10 log10(|G(j omega_k)|^2 / S_k)`` (dB), over a parametrization in
+which every iterate is stable and minimum phase: G is a gain times
+second-order sections ``s^2 + a_1 s + a_0`` (and at most one first-order
+section ``s + c``) in numerator and denominator, with ``a_1, a_0, c > 0``
+stored as logarithms.  A second-order polynomial with positive coefficients
+is Hurwitz, so no iterate can leave the set of stable, minimum-phase filters,
+whatever the optimizer does.
+
+``objective='lsq'`` minimizes the RMS dB error (bounded trust-region least
+squares, ``scipy.optimize.least_squares``); ``'minimax'`` then minimizes the
+largest error over the epigraph form with SLSQP.  Both have a bounded number
+of iterations, start from the given filter and from a deterministic generic
+start, and the result is kept only if it lowers the objective.  With more than ``max_points`` samples the data are averaged in
+log-spaced frequency bins first.
+"""
+
+import numpy as np
+import control as ct
+from scipy.optimize import least_squares, minimize
+
+__all__ = ["RefinedFilter", "refine_filter", "filter_from_roots"]
+
+_DB = 10.0 / np.log(10.0)
+
+
+def _sections(roots):
+    """Split stable roots into 2nd-order (a1, a0) pairs and 1st-order c's."""
+    r = np.asarray(roots, dtype=complex)
+    tol = 1e-9 * np.maximum(1.0, np.abs(r))
+    cpx = r[r.imag > tol]
+    real = np.sort(r[np.abs(r.imag) <= tol].real)
+    secs = [(-2.0 * q.real, abs(q) ** 2) for q in cpx]
+    while real.size >= 2:  # neighbouring real roots share a section
+        secs.append((-(real[0] + real[1]), real[0] * real[1]))
+        real = real[2:]
+    return secs, [-x for x in real]
+
+
+def _roots(secs, first):
+    out = []
+    for a1, a0 in secs:
+        out.extend(np.roots([1.0, a1, a0]))
+    out.extend(-c for c in first)
+    return np.array(out, dtype=complex)
+
+
+def _pack(zeros, poles, gain):
+    zs, zf = _sections(zeros)
+    ps, pf = _sections(poles)
+    x = np.log(np.r_[np.ravel(zs), zf, np.ravel(ps), pf, gain].astype(float))
+    return x, (len(zs), len(zf), len(ps), len(pf))
+
+
+def _unpack(x, shape):
+    e = np.exp(np.clip(x, -300, 300))
+    nzs, nzf, nps, npf = shape
+    i = 0
+    zs = e[i:i + 2 * nzs].reshape(-1, 2); i += 2 * nzs
+    zf = e[i:i + nzf]; i += nzf
+    ps = e[i:i + 2 * nps].reshape(-1, 2); i += 2 * nps
+    pf = e[i:i + npf]
+    return _roots(zs, zf), _roots(ps, pf), e[-1]
+
+
+def _log_spectrum(x, shape, w2):
+    """``ln |G(j omega)|^2`` and its Jacobian in the log parameters."""
+    e = np.exp(np.clip(x, -300, 300))
+    val = np.full(w2.size, 2.0 * x[-1])
+    J = np.zeros((w2.size, x.size))
+    J[:, -1] = 2.0
+    nzs, nzf, nps, npf = shape
+    i = 0
+    for sign, ns, nf in ((1.0, nzs, nzf), (-1.0, nps, npf)):
+        for _ in range(ns):
+            a1, a0 = e[i], e[i + 1]
+            d = (a0 - w2) ** 2 + a1 * a1 * w2
+            val += sign * np.log(d)
+            J[:, i] = sign * 2.0 * a1 * a1 * w2 / d
+            J[:, i + 1] = sign * 2.0 * (a0 - w2) * a0 / d
+            i += 2
+        for _ in range(nf):
+            c2 = e[i] ** 2
+            d = w2 + c2
+            val += sign * np.log(d)
+            J[:, i] = sign * 2.0 * c2 / d
+            i += 1
+    return val, J
+
+
+def _binned(omega, S, max_points):
+    """Geometric means of the positive samples in log-spaced bins."""
+    ok = (omega > 0) & (S > 0)
+    w, s = omega[ok], S[ok]
+    if w.size <= max_points:
+        return w, np.log(s), np.ones(w.size)
+    edges = np.linspace(np.log(w[0]), np.log(w[-1]), max_points + 1)
+    idx = np.clip(np.searchsorted(edges, np.log(w), side="right") - 1,
+                  0, max_points - 1)
+    cnt = np.bincount(idx, minlength=max_points)
+    lw = np.bincount(idx, np.log(w), max_points)
+    ls = np.bincount(idx, np.log(s), max_points)
+    k = cnt > 0
+    return (np.exp(lw[k] / cnt[k]), ls[k] / cnt[k], np.sqrt(cnt[k]))
+
+
+def filter_from_roots(zeros, poles, gain):
+    """A filter ``gain * prod(s - z) / prod(s - p)`` as (TransferFunction, StateSpace).
+
+    The state-space form is a series of real first- and second-order
+    sections, better conditioned than a realization of the expanded
+    polynomials.
+
+    Examples
+    --------
+    >>> G, Gs = gfs.filter_from_roots([-1.0], [-2.0, -3 + 1j, -3 - 1j], 5.0)
+    >>> G.poles().size, Gs.nstates, bool(np.isclose(G.dcgain(), Gs.dcgain()))
+    (3, 3, True)
+    """
+    zeros = np.asarray(zeros, dtype=complex)
+    poles = np.asarray(poles, dtype=complex)
+    num = np.real(np.poly(zeros)) * gain if zeros.size else np.array([gain])
+    den = np.real(np.poly(poles)) if poles.size else np.array([1.0])
+    G = ct.tf(num, den)
+    zs, zf = _sections(zeros)
+    ps, pf = _sections(poles)
+    nums = [[1.0, a1, a0] for a1, a0 in zs] + [[1.0, c] for c in zf]
+    dens = [[1.0, a1, a0] for a1, a0 in ps] + [[1.0, c] for c in pf]
+    Gs = ct.ss([], [], [], [[float(gain)]])
+    for k in range(max(len(nums), len(dens))):
+        n = nums[k] if k < len(nums) else [1.0]
+        d = dens[k] if k < len(dens) else [1.0]
+        if len(n) > len(d):  # keep every section proper
+            raise ValueError("filter_from_roots needs no more zeros than poles")
+        Gs = ct.series(Gs, ct.ss(ct.tf(n, d)))
+    return G, Gs
+
+
+class RefinedFilter:
+    """Result of :func:`refine_filter`.
+
+    Attributes
+    ----------
+    zeros, poles : ndarray
+        Of the returned filter (all in the open left half-plane).
+    gain : float
+    G, G_ss : control.TransferFunction, control.StateSpace
+    accepted : bool
+        True if the refinement lowered the objective (else the start is
+        returned unchanged).
+    objective : str
+    before, after : float
+        Objective value (dB, RMS or max) at the start and at the result.
+    nfev : int
+        Function evaluations used.
+    """
+
+    def __init__(self, **fields):
+        self.__dict__.update(fields)
+
+    def __repr__(self):
+        return (f"RefinedFilter(objective={self.objective!r}, "
+                f"accepted={self.accepted}, {self.before:.4g} dB -> "
+                f"{self.after:.4g} dB, nfev={self.nfev})")
+
+
+def _interlaced(n_poles, n_zeros, omega):
+    """Generic start: poles and zeros alternating log-spaced over the band."""
+    w = omega[omega > 0]
+    pts = np.logspace(np.log10(w.min()), np.log10(w.max()),
+                      n_poles + n_zeros + 2)[1:-1]
+    kinds = ["p", "z"] * n_zeros + ["p"] * (n_poles - n_zeros)
+    p = -pts[[i for i, k in enumerate(kinds) if k == "p"]]
+    z = -pts[[i for i, k in enumerate(kinds) if k == "z"]]
+    return z.astype(complex), p.astype(complex)
+
+
+def refine_filter(zeros, poles, gain, omega, S, *, objective="lsq",
+                  max_nfev=None, max_points=2048, starts="both"):
+    """Lower the dB error of a stable, minimum-phase filter by local search.
+
+    Parameters
+    ----------
+    zeros, poles : array_like
+        Of the starting filter; all must have negative real part (the GFS
+        factor's do).  At most as many zeros as poles.
+    gain : float
+        Its gain ``k`` in ``k prod(s - z) / prod(s - p)``.
+    omega, S : array_like
+        Data; samples with ``S <= 0`` are ignored.
+    objective : {'lsq', 'minimax'}
+        RMS dB error (trust-region least squares), or in addition the
+        maximum dB error (SLSQP on the epigraph form, from the 'lsq' result).
+    max_nfev : int, optional
+        Bound on evaluations per start and stage; default
+        ``50 * (parameters + 1)``.
+    max_points : int
+        Bin the data to at most this many points.
+    starts : {'both', 'given'}
+        'both' also starts from poles and zeros interlaced log-spaced over
+        the band (same numbers as given) and keeps the better result; both
+        starts are deterministic.
+
+    Returns
+    -------
+    RefinedFilter
+
+    Notes
+    -----
+    Section coefficients are bounded to frequencies within two decades of
+    the band, so that no pole or zero escapes to 0 or infinity.
+
+    Examples
+    --------
+    >>> w = np.logspace(-1, 1, 40)
+    >>> S = gfs.filter_spectrum(ct.tf([1, 2], [1, 1]), w)
+    >>> res = gfs.refine_filter([-1.5], [-0.8], 1.2, w, S)
+    >>> res.accepted, bool(res.after < 1e-6), bool(np.allclose(res.poles, -1))
+    (True, True, True)
+    """
+    zeros = np.asarray(zeros, dtype=complex)
+    poles = np.asarray(poles, dtype=complex)
+    if np.any(zeros.real >= 0) or np.any(poles.real >= 0):
+        raise ValueError("refine_filter needs a stable, minimum-phase start")
+    if zeros.size > poles.size:
+        raise ValueError("refine_filter needs no more zeros than poles")
+    if objective not in ("lsq", "minimax"):
+        raise ValueError(
+            f"objective must be 'lsq' or 'minimax', got {objective=!r}")
+    omega = np.asarray(omega, float)
+    w, ls, wt = _binned(omega, np.asarray(S, float), max_points)
+    w2 = w * w
+    x0, shape = _pack(zeros, poles, abs(gain))
+    nfev_max = max_nfev or 50 * (x0.size + 1)
+    lo_w, hi_w = np.log(w.min() / 100.0), np.log(w.max() * 100.0)
+
+    def bounds(shape):
+        nzs, nzf, nps, npf = shape
+        lo, hi = [], []
+        for ns, nf in ((nzs, nzf), (nps, npf)):
+            lo += [np.log(2e-4) + lo_w, 2 * lo_w] * ns + [lo_w] * nf
+            hi += [np.log(2.0) + hi_w, 2 * hi_w] * ns + [hi_w] * nf
+        return np.r_[lo, -np.inf], np.r_[hi, np.inf]
+
+    def solve(x_init, shape):
+        lo, hi = bounds(shape)
+        x_init = np.clip(x_init, lo + 1e-9, hi - 1e-9)
+        cache = {}
+
+        def ev(x):
+            key = x.tobytes()
+            if key not in cache:
+                cache.clear()
+                v, J = _log_spectrum(x, shape, w2)
+                cache[key] = (wt * _DB * (v - ls), (wt * _DB)[:, None] * J)
+            return cache[key]
+
+        def score(x):
+            e = ev(x)[0] / wt
+            if objective == "lsq":
+                return float(np.sqrt(np.average(e * e, weights=wt * wt)))
+            return float(np.max(np.abs(e)))
+
+        sol = least_squares(lambda x: ev(x)[0], x_init, jac=lambda x: ev(x)[1],
+                            bounds=(lo, hi), method="trf", x_scale="jac",
+                            max_nfev=nfev_max)
+        x, nfev = sol.x, sol.nfev
+        if objective == "minimax":
+            J1 = np.ones((w.size, 1))
+            cons = [{"type": "ineq",
+                     "fun": lambda y: y[-1] - ev(y[:-1])[0] / wt,
+                     "jac": lambda y: np.hstack([-ev(y[:-1])[1] / wt[:, None],
+                                                 J1])},
+                    {"type": "ineq",
+                     "fun": lambda y: y[-1] + ev(y[:-1])[0] / wt,
+                     "jac": lambda y: np.hstack([ev(y[:-1])[1] / wt[:, None],
+                                                 J1])}]
+            y0 = np.r_[x, np.max(np.abs(ev(x)[0] / wt))]
+            g = np.zeros(y0.size)
+            g[-1] = 1.0
+            mm = minimize(lambda y: y[-1], y0, jac=lambda y: g,
+                          method="SLSQP", constraints=cons,
+                          bounds=list(zip(np.r_[lo, 0], np.r_[hi, np.inf])),
+                          options={"maxiter": nfev_max})
+            nfev += mm.nfev
+            if np.all(np.isfinite(mm.x)) and score(mm.x[:-1]) < score(x):
+                x = mm.x[:-1]
+        return x, score(x), score(x_init), nfev
+
+    x, after, before, nfev = solve(x0, shape)
+    if starts == "both":
+        z2, p2 = _interlaced(poles.size, zeros.size, w)
+        x2, sh2 = _pack(z2, p2, 1.0)
+        x2[-1] = 0.5 * np.mean(ls - _log_spectrum(x2, sh2, w2)[0])
+        y, after2, _, nf2 = solve(x2, sh2)
+        nfev += nf2
+        if after2 < after:
+            x, after, shape = y, after2, sh2
+    accepted = bool(np.all(np.isfinite(x)) and after < before)
+    if not accepted:
+        x, after, shape = x0, before, _pack(zeros, poles, abs(gain))[1]
+    z, p, k = _unpack(x, shape)
+    G, Gs = filter_from_roots(z, p, k)
+    return RefinedFilter(zeros=z, poles=p, gain=float(k), G=G, G_ss=Gs,
+                         accepted=accepted, objective=objective,
+                         before=before, after=after, nfev=int(nfev))

@@ -1,0 +1,446 @@
+"""Exact sampled simulation of white-noise-driven filters: road profiles.
+
+A continuous system ``dx = A x dt + B dW`` with white noise of intensity q
+(``E[w(t) w(t')] = q delta(t - t')``) sampled every h is, *exactly*,
+
+::
+
+    x[k+1] = Ad x[k] + v[k],   Ad = e^{A h},
+    v[k] ~ N(0, Qd),           Qd = int_0^h e^{A t} q B B^T e^{A^T t} dt,
+
+and ``y[k] = C x[k]``.  ``Qd`` comes from Van Loan's matrix exponential
+(C. F. Van Loan, "Computing integrals involving the matrix exponential",
+IEEE Trans. Autom. Control 23(3):395-404, 1978), evaluated on a step
+``h / 2^k`` short enough to be well conditioned and then doubled,
+``Qd(2h) = Qd(h) + Ad(h) Qd(h) Ad(h)^T``.  A zero-order hold
+(``control.sample_system``) is not exact for white noise.  The simulation
+starts from the stationary state covariance, the solution of
+``A P + P A^T + q B B^T = 0``, so the samples are stationary from the first.
+
+The recursion runs in the complex Schur basis of ``Ad`` (the same
+triangular form as :func:`gfs_control.ss_response`), one first-order
+``scipy.signal.lfilter`` per state, in blocks: O(n^2 N) time, O(n N) memory
+only if the states are kept.
+
+For road profiles (:func:`simulate_profile`) the spatial filter G is fitted
+as in :mod:`gfs_control.road` (``|G(j 2 pi n)|^2 = S(n)``, one-sided, per
+cycle/m) and the white noise has the intensity
+:func:`gfs_control.road.white_noise_intensity` gives, 1/2 for a one-sided S.
+"""
+
+import numpy as np
+import scipy.linalg as sla
+import scipy.signal
+import control as ct
+
+from .response import filter_spectrum, ss_response
+from .road import white_noise_intensity, _positive
+
+__all__ = ["discretize_noise", "stationary_covariance", "white_noise_response",
+           "RoadProfile", "simulate_profile"]
+
+_BLOCK = 1 << 15
+
+
+def _stable_ss(sys, name="sys"):
+    sys = ct.ss(sys)
+    if not ct.isctime(sys, strict=True):
+        raise ValueError(f"{name} must be a continuous-time system, got dt={sys.dt}")
+    A = np.atleast_2d(np.asarray(sys.A, dtype=float))
+    if sys.nstates and np.max(np.linalg.eigvals(A).real) >= 0:
+        p = np.linalg.eigvals(A)
+        raise ValueError(
+            f"{name} must be stable (all poles with Re < 0) for a stationary "
+            f"process, found a pole at {p[np.argmax(p.real)]:.6g}")
+    return sys
+
+
+def _check_strictly_proper(sys, name):
+    D = np.atleast_2d(np.asarray(sys.D, dtype=float))
+    rows = np.flatnonzero(np.any(D != 0, axis=1))
+    if rows.size:
+        label = sys.output_labels[rows[0]]
+        raise ValueError(
+            f"{name} must be strictly proper (D = 0): output {label!r} has a "
+            f"direct feedthrough D={D[rows[0]].tolist()} of the white noise, "
+            "whose point samples have infinite variance; multiply the filter "
+            "by gfs.road.convergence_factor() or another roll-off first")
+
+
+def stationary_covariance(sys, intensity=1.0):
+    """Stationary state covariance P of a system driven by white noise.
+
+    Solves ``A P + P A^T + q B B^T = 0``.  The output covariance of a strictly
+    proper system is ``C P C^T``; for ``|G(j 2 pi n)|^2 = S(n)`` and
+    ``q = 1/2`` its output variance is ``int_0^inf S(n) dn``.
+
+    Parameters
+    ----------
+    sys : control.StateSpace or control.TransferFunction
+        Stable, continuous time.
+    intensity : float or array_like
+        Noise intensity q: a scalar, or a (ninputs, ninputs) matrix.
+
+    Returns
+    -------
+    P : ndarray, shape (nstates, nstates)
+
+    Examples
+    --------
+    ``G = b/(s + a)``: ``P = q b^2 / (2 a)``.
+
+    >>> P = gfs.stationary_covariance(ct.ss(-0.3, 1.0, 0.01, 0.0), 0.5)
+    >>> round(float(P[0, 0]), 6)
+    0.833333
+    """
+    sys = _stable_ss(sys)
+    A = np.atleast_2d(np.asarray(sys.A, dtype=float))
+    B = np.atleast_2d(np.asarray(sys.B, dtype=float))
+    Q = B @ _intensity_matrix(intensity, sys.ninputs) @ B.T
+    P = sla.solve_continuous_lyapunov(A, -Q)
+    return (P + P.T) / 2.0
+
+
+def _intensity_matrix(intensity, m):
+    q = np.asarray(intensity, dtype=float)
+    if q.ndim == 0:
+        if not np.isfinite(q) or q < 0:
+            raise ValueError(
+                f"intensity must be finite and non-negative, got {intensity=}")
+        return float(q) * np.eye(m)
+    if q.shape != (m, m):
+        raise ValueError(
+            f"intensity must be a scalar or a ({m}, {m}) matrix, got an array "
+            f"of shape {q.shape}")
+    return (q + q.T) / 2.0
+
+
+def discretize_noise(sys, dt, *, intensity=1.0):
+    """Exact sampled equivalent of a white-noise-driven continuous system.
+
+    Returns a discrete system with ``Ad = e^{A dt}`` whose input is *unit*
+    discrete white noise (independent standard normal samples) and whose
+    ``B_d B_d^T = Qd = int_0^dt e^{A t} q B B^T e^{A^T t} dt`` (Van Loan,
+    1978), so the states at ``t = k dt`` have exactly the continuous
+    system's joint distribution.  Not a zero-order hold: that would treat
+    the noise as piecewise constant.
+
+    Parameters
+    ----------
+    sys : control.StateSpace or control.TransferFunction
+        Continuous time, strictly proper (``D = 0``).
+    dt : float
+        Sampling period.
+    intensity : float or array_like
+        Intensity q of the continuous white noise (scalar or matrix).
+
+    Returns
+    -------
+    sysd : control.StateSpace
+        ``(Ad, B_d, C, 0)`` with sampling time `dt`; ``B_d`` is a square root
+        of ``Qd`` with as many columns as ``Qd`` has rank.
+
+    Raises
+    ------
+    ValueError
+        If `sys` is not continuous time or has a direct feedthrough.
+
+    Examples
+    --------
+    For ``dx = -a x dt + dW`` (q = 1), ``Qd = (1 - e^{-2 a dt}) / (2 a)``:
+
+    >>> sysd = gfs.discretize_noise(ct.ss(-2.0, 1.0, 1.0, 0.0), 0.1)
+    >>> Qd = sysd.B @ sysd.B.T
+    >>> bool(np.isclose(Qd[0, 0], (1 - np.exp(-0.4)) / 4))
+    True
+    """
+    sys = ct.ss(sys)
+    if not ct.isctime(sys, strict=True):
+        raise ValueError(f"sys must be a continuous-time system, got dt={sys.dt}")
+    _check_strictly_proper(sys, "sys")
+    dt = _positive("dt", dt)
+    Ad, Qd = _van_loan(sys, dt, intensity)
+    C = np.atleast_2d(np.asarray(sys.C, dtype=float))
+    L = _sqrt_psd(Qd)
+    return ct.ss(Ad, L, C, np.zeros((C.shape[0], L.shape[1])), dt=dt,
+                 states=sys.state_labels, outputs=sys.output_labels)
+
+
+def _van_loan(sys, dt, intensity):
+    A = np.atleast_2d(np.asarray(sys.A, dtype=float))
+    B = np.atleast_2d(np.asarray(sys.B, dtype=float))
+    n = A.shape[0]
+    Q = B @ _intensity_matrix(intensity, sys.ninputs) @ B.T
+    # Halve the step until |A| h <= 1/2, where expm([[-A, Q], [0, A^T]] h)
+    # is well conditioned, then double back (e^{-A h} would overflow for
+    # stiff systems on long steps).
+    norm = np.linalg.norm(A, 1) * dt
+    k = int(max(0, np.ceil(np.log2(norm / 0.5)))) if norm > 0.5 else 0
+    h = dt / 2.0 ** k
+    M = np.zeros((2 * n, 2 * n))
+    M[:n, :n] = -A
+    M[:n, n:] = Q
+    M[n:, n:] = A.T
+    F = sla.expm(M * h)
+    Ad = F[n:, n:].T
+    Qd = Ad @ F[:n, n:]
+    for _ in range(k):
+        Qd = Qd + Ad @ Qd @ Ad.T
+        Ad = Ad @ Ad
+    return Ad, (Qd + Qd.T) / 2.0
+
+
+def _sqrt_psd(M):
+    """L with L L^T = M for a symmetric positive semidefinite M."""
+    if M.size == 0:
+        return np.zeros((0, 0))
+    d, V = np.linalg.eigh(M)
+    keep = d > max(d.max(), 0.0) * M.shape[0] * np.finfo(float).eps
+    return V[:, keep] * np.sqrt(d[keep])
+
+
+def _run(Ad, L, C, x0, n_steps, rng, keep_states):
+    """Outputs C x[k] (and states) of x[k+1] = Ad x[k] + L e[k]."""
+    n = Ad.shape[0]
+    y_out = np.empty((C.shape[0], n_steps))
+    x_out = np.empty((n, n_steps)) if keep_states else None
+    T, Z = sla.schur(Ad, output="complex")
+    U = Z.conj().T @ L
+    Cz = C @ Z
+    y = Z.conj().T @ x0
+    y_out[:, 0] = (Cz @ y).real
+    if keep_states:
+        x_out[:, 0] = x0
+    diag = np.diag(T)
+    pos = 1
+    while pos < n_steps:
+        m = min(_BLOCK, n_steps - pos)
+        # sample-major draws: the stream does not depend on the block size
+        f = U @ rng.standard_normal((m, L.shape[1])).T
+        Y = np.empty((n, m + 1), dtype=complex)  # column 0: the previous state
+        Y[:, 0] = y
+        for i in range(n - 1, -1, -1):
+            g = f[i] + T[i, i + 1:] @ Y[i + 1:, :-1] if i < n - 1 else f[i]
+            Y[i, 1:] = scipy.signal.lfilter(
+                [1.0], [1.0, -diag[i]], g, zi=[diag[i] * y[i]])[0]
+        y = Y[:, -1].copy()
+        y_out[:, pos:pos + m] = (Cz @ Y[:, 1:]).real
+        if keep_states:
+            x_out[:, pos:pos + m] = (Z @ Y[:, 1:]).real
+        pos += m
+    return y_out, x_out
+
+
+def white_noise_response(sys, T, *, intensity=1.0, seed=None, return_states=False):
+    """Sampled response of a stable system to continuous white noise.
+
+    The samples at the times `T` are exact (see :func:`discretize_noise`) and
+    stationary: the initial state is drawn from the stationary covariance
+    (:func:`stationary_covariance`).
+
+    Parameters
+    ----------
+    sys : control.StateSpace or control.TransferFunction
+        Stable, continuous time, strictly proper (``D = 0``).
+    T : array_like
+        Uniformly spaced, increasing times (at least two).
+    intensity : float or array_like
+        White-noise intensity q (scalar or (ninputs, ninputs) matrix).
+    seed : None, int or numpy.random.Generator
+        Passed to ``numpy.random.default_rng``.
+    return_states : bool
+        Keep the state trajectory (``n_states * len(T)`` floats).
+
+    Returns
+    -------
+    resp : control.TimeResponseData
+        ``resp.time``, ``resp.outputs`` (shape ``(noutputs, len(T))``), and
+        ``resp.states`` if `return_states`.  ``inputs`` is None: the white
+        noise has no samples.
+
+    Raises
+    ------
+    ValueError
+        If `sys` is unstable, not continuous time or not strictly proper, or
+        `T` is not uniform.
+
+    Examples
+    --------
+    >>> G = ct.ss(-1.0, 1.0, 1.0, 0.0)
+    >>> resp = gfs.white_noise_response(G, np.arange(0, 2000, 0.5), seed=1)
+    >>> bool(abs(resp.outputs[0].var() / 0.5 - 1) < 0.1)   # q / (2 a) = 0.5
+    True
+    """
+    sys = _stable_ss(sys)
+    _check_strictly_proper(sys, "sys")
+    t = np.asarray(T, dtype=float)
+    if t.ndim != 1 or t.size < 2:
+        raise ValueError(
+            f"T must be a 1-D array of at least 2 times, got shape {t.shape}")
+    steps = np.diff(t)
+    dt = float(steps.mean())
+    if not dt > 0 or np.max(np.abs(steps - dt)) > 1e-9 * max(dt, abs(t).max()):
+        raise ValueError("T must be increasing and uniformly spaced, got steps "
+                         f"from {steps.min():.6g} to {steps.max():.6g}")
+    rng = np.random.default_rng(seed)
+    Ad, Qd = _van_loan(sys, dt, intensity)
+    L = _sqrt_psd(Qd)
+    P = stationary_covariance(sys, intensity)
+    LP = _sqrt_psd(P)
+    x0 = LP @ rng.standard_normal(LP.shape[1])
+    C = np.atleast_2d(np.asarray(sys.C, dtype=float))
+    y, x = _run(Ad, L, C, x0, t.size, rng, return_states)
+    return ct.TimeResponseData(
+        t, y, x, None, issiso=False, output_labels=sys.output_labels,
+        state_labels=sys.state_labels if return_states else None,
+        sysname=sys.name, title=f"White-noise response of {sys.name}")
+
+
+class RoadProfile:
+    """A simulated road profile, result of :func:`simulate_profile`.
+
+    Unpacks as ``x, z = profile``.
+
+    Attributes
+    ----------
+    x : ndarray
+        Positions, m, ``0, spacing, 2 spacing, ...``.
+    z : ndarray
+        Profile heights at `x`, m.
+    spacing : float
+        Sample spacing, m.
+    G : control.StateSpace
+        The spatial shaping filter (s in rad/m).
+    psd : str
+        ``'one-sided'`` or ``'two-sided'``: the convention of the spectrum
+        ``|G(j 2 pi n)|^2`` the profile reproduces.
+    intensity : float
+        Intensity q of the driving white noise (1/2 for one-sided).
+    variance : float
+        Variance of the profile in theory, ``C P C^T`` (= ``int_0^inf S dn``
+        for a one-sided S); ``z.var()`` estimates it.
+    sysd : control.StateSpace
+        The exact sampled model (:func:`discretize_noise`), driven by unit
+        discrete white noise, that generated `z`.
+    """
+
+    def __init__(self, **fields):
+        self.__dict__.update(fields)
+
+    def __iter__(self):
+        return iter((self.x, self.z))
+
+    def __repr__(self):
+        return (f"<RoadProfile {self.x.size} samples, spacing={self.spacing:g} m, "
+                f"psd={self.psd!r}, std={np.sqrt(self.variance):.4g} m>")
+
+    def spectrum(self, n):
+        """Target PSD ``|G(j 2 pi n)|^2`` at n (cycles/m), in the `psd` convention.
+
+        Examples
+        --------
+        >>> prof = gfs.simulate_profile(ct.tf([0.01], [1, 0.3]), 100.0, 0.5,
+        ...                             seed=0)
+        >>> round(float(prof.spectrum([0.0])[0]), 8)
+        0.00111111
+        """
+        return filter_spectrum(self.G, 2.0 * np.pi * np.asarray(n, dtype=float))
+
+    def sampled_spectrum(self, n):
+        """Exact PSD of the samples `z` at n (cycles/m), aliasing included.
+
+        ``(h / q) sum_i |H_i(e^{j 2 pi n h})|^2`` for the columns of `sysd`,
+        in the `psd` convention; equal to ``sum_k S(|n + k/h|)`` (one-sided
+        S), S folded about the Nyquist frequency ``1 / (2 h)``.  This is
+        what ``scipy.signal.welch(z, fs=1/spacing)`` estimates.
+
+        Examples
+        --------
+        >>> prof = gfs.simulate_profile(ct.tf([0.01], [1, 0.3]), 100.0, 0.01,
+        ...                             seed=0)
+        >>> n = [0.1, 10.0]
+        >>> np.round(prof.sampled_spectrum(n) / prof.spectrum(n), 3)
+        array([1.   , 1.034])
+        """
+        n = np.asarray(n, dtype=float)
+        z = np.exp(2j * np.pi * n * self.spacing)
+        out = np.zeros(n.shape)
+        for i in range(self.sysd.ninputs):
+            col = ct.ss(self.sysd.A, self.sysd.B[:, [i]], self.sysd.C, 0.0,
+                        dt=self.sysd.dt)
+            out += np.abs(ss_response(col, z)) ** 2
+        return self.spacing / self.intensity * out
+
+
+def simulate_profile(G, length, spacing, *, psd="one-sided", seed=None):
+    """Simulate a road profile from a spatial shaping filter.
+
+    The profile is the output of G driven by white noise in x of the
+    intensity that makes its PSD equal ``S(n) = |G(j 2 pi n)|^2`` in the
+    convention `psd` (n in cycles/m; q = 1/2 for one-sided, 1 for
+    two-sided, :func:`gfs_control.road.white_noise_intensity`), sampled
+    exactly at spacing h (:func:`white_noise_response`).  A filter from
+    ``gfs.fit_spectrum(2 * np.pi * n, S)`` on a one-sided PSD in
+    m^2/(cycle/m) is used with the default ``psd="one-sided"``.
+
+    The PSD of the *samples* (e.g. ``scipy.signal.welch(z, fs=1/spacing)``)
+    is S folded about the Nyquist frequency ``1 / (2 h)`` (aliasing); it
+    matches S where S beyond the Nyquist frequency is negligible.
+
+    Parameters
+    ----------
+    G : control.StateSpace or control.TransferFunction
+        Continuous, stable, strictly proper SISO filter, s in rad/m.
+        A fitted ``fit.G`` has ``D != 0``; use ``fit.G * road.convergence_factor()``
+        as the paper does.
+    length : float
+        Length of the profile, m; the samples cover ``[0, length]``.
+    spacing : float
+        Sample spacing h, m.
+    psd : {"one-sided", "two-sided"}
+        Convention of the spectrum G was fitted to (per cycle/m).
+    seed : None, int or numpy.random.Generator
+
+    Returns
+    -------
+    RoadProfile
+        With ``x``, ``z`` (unpack ``x, z = profile``), ``variance``,
+        ``spectrum(n)`` (the target) and ``sampled_spectrum(n)`` (the exact
+        PSD of the samples, aliasing included).
+
+    Raises
+    ------
+    ValueError
+        If G is not SISO, stable, continuous and strictly proper, or
+        `length`/`spacing` are not positive with ``length >= spacing``.
+
+    See Also
+    --------
+    white_noise_response, gfs_control.road.white_noise_intensity
+
+    Examples
+    --------
+    >>> G = ct.tf([0.01], [1, 0.3])
+    >>> x, z = gfs.simulate_profile(G, length=1000.0, spacing=0.25, seed=0)
+    >>> x[:3], z.shape
+    (array([0.  , 0.25, 0.5 ]), (4001,))
+    """
+    sys = _stable_ss(G, "G")
+    if sys.ninputs != 1 or sys.noutputs != 1:
+        raise ValueError(
+            f"G must be SISO, got {sys.ninputs} inputs and {sys.noutputs} outputs")
+    _check_strictly_proper(sys, "G")
+    length = _positive("length", length)
+    spacing = _positive("spacing", spacing)
+    if length < spacing:
+        raise ValueError(
+            f"length must be at least one spacing, got {length=} and {spacing=}")
+    q = white_noise_intensity(psd)
+    n_pts = int(np.floor(length / spacing * (1 + 1e-12))) + 1
+    x = spacing * np.arange(n_pts)
+    resp = white_noise_response(sys, x, intensity=q, seed=seed)
+    C = np.atleast_2d(np.asarray(sys.C, dtype=float))
+    variance = float((C @ stationary_covariance(sys, q) @ C.T)[0, 0])
+    return RoadProfile(x=x, z=np.asarray(resp.outputs[0]), spacing=spacing,
+                       G=sys, psd=psd, intensity=q, variance=variance,
+                       sysd=discretize_noise(sys, spacing, intensity=q))

@@ -1,0 +1,144 @@
+"""The command line (issue 4, item 6)."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import gfs_control as gfs
+from gfs_control.cli import main
+
+PNG = b"\x89PNG\r\n\x1a\n"
+
+# Road-like split power law in cycles/m, the paper's Section V constants
+KAPPA, N0, D1, D2 = 0.76e-5, 0.15708, 1.6, 1.1
+N = np.logspace(-2, 1, 63)
+S_ROAD = np.where(N < N0, KAPPA * (N / N0) ** (-2 * D1),
+                  KAPPA * (N / N0) ** (-2 * D2))
+
+
+def _one_line_error(err):
+    assert "Traceback" not in err
+    lines = err.strip().splitlines()
+    assert len(lines) == 1, err
+    assert lines[0].startswith("python -m gfs_control: error: ")
+    return lines[0]
+
+
+@pytest.fixture
+def road_csv(tmp_path):
+    path = tmp_path / "road.csv"
+    rows = "\n".join(f"{n:.17g},{s:.17g}" for n, s in zip(N, S_ROAD))
+    path.write_text("# split power law, paper's constants\n"
+                    "n [cycles/m],S [m^3]\n" + rows + "\n")
+    return path
+
+
+def test_road_csv_fits_order_8_within_3_db(road_csv, tmp_path, capsys):
+    out = tmp_path / "G.json"
+    png = tmp_path / "fit.png"
+    rc = main(["fit", str(road_csv), "--cycles", "--order", "8",
+               "--json", str(out), "--plot", str(png)])
+    printed = capsys.readouterr()
+    assert rc == 0, printed.err
+    assert "zeros" in printed.out and "poles" in printed.out
+    assert "Hankel singular values" in printed.out
+    G = gfs.load_filter(out)
+    assert len(G.poles()) == 8
+    assert np.all(G.poles().real < 0), "unstable"
+    assert np.all(G.zeros().real < 0), "not minimum phase"
+    err = 10 * np.log10(gfs.filter_spectrum(G, 2 * np.pi * N) / S_ROAD)
+    assert np.max(np.abs(err)) < 3.0, f"max |error| {np.max(np.abs(err)):.2f} dB"
+    assert png.read_bytes()[:8] == PNG
+
+
+def test_json_round_trips(tmp_path, capsys):
+    # a fit that works today: a short, smooth band
+    path = tmp_path / "s.txt"
+    w = np.logspace(-1, 1, 30)
+    np.savetxt(path, np.column_stack([w, (4 + w**2) / (1 + w**2)]),
+               header="omega S")
+    out = tmp_path / "G.json"
+    assert main(["fit", str(path), "--order", "1", "--lam", "2",
+                 "--json", str(out)]) == 0
+    G = gfs.load_filter(out)
+    fit = gfs.fit_spectrum(w, (4 + w**2) / (1 + w**2), order=1, lam=2.0)
+    np.testing.assert_allclose(G.num[0][0], fit.G.num[0][0], rtol=1e-12)
+    np.testing.assert_allclose(G.den[0][0], fit.G.den[0][0], rtol=1e-12)
+    np.testing.assert_allclose(gfs.filter_spectrum(G, w),
+                               gfs.filter_spectrum(fit.G, w), rtol=1e-12)
+    data = json.loads(out.read_text())
+    assert data["lam"] == 2.0 and data["order"] == 1
+    assert "gain" in capsys.readouterr().out
+
+
+def test_road_example_in_process(tmp_path, capsys):
+    out = tmp_path / "road.json"
+    assert main(["--order", "1", "--json", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "Road spectrum" in text and "max |e|" in text and "RMS" in text
+    assert len(gfs.load_filter(out).poles()) == 1
+
+
+def test_module_writes_png(tmp_path):
+    proc = subprocess.run([sys.executable, "-m", "gfs_control", "--plot",
+                           "out.png"], cwd=tmp_path, capture_output=True,
+                          text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    assert "Traceback" not in proc.stderr
+    assert (tmp_path / "out.png").read_bytes()[:8] == PNG
+    assert "poles" in proc.stdout
+
+
+def test_help(capsys):
+    assert main(["--help"]) == 0
+    text = capsys.readouterr().out
+    assert "fit" in text and "road" in text
+    assert main(["fit", "--help"]) == 0
+    assert "--cycles" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("content, match", [
+    (None, "cannot read"),                                   # missing
+    (b"\xff\xfe\x00garbage\x00", "codec can't decode"),      # not text
+    (b"1,2,3\n4,5,6\n", "expected 2 columns"),               # column count
+    (b"n,S\n0.1,abc\n", "expected two numbers"),             # non-numeric
+    (b"# nothing\n", "no data rows"),
+])
+def test_bad_input_file_exit_2(tmp_path, capsys, content, match):
+    path = tmp_path / "in.csv"
+    if content is not None:
+        path.write_bytes(content)
+    assert main(["fit", str(path)]) == 2
+    captured = capsys.readouterr()
+    assert match in _one_line_error(captured.err)
+
+
+def test_bad_file_in_subprocess(tmp_path):
+    (tmp_path / "bad.csv").write_text("1 2 3\n")
+    proc = subprocess.run([sys.executable, "-m", "gfs_control", "fit",
+                           "bad.csv"], cwd=tmp_path, capture_output=True,
+                          text=True, timeout=120)
+    assert proc.returncode == 2
+    assert "expected 2 columns" in _one_line_error(proc.stderr)
+
+
+def test_fit_error_exit_1(tmp_path, capsys):
+    path = tmp_path / "zero.csv"
+    path.write_text("1 0\n2 0\n3 0\n")
+    assert main(["fit", str(path)]) == 1
+    assert "fit failed: S is zero everywhere" in _one_line_error(
+        capsys.readouterr().err)
+
+
+def test_unwritable_output_exit_2(tmp_path, capsys):
+    assert main(["--order", "1", "--json",
+                 str(tmp_path / "no" / "dir" / "G.json")]) == 2
+    assert "cannot write" in _one_line_error(capsys.readouterr().err)
+
+
+def test_usage_error_exit_2(capsys):
+    assert main(["fit"]) == 2
+    assert "Traceback" not in capsys.readouterr().err
