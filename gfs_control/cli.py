@@ -88,7 +88,7 @@ def _report(fit, title, unit, note=None):
         print(f"Note: {n}")
 
 
-def _save_plot(fit, path, cycles):
+def _save_plot(fit, path, cycles, title):
     from matplotlib.figure import Figure
 
     from .plot import plot_fit
@@ -96,6 +96,7 @@ def _save_plot(fit, path, cycles):
     fig = Figure(figsize=(6.4, 5.6), layout="constrained")
     axs = fig.subplots(2, 1, sharex=True, height_ratios=[3, 1])
     plot_fit(fit, ax=axs, cycles=cycles)
+    axs[0].set_title(title, fontsize="medium")
     fig.savefig(os.fspath(path), format="png", dpi=100)
 
 
@@ -105,8 +106,11 @@ def _parser():
         description="Fit a stable, minimum-phase shaping filter G(s) with "
                     "|G(j omega)|^2 ~ S(omega) to power spectrum samples "
                     "(Akcay & Turkay's generalized Fourier series).",
-        epilog="With no command, runs 'road'. Exit status: 0 success, 1 fit "
-               "failed, 2 bad arguments or input file.")
+        epilog="With no command, runs 'road' (for example 'python -m "
+               "gfs_control --plot out.png'). Options of each command: "
+               "'python -m gfs_control road --help', '... fit --help'. Exit "
+               "status: 0 success, 1 fit failed, 2 bad arguments or input "
+               "file.")
     sub = p.add_subparsers(dest="command", metavar="{road,fit}")
 
     def outputs(q):
@@ -176,12 +180,13 @@ def main(argv=None):
     try:
         if args.command == "fit":
             w, S = read_spectrum(args.file, cycles=args.cycles)
-            title = f"Spectrum from {args.file}"
+            title = plot_title = f"Spectrum from {args.file}"
             unit = "unit"
         else:
             w, S = road.road_example()
-            title = ("Road spectrum (Akcay & Turkay, Section V): split power "
-                     "law, kappa = 0.76e-5, n0 = 0.15708 cycles/m")
+            plot_title = "Road spectrum (Akcay & Turkay, Section V)"
+            title = (f"{plot_title}: split power law, kappa = 0.76e-5, "
+                     "n0 = 0.15708 cycles/m")
             unit = "m"
     except OSError as e:
         return _error(f"cannot read {args.file}: {e.strerror or e}", 2)
@@ -202,7 +207,8 @@ def main(argv=None):
             print(f"Wrote {args.json}")
         if args.plot:
             _save_plot(fit, args.plot,
-                       cycles=args.command == "road" or args.cycles)
+                       cycles=args.command == "road" or args.cycles,
+                       title=plot_title)
             print(f"Wrote {args.plot}")
     except OSError as e:
         return _error(f"cannot write {e.filename}: {e.strerror or e}", 2)

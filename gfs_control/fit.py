@@ -22,8 +22,8 @@ from .factor import spectral_factor
 from .positivity import (PositiveRealFit, enforce_positive_real,
                          is_positive_real, spectrum_minimum)
 from .prior import check_prior, decay_prior, relative_degree
-from .reduction import (balanced_truncation, hankel_singular_values,
-                        _project, _stochastic_balance)
+from .reduction import (hankel_singular_values, _balance, _project,
+                        _stochastic_balance, _truncate_balanced)
 from .refine import filter_from_roots, refine_filter
 from .response import filter_spectrum, summand_spectrum
 from .summand import spectral_summand
@@ -349,6 +349,12 @@ def _zpk(G):
     return (np.linalg.eigvals(A - B @ C / D), np.linalg.eigvals(A), D)
 
 
+def _mirror(roots):
+    r = np.asarray(roots, dtype=complex)
+    re = -np.maximum(np.abs(r.real), 1e-12 * np.maximum(np.abs(r), 1e-300))
+    return re + 1j * r.imag
+
+
 def _drop_zeros(zeros, r, a):
     """Remove r zeros nearest -a (log distance); a pair counts as one real."""
     z = list(np.asarray(zeros, dtype=complex))
@@ -380,8 +386,8 @@ def _db_error(G, omega, S_ref):
 
 def fit_spectrum(omega, S, *, order=None, lam=None, basis=None, method="auto",
                  weighting="auto", prior="auto", positivity="auto",
-                 reduction="auto", refine="auto", tol_db=1.0, n_grid=None,
-                 interpolation="linear", s_pi=0.0):
+                 reduction="auto", refine="auto", tol_db=1.0, relocate=True,
+                 n_grid=None, interpolation="linear", s_pi=0.0):
     """Fit a stable, minimum-phase shaping filter to power spectrum samples.
 
     Akcay & Turkay's Algorithm 3: ``theta = 2 arctan(omega/lam)`` (27); the
@@ -452,6 +458,11 @@ def fit_spectrum(omega, S, *, order=None, lam=None, basis=None, method="auto",
         the RMS error, 'minimax' also the largest error; False: none.
     tol_db : float
         Tolerance of the automatic order (``order=None``).
+    relocate : bool
+        With least squares and ``reduction='stochastic'``: add the poles of
+        the reduced model to the basis, fit again and keep the new reduced
+        model if it is closer to the data (one generalized-orthonormal-basis
+        step, the paper's "prior knowledge" taken from a first fit).
     n_grid, interpolation, s_pi
         Options of the DFT estimator (:func:`dft_coefficients`): grid
         half-length, 'linear' or 'cubic', value at ``theta = pi``.
@@ -592,14 +603,14 @@ def fit_spectrum(omega, S, *, order=None, lam=None, basis=None, method="auto",
         # The paper's order: truncate the summand (Step 3), then test and if
         # need be fix positivity of the truncated one only (Step 4).
         H = H_raw
-        hsv = hankel_singular_values(H, input_normal=True)
+        parts = _balance(H, input_normal=True)
+        hsv = parts[0]
         if order is None:
             order = int(max(1, min(20, np.sum(hsv > 1e-3 * hsv[0]))))
             notes.append(f"order {order} chosen from the Hankel singular values")
         rank = int(np.sum(hsv > hsv[0] * 1e3 * np.finfo(float).eps * len(hsv)))
         order = min(order, rank)
-        Hr = H if order == len(basis) else balanced_truncation(
-            H, order, input_normal=True)
+        Hr = H if order == len(basis) else _truncate_balanced(H, parts, order)
         pr = PositiveRealFit(c, H, None, 0, "none")
         if not is_positive_real(Hr, floor=margin):
             pb = takenaka_malmquist(np.linalg.eigvals(Hr.A))
@@ -609,30 +620,60 @@ def fit_spectrum(omega, S, *, order=None, lam=None, basis=None, method="auto",
             Hr = pr.H
         G_hat = d2c_bilinear(spectral_factor(Hr, check=False), lam)
     else:
-        pr = make_pr(basis, c)
-        H = pr.H
-        hsv = hankel_singular_values(H, input_normal=True)
-        G_full = d2c_bilinear(spectral_factor(H, check=False), lam)
-        abcd, ssv, Lc, Lo, U, Vt = _stochastic_balance(G_full)
-        nmax = int(np.sum(ssv > 1e3 * np.finfo(float).eps * len(ssv)))
+        def stage(b, c0):
+            """Full-order factor of the PR summand, stochastically balanced."""
+            pr_ = make_pr(b, c0)
+            G_full = d2c_bilinear(spectral_factor(pr_.H, check=False), lam)
+            bal = _stochastic_balance(G_full)
+            nmax = int(np.sum(bal[1] > 1e3 * np.finfo(float).eps * len(bal[1])))
+            return pr_, G_full, bal, nmax
 
-        def truncate(n):
-            return G_full if n >= len(ssv) else _project(abcd, Lc, Lo, U, ssv,
-                                                         Vt, n)
+        def truncate(G_full, bal, n):
+            abcd, sv, Lc, Lo, U, Vt = bal
+            return G_full if n >= len(sv) else _project(abcd, Lc, Lo, U, sv,
+                                                        Vt, n)
+
+        pr, G_full, bal, nmax = stage(basis, c)
         if order is None:
             S_full = filter_spectrum(G_full, w)
             for n in range(1, nmax + 1):
-                if np.max(np.abs(_db_error(truncate(n), w, S_full))) <= tol_db:
+                err = _db_error(truncate(G_full, bal, n), w, S_full)
+                if np.max(np.abs(err)) <= tol_db:
                     break
             order = n
             notes.append(f"order {order}: the smallest within tol_db={tol_db} "
                          "dB of the full-order fit")
         order = min(order, nmax)
-        G_hat = truncate(order)
+        G_hat = truncate(G_full, bal, order)
+        if method == "lstsq" and relocate and order < len(basis):
+            # GOBF step: the reduced model's poles join the basis, refit.
+            pz = poles_to_discrete(np.linalg.eigvals(G_hat.A), lam)
+            b2 = takenaka_malmquist(np.r_[basis.poles, pz])
+            if w.size >= len(b2) + 1 and np.all(np.abs(pz) < 1):
+                try:
+                    c2 = lstsq_coefficients(b2, th_ls, s_ls, wt)
+                    pr2, G2, bal2, nmax2 = stage(b2, c2)
+                except (ValueError, np.linalg.LinAlgError):
+                    nmax2 = 0
+                if nmax2 >= order:
+                    G_hat2 = truncate(G2, bal2, order)
+                    e1 = np.abs(_db_error(G_hat, w, ref)).max()
+                    e2 = np.abs(_db_error(G_hat2, w, ref)).max()
+                    if e2 < e1:
+                        basis, pr, G_hat, bal = b2, pr2, G_hat2, bal2
+                        notes.append(
+                            f"basis relocated with the poles of the order-"
+                            f"{order} model ({e1:.3g} -> {e2:.3g} dB)")
+        H = pr.H
+        hsv = hankel_singular_values(H, input_normal=True)
+        ssv = bal[1]
         Hr = H
 
     # Back to one filter: zeros, poles, gain.
     z, p, k = _zpk(G_hat)
+    # |G(j omega)| is unchanged by mirroring a root into the left half-plane;
+    # truncation can leave one on the axis up to rounding.
+    z, p = _mirror(z), _mirror(p)
     if r_auto:
         z = _drop_zeros(z, r_auto, lam)
         k = _fit_gain(z, p, w, s)

@@ -53,12 +53,37 @@ def gramians(sys, *, input_normal=False):
     A, B, C = (np.asarray(m, dtype=float) for m in (sys.A, sys.B, sys.C))
     if np.max(np.abs(np.linalg.eigvals(A)), initial=0.0) >= 1.0:
         raise ValueError("sys must be stable (all poles inside the unit circle)")
-    if input_normal:
-        P = np.eye(A.shape[0])
-    else:
-        P = sla.solve_discrete_lyapunov(A, B @ B.T, method="bilinear")
-    Q = sla.solve_discrete_lyapunov(A.T, C.T @ C, method="bilinear")
+    P = np.eye(A.shape[0]) if input_normal else _dlyap(A, B @ B.T)
+    Q = _dlyap(A.T, C.T @ C)
     return P, Q
+
+
+def _dlyap(A, W, max_doublings=40):
+    """``X = A X A^T + W`` for stable A by Smith's doubling.
+
+    ``X = sum_k A^k W (A^T)^k`` summed in ``log2`` steps of matrix products
+    (every term is positive semidefinite, so it is accurate).  A strictly
+    triangular A (the FIR shift) is nilpotent and the finite sum is formed
+    directly; poles very close to the circle go to scipy's Bartels-Stewart.
+    """
+    n = A.shape[0]
+    if n and not np.any(np.triu(A)) and np.linalg.matrix_rank(W) == 1:
+        # W = w w^T: X = O^T O with the rows w^T (A^T)^k, k < n.
+        w, V = np.linalg.eigh(W)
+        O = (V[:, -1] * np.sqrt(max(w[-1], 0.0)))[None, :]
+        Ak = A
+        while O.shape[0] < n:  # rows (A^k v)^T, doubling the count
+            O = np.vstack([O, O @ Ak.T])
+            Ak = Ak @ Ak
+        O = O[:n]
+        return O.T @ O
+    X, Ak = W.copy(), A.copy()
+    for _ in range(max_doublings):
+        X = X + Ak @ X @ Ak.T
+        Ak = Ak @ Ak
+        if np.abs(Ak).max(initial=0.0) < 1e-18:
+            return X
+    return sla.solve_discrete_lyapunov(A, W, method="bilinear")
 
 
 def _sqrt_factor(X):
@@ -70,7 +95,13 @@ def _sqrt_factor(X):
 def _balance(sys, input_normal=False):
     """Square-root balancing: Hankel singular values and projections."""
     P, Q = gramians(sys, input_normal=input_normal)
-    Lc = np.eye(P.shape[0]) if input_normal else _sqrt_factor(P)
+    if input_normal:  # P = I: the SVD of Lo^T is the eigendecomposition of Q
+        w, V = np.linalg.eigh((Q + Q.T) / 2.0)
+        w, V = np.clip(w[::-1], 0.0, None), V[:, ::-1]
+        hsv = np.sqrt(w)
+        eye = np.eye(Q.shape[0])
+        return hsv, eye, V * hsv, eye, V.T
+    Lc = _sqrt_factor(P)
     Lo = _sqrt_factor(Q)
     U, hsv, Vt = np.linalg.svd(Lo.T @ Lc)
     return hsv, Lc, Lo, U, Vt
@@ -123,11 +154,16 @@ def balanced_truncation(sys, order, *, input_normal=False):
     (2, True)
     """
     sys = _check_dt(sys)
+    return _truncate_balanced(sys, _balance(sys, input_normal), order)
+
+
+def _truncate_balanced(sys, parts, order):
+    """Balanced truncation from the output of :func:`_balance`."""
     n = sys.nstates
     order = int(order)
     if not 1 <= order <= n:
         raise ValueError(f"order must be between 1 and {n}, got {order=}")
-    hsv, Lc, Lo, U, Vt = _balance(sys, input_normal)
+    hsv, Lc, Lo, U, Vt = parts
     if hsv[order - 1] <= hsv[0] * 1e3 * np.finfo(float).eps * n:
         raise ValueError(
             f"order={order} exceeds the numerical rank of sys (Hankel "

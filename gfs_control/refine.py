@@ -47,10 +47,16 @@ def _roots(secs, first):
     return np.array(out, dtype=complex)
 
 
+def _wz(secs):
+    """(a1, a0) -> (natural frequency, damping); a real pair has zeta > 1."""
+    return [(np.sqrt(a0), a1 / (2.0 * np.sqrt(a0))) for a1, a0 in secs]
+
+
 def _pack(zeros, poles, gain):
     zs, zf = _sections(zeros)
     ps, pf = _sections(poles)
-    x = np.log(np.r_[np.ravel(zs), zf, np.ravel(ps), pf, gain].astype(float))
+    x = np.log(np.r_[np.ravel(_wz(zs)), zf, np.ravel(_wz(ps)), pf,
+                     gain].astype(float))
     return x, (len(zs), len(zf), len(ps), len(pf))
 
 
@@ -62,7 +68,11 @@ def _unpack(x, shape):
     zf = e[i:i + nzf]; i += nzf
     ps = e[i:i + 2 * nps].reshape(-1, 2); i += 2 * nps
     pf = e[i:i + npf]
-    return _roots(zs, zf), _roots(ps, pf), e[-1]
+
+    def a(wz):  # (wn, zeta) -> (a1, a0)
+        return [(2 * z * wn, wn * wn) for wn, z in wz]
+
+    return _roots(a(zs), zf), _roots(a(ps), pf), e[-1]
 
 
 def _log_spectrum(x, shape, w2):
@@ -75,11 +85,14 @@ def _log_spectrum(x, shape, w2):
     i = 0
     for sign, ns, nf in ((1.0, nzs, nzf), (-1.0, nps, npf)):
         for _ in range(ns):
-            a1, a0 = e[i], e[i + 1]
+            wn, z = e[i], e[i + 1]
+            a1, a0 = 2.0 * z * wn, wn * wn
             d = (a0 - w2) ** 2 + a1 * a1 * w2
             val += sign * np.log(d)
-            J[:, i] = sign * 2.0 * a1 * a1 * w2 / d
-            J[:, i + 1] = sign * 2.0 * (a0 - w2) * a0 / d
+            j1 = 2.0 * a1 * a1 * w2 / d           # d/d log a1
+            j0 = 2.0 * (a0 - w2) * a0 / d         # d/d log a0
+            J[:, i] = sign * (j1 + 2.0 * j0)      # d/d log wn
+            J[:, i + 1] = sign * j1               # d/d log zeta
             i += 2
         for _ in range(nf):
             c2 = e[i] ** 2
@@ -128,13 +141,33 @@ def filter_from_roots(zeros, poles, gain):
     ps, pf = _sections(poles)
     nums = [[1.0, a1, a0] for a1, a0 in zs] + [[1.0, c] for c in zf]
     dens = [[1.0, a1, a0] for a1, a0 in ps] + [[1.0, c] for c in pf]
-    Gs = ct.ss([], [], [], [[float(gain)]])
-    for k in range(max(len(nums), len(dens))):
-        n = nums[k] if k < len(nums) else [1.0]
-        d = dens[k] if k < len(dens) else [1.0]
-        if len(n) > len(d):  # keep every section proper
+    n = poles.size
+    A, B = np.zeros((n, n)), np.zeros((n, 1))
+    Cy, Dy = np.zeros((1, n)), float(gain)  # output so far: Cy x + Dy u
+    i = 0
+    for k, d in enumerate(dens):
+        num = nums[k] if k < len(nums) else [1.0]
+        if len(num) > len(d):  # keep every section proper
             raise ValueError("filter_from_roots needs no more zeros than poles")
-        Gs = ct.series(Gs, ct.ss(ct.tf(n, d)))
+        num = np.r_[np.zeros(len(d) - len(num)), num]
+        m = len(d) - 1
+        # controllable canonical form of num/d
+        As = np.zeros((m, m))
+        As[0] = -np.asarray(d[1:])
+        As[1:, :-1] = np.eye(m - 1)
+        Bs = np.zeros((m, 1))
+        Bs[0] = 1.0
+        Cs = np.asarray(num[1:]) - num[0] * np.asarray(d[1:])
+        Ds = num[0]
+        sl = slice(i, i + m)
+        A[sl, :i] = Bs @ Cy[:, :i]
+        A[sl, sl] = As
+        B[sl] = Bs * Dy
+        Cy[:, :i] = Ds * Cy[:, :i]
+        Cy[0, sl] = Cs
+        Dy = Ds * Dy
+        i += m
+    Gs = ct.ss(A, B, Cy, [[Dy]])
     return G, Gs
 
 
@@ -209,8 +242,10 @@ def refine_filter(zeros, poles, gain, omega, S, *, objective="lsq",
 
     Notes
     -----
-    Section coefficients are bounded to frequencies within two decades of
-    the band, so that no pole or zero escapes to 0 or infinity.
+    A section ``s^2 + 2 zeta wn s + wn^2`` is parametrized by ``log wn`` and
+    ``log zeta`` (``zeta > 1`` is a real pair), bounded to ``wn`` within a
+    decade of the band and ``1e-4 <= zeta <= 10``, so that no pole or zero
+    escapes to 0 or infinity (no spurious integrators below the band).
 
     Examples
     --------
@@ -234,14 +269,16 @@ def refine_filter(zeros, poles, gain, omega, S, *, objective="lsq",
     w2 = w * w
     x0, shape = _pack(zeros, poles, abs(gain))
     nfev_max = max_nfev or 50 * (x0.size + 1)
-    lo_w, hi_w = np.log(w.min() / 100.0), np.log(w.max() * 100.0)
+    lo_w, hi_w = np.log(w.min() / 10.0), np.log(w.max() * 10.0)
 
     def bounds(shape):
+        # natural frequencies within a decade of the band, damping in
+        # [1e-4, 10]: every root lies within [w_min/200, 200 w_max]
         nzs, nzf, nps, npf = shape
         lo, hi = [], []
         for ns, nf in ((nzs, nzf), (nps, npf)):
-            lo += [np.log(2e-4) + lo_w, 2 * lo_w] * ns + [lo_w] * nf
-            hi += [np.log(2.0) + hi_w, 2 * hi_w] * ns + [hi_w] * nf
+            lo += [lo_w, np.log(1e-4)] * ns + [lo_w] * nf
+            hi += [hi_w, np.log(10.0)] * ns + [hi_w] * nf
         return np.r_[lo, -np.inf], np.r_[hi, np.inf]
 
     def solve(x_init, shape):
