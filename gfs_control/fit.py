@@ -459,7 +459,8 @@ def fit_spectrum(omega, S, *, order=None, lam=None, basis=None, method="auto",
     tol_db : float
         Tolerance of the automatic order (``order=None``).
     relocate : bool
-        With least squares and ``reduction='stochastic'``: add the poles of
+        With the default basis, least squares and ``reduction='stochastic'``:
+        add the poles of
         the reduced model to the basis, fit again and keep the new reduced
         model if it is closer to the data (one generalized-orthonormal-basis
         step, the paper's "prior knowledge" taken from a first fit).
@@ -548,7 +549,8 @@ def fit_spectrum(omega, S, *, order=None, lam=None, basis=None, method="auto",
     ref = _reference(s_fit)
 
     theta = omega_to_theta(w, lam)
-    if basis is None:
+    own_basis = basis is None
+    if own_basis:
         basis = default_basis(w, lam, S=s_fit)
         if order is not None and order > len(basis):
             raise ValueError(
@@ -645,7 +647,7 @@ def fit_spectrum(omega, S, *, order=None, lam=None, basis=None, method="auto",
                          "dB of the full-order fit")
         order = min(order, nmax)
         G_hat = truncate(G_full, bal, order)
-        if method == "lstsq" and relocate and order < len(basis):
+        if own_basis and relocate and method == "lstsq" and order < len(basis):
             # GOBF step: the reduced model's poles join the basis, refit.
             pz = poles_to_discrete(np.linalg.eigvals(G_hat.A), lam)
             b2 = takenaka_malmquist(np.r_[basis.poles, pz])

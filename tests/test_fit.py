@@ -77,7 +77,7 @@ def test_result_object():
 def test_defaults_are_documented_values():
     G0 = _tf([1, 2], [1, 0.5])
     S = gfs.filter_spectrum(G0, OMEGA)
-    fit = gfs.fit_spectrum(OMEGA, S)
+    fit = gfs.fit_spectrum(OMEGA, S, relocate=False)
     assert fit.lam == pytest.approx(np.sqrt(OMEGA[0] * OMEGA[-1]))
     # data-placed poles: 4 per decade over the band
     assert len(fit.basis) == 16
@@ -109,3 +109,14 @@ def test_paper_road_recipe_never_fails_silently(order):
         return
     assert np.all(fit.G.poles().real < 0) and np.all(fit.G.zeros().real < 0)
     assert gfs.is_positive_real(fit.H_reduced)
+
+
+def test_relocation_adds_the_reduced_poles_to_the_basis():
+    G0 = _tf([1, 2], [1, 0.5])
+    S = gfs.filter_spectrum(G0, OMEGA)
+    fit = gfs.fit_spectrum(OMEGA, S, order=1)
+    assert len(fit.basis) == 17 and any("relocated" in n for n in fit.notes)
+    # the added pole is the first estimate of G0's (mapped to the disc)...
+    assert np.min(np.abs(fit.basis.poles - gfs.poles_to_discrete([-0.5], fit.lam))) < 1e-2
+    # ...and the final filter has G0's pole
+    assert_roots_close(fit.G.poles(), [-0.5], rtol=1e-8)
