@@ -10,7 +10,10 @@ stable and minimum phase with ``G(z) G(1/z) = H(z) + H(1/z)``.  (30) is the
 dual of python-control's ``dare``: ``X = -P`` for ``dare(A^T, C^T, 0, E, S=F)``.
 """
 
+import warnings
+
 import numpy as np
+import scipy.linalg as sla
 import control as ct
 
 from .exceptions import NotPositiveRealError
@@ -26,6 +29,28 @@ def _not_pr_error(H, m=None):
         f"reaches {m.value:.4g} at theta={m.theta:.6g} rad, so Riccati "
         f"equation (30) has no stabilizing solution",
         min_value=m.value, theta=m.theta)
+
+
+def _dual_dare(A, F, C, E):
+    """Stabilizing X of ``dare(A^T, C^T, 0, E, S=F)``, or None.
+
+    SLICOT (through python-control) first; if it fails or warns that the
+    solution may be inaccurate, scipy's independent Schur-based solver.
+    """
+    n = A.shape[0]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        try:
+            return ct.dare(A.T, C.T, np.zeros((n, n)), E, S=F)[0]
+        except Exception:
+            pass
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        try:
+            X = sla.solve_discrete_are(A.T, C.T, np.zeros((n, n)), E, s=F)
+        except (np.linalg.LinAlgError, ValueError):
+            return None
+    return X if np.all(np.isfinite(X)) else None
 
 
 def spectral_factor(H, *, check=True):
@@ -70,10 +95,9 @@ def spectral_factor(H, *, check=True):
             raise _not_pr_error(H, m)
     if n == 0:
         return ct.ss([], [], [], np.sqrt(E), dt=H.dt)
-    try:
-        X, _, _ = ct.dare(A.T, C.T, np.zeros((n, n)), E, S=F)
-    except Exception as exc:  # no stabilizing solution
-        raise _not_pr_error(H) from exc
+    X = _dual_dare(A, F, C, E)
+    if X is None:
+        raise _not_pr_error(H)
     P = -X
     Re = float((E - C @ P @ C.T).item())
     if not Re > 0:

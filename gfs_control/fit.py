@@ -136,9 +136,9 @@ class SpectrumFit:
     method, weighting, reduction : str
         The options used.
     positivity : PositiveRealFit
-        Whether and how the summand was made strictly positive real
-        (``positivity.scheme == 'none'``: it already was), and the exact
-        minimum of its spectrum.
+        Whether and how the factored summand (`H_reduced`) was made strictly
+        positive real (``positivity.scheme == 'none'``: it already was),
+        and the exact minimum of its spectrum.
     refined : RefinedFilter or None
         The refinement step, with its objective before and after.
     prior : control.StateSpace or None
@@ -355,20 +355,26 @@ def _mirror(roots):
     return re + 1j * r.imag
 
 
-def _drop_zeros(zeros, r, a):
-    """Remove r zeros nearest -a (log distance); a pair counts as one real."""
+def _with_relative_degree(zeros, poles, r, order, a):
+    """Zeros and poles of an order-`order` filter of relative degree r.
+
+    ``G_hat`` was fitted to ``S |W_r|^2`` with ``W_r = (a/(s+a))^r``.  The
+    filter is ``W_r G_hat`` with, where that exceeds `order`, the zeros of
+    ``G_hat`` nearest ``-a`` (log distance; a complex pair counts as one real
+    zero) cancelled against poles of ``W_r``: they are the ones that
+    ``G_hat`` needed only because of the division.
+    """
     z = list(np.asarray(zeros, dtype=complex))
-    for _ in range(r):
-        if not z:
-            break
+    r = min(r, order)
+    drop = int(np.clip(len(np.atleast_1d(poles)) + r - order, 0, len(z)))
+    for _ in range(drop):
         d = [abs(np.log(abs(q) / a)) + abs(np.angle(-q)) for q in z]
-        k = int(np.argmin(d))
-        q = z.pop(k)
+        q = z.pop(int(np.argmin(d)))
         if abs(q.imag) > 1e-9 * abs(q):  # replace the pair by one real zero
-            j = int(np.argmin([abs(x - np.conj(q)) for x in z]))
-            z.pop(j)
+            z.pop(int(np.argmin([abs(x - np.conj(q)) for x in z])))
             z.append(complex(-abs(q)))
-    return np.array(z, dtype=complex)
+    extra = [complex(-a)] * (r - drop)
+    return np.array(z, dtype=complex), np.r_[np.asarray(poles, complex), extra]
 
 
 def _fit_gain(zeros, poles, omega, S):
@@ -550,6 +556,7 @@ def fit_spectrum(omega, S, *, order=None, lam=None, basis=None, method="auto",
 
     theta = omega_to_theta(w, lam)
     own_basis = basis is None
+    requested = order
     if own_basis:
         basis = default_basis(w, lam, S=s_fit)
         if order is not None and order > len(basis):
@@ -613,7 +620,7 @@ def fit_spectrum(omega, S, *, order=None, lam=None, basis=None, method="auto",
         rank = int(np.sum(hsv > hsv[0] * 1e3 * np.finfo(float).eps * len(hsv)))
         order = min(order, rank)
         Hr = H if order == len(basis) else _truncate_balanced(H, parts, order)
-        pr = PositiveRealFit(c, H, None, 0, "none")
+        pr = PositiveRealFit(None, Hr, None, 0, "none")
         if not is_positive_real(Hr, floor=margin):
             pb = takenaka_malmquist(np.linalg.eigvals(Hr.A))
             notes.append("the truncated summand is not strictly positive "
@@ -645,9 +652,14 @@ def fit_spectrum(omega, S, *, order=None, lam=None, basis=None, method="auto",
             order = n
             notes.append(f"order {order}: the smallest within tol_db={tol_db} "
                          "dB of the full-order fit")
-        order = min(order, nmax)
-        G_hat = truncate(G_full, bal, order)
-        if own_basis and relocate and method == "lstsq" and order < len(basis):
+        if order > nmax:
+            notes.append(f"order {order} lowered to {nmax}, the numerical "
+                         "rank of the factor")
+            order = nmax
+        G_hat = (truncate(G_full, bal, order) if order else
+                 ct.ss([], [], [], G_full.D))
+        if (own_basis and relocate and method == "lstsq"
+                and 0 < order < len(basis)):
             # GOBF step: the reduced model's poles join the basis, refit.
             pz = poles_to_discrete(np.linalg.eigvals(G_hat.A), lam)
             b2 = takenaka_malmquist(np.r_[basis.poles, pz])
@@ -677,7 +689,7 @@ def fit_spectrum(omega, S, *, order=None, lam=None, basis=None, method="auto",
     # truncation can leave one on the axis up to rounding.
     z, p = _mirror(z), _mirror(p)
     if r_auto:
-        z = _drop_zeros(z, r_auto, lam)
+        z, p = _with_relative_degree(z, p, r_auto, requested or order, lam)
         k = _fit_gain(z, p, w, s)
         target = s
     elif W is not None:
@@ -697,7 +709,8 @@ def fit_spectrum(omega, S, *, order=None, lam=None, basis=None, method="auto",
             "internal error: the filter is not stable and minimum phase")
     Gd = c2d_bilinear(G_ss, lam)
     return SpectrumFit(G=G, G_ss=G_ss, Gd=Gd, H=H, H_raw=H_raw, H_reduced=Hr,
-                       hsv=hsv, ssv=ssv, coefficients=pr.coefficients,
+                       hsv=hsv, ssv=ssv,
+                       coefficients=c if reduction == "summand" else pr.coefficients,
                        lam=lam, basis=basis, order=order, method=method,
                        weighting=weighting, reduction=reduction,
                        positivity=pr, refined=refined, prior=W,

@@ -18,6 +18,7 @@ log-spaced frequency bins first.
 """
 
 import numpy as np
+import scipy.linalg as sla
 import control as ct
 from scipy.optimize import least_squares, minimize
 
@@ -167,6 +168,9 @@ def filter_from_roots(zeros, poles, gain):
         Cy[0, sl] = Cs
         Dy = Ds * Dy
         i += m
+    if n:  # diagonal scaling: same system, better conditioned eigenproblems
+        _, (sc, _) = sla.matrix_balance(A, permute=False, separate=True)
+        A, B, Cy = A / sc[:, None] * sc[None, :], B / sc[:, None], Cy * sc
     Gs = ct.ss(A, B, Cy, [[Dy]])
     return G, Gs
 
@@ -244,8 +248,12 @@ def refine_filter(zeros, poles, gain, omega, S, *, objective="lsq",
     -----
     A section ``s^2 + 2 zeta wn s + wn^2`` is parametrized by ``log wn`` and
     ``log zeta`` (``zeta > 1`` is a real pair), bounded to ``wn`` within a
-    decade of the band and ``1e-4 <= zeta <= 10``, so that no pole or zero
-    escapes to 0 or infinity (no spurious integrators below the band).
+    decade of the band and ``zeta_min <= zeta <= 10``, so that no pole or
+    zero escapes to 0 or infinity (no spurious integrators below the band);
+    ``zeta_min`` is an eighth of the finest relative spacing of the samples
+    (at least 1e-4), since a resonance narrower than the sample spacing is
+    not identified by the data (a fit to noise could put one between two
+    samples).
 
     Examples
     --------
@@ -270,14 +278,20 @@ def refine_filter(zeros, poles, gain, omega, S, *, objective="lsq",
     x0, shape = _pack(zeros, poles, abs(gain))
     nfev_max = max_nfev or 50 * (x0.size + 1)
     lo_w, hi_w = np.log(w.min() / 10.0), np.log(w.max() * 10.0)
+    # A peak or notch narrower than the sample spacing cannot be identified:
+    # its half-power width 2 zeta wn must span a quarter of the finest
+    # relative spacing of the samples.
+    lw = np.log(omega[omega > 0])
+    gap = np.min(np.diff(np.unique(lw))) if lw.size > 1 else 1.0
+    lo_z = np.log(min(max(1e-4, 0.125 * gap), 0.5))
 
     def bounds(shape):
         # natural frequencies within a decade of the band, damping in
-        # [1e-4, 10]: every root lies within [w_min/200, 200 w_max]
+        # [zeta_min, 10]: every root lies within [w_min/200, 200 w_max]
         nzs, nzf, nps, npf = shape
         lo, hi = [], []
         for ns, nf in ((nzs, nzf), (nps, npf)):
-            lo += [lo_w, np.log(1e-4)] * ns + [lo_w] * nf
+            lo += [lo_w, lo_z] * ns + [lo_w] * nf
             hi += [hi_w, np.log(10.0)] * ns + [hi_w] * nf
         return np.r_[lo, -np.inf], np.r_[hi, np.inf]
 

@@ -1,0 +1,140 @@
+"""Property-based tests (hypothesis): recovery, validation, guarantees."""
+
+import numpy as np
+import pytest
+import control as ct
+from hypothesis import assume, given, settings, strategies as st, HealthCheck
+
+import gfs_control as gfs
+from ._util import assert_roots_close
+
+OMEGA = np.logspace(-2, 2, 120)
+SETTINGS = dict(deadline=None, suppress_health_check=[HealthCheck.too_slow])
+
+
+@st.composite
+def filters(draw):
+    """Stable minimum-phase G0 of order 1-5, roots over two decades."""
+    n = draw(st.integers(1, 5))
+    rd = draw(st.integers(0, min(n, 2)))
+
+    def roots(k):
+        out = []
+        while len(out) < k:
+            wn = 10 ** draw(st.floats(-1, 1))
+            if k - len(out) >= 2 and draw(st.booleans()):
+                z = draw(st.floats(0.05, 0.9))
+                q = complex(-z * wn, wn * np.sqrt(1 - z * z))
+                out += [q, q.conjugate()]
+            else:
+                out.append(-wn)
+        return out
+
+    z, p = roots(n - rd), roots(n)
+    # no pole-zero cancellation: G0 is minimal, of order n
+    assume(all(abs(a - b) > 1e-2 * abs(b) for a in z for b in p))
+    return ct.zpk(z, p, 10 ** draw(st.floats(-1, 1)))
+
+
+def _valid(G):
+    return np.all(G.poles().real < 0) and np.all(G.zeros().real < 0)
+
+
+@settings(max_examples=25, **SETTINGS)
+@given(G0=filters())
+def test_random_filters_recovered_with_a_representing_basis(G0):
+    lam = 1.0
+    S = gfs.filter_spectrum(G0, OMEGA)
+    basis = gfs.takenaka_malmquist(gfs.poles_to_discrete(ct.poles(G0), lam))
+    fit = gfs.fit_spectrum(OMEGA, S, order=len(ct.poles(G0)), lam=lam, basis=basis)
+    assert _valid(fit.G)
+    assert np.abs(fit.error_db()).max() < 1e-3
+    assert_roots_close(fit.G.poles(), ct.poles(G0), rtol=1e-3)
+
+
+@settings(max_examples=25, **SETTINGS)
+@given(G0=filters())
+def test_random_filters_with_defaults_are_valid_and_close(G0):
+    S = gfs.filter_spectrum(G0, OMEGA)
+    fit = gfs.fit_spectrum(OMEGA, S, order=len(ct.poles(G0)))
+    assert _valid(fit.G)
+    assert gfs.is_positive_real(fit.H_reduced)
+    # without knowledge of G0 the local refinement can stop short (repeated
+    # poles are the hard case): close, not exact; see the seeded study below
+    assert np.abs(fit.error_db()).max() < 6.0
+
+
+def test_defaults_recover_most_random_filters_exactly():
+    # 40 seeded draws; the defaults (no knowledge of G0) recover nearly all
+    rng = np.random.default_rng(1)
+    errs = []
+    for _ in range(40):
+        n = int(rng.integers(1, 6))
+        rd = int(rng.integers(0, min(n, 2) + 1))
+        wn = lambda k: 10 ** rng.uniform(-1, 1, k)
+        G0 = ct.zpk(-wn(n - rd), -wn(n), 1.0)
+        fit = gfs.fit_spectrum(OMEGA, gfs.filter_spectrum(G0, OMEGA), order=n)
+        assert _valid(fit.G)
+        errs.append(np.abs(fit.error_db()).max())
+    assert np.mean(np.array(errs) < 0.01) >= 0.9, errs
+
+
+@st.composite
+def malformed(draw):
+    w = np.logspace(-1, 1, 30)
+    S = 1 + 1 / (1 + w**2)
+    kw = {}
+    kind = draw(st.sampled_from(["nan_w", "nan_S", "inf_S", "neg_w", "dup_w",
+                                 "length", "2d", "empty", "lam", "order",
+                                 "zero_S", "order_big"]))
+    i = draw(st.integers(0, 29))
+    if kind == "nan_w":
+        w = w.copy(); w[i] = np.nan
+    elif kind == "nan_S":
+        S = S.copy(); S[i] = np.nan
+    elif kind == "inf_S":
+        S = S.copy(); S[i] = -np.inf
+    elif kind == "neg_w":
+        w = w.copy(); w[i] = -draw(st.floats(1e-6, 1e6))
+    elif kind == "dup_w":
+        w = w.copy(); w[(i + 1) % 30] = w[i]
+    elif kind == "length":
+        S = S[: draw(st.integers(0, 29))]
+    elif kind == "2d":
+        w = np.tile(w, (2, 1))
+    elif kind == "empty":
+        w, S = w[:0], S[:0]
+    elif kind == "lam":
+        kw["lam"] = draw(st.sampled_from([0.0, -1.0, np.nan, np.inf]))
+    elif kind == "order":
+        kw["order"] = draw(st.integers(-5, 0))
+    elif kind == "zero_S":
+        S = np.zeros_like(S)
+    elif kind == "order_big":
+        kw["basis"] = gfs.fir(5)
+        kw["order"] = draw(st.integers(6, 50))
+    return w, S, kw
+
+
+@settings(max_examples=60, **SETTINGS)
+@given(case=malformed())
+def test_malformed_inputs_raise_value_error_only(case):
+    w, S, kw = case
+    with pytest.raises(ValueError):
+        gfs.fit_spectrum(w, S, **kw)
+
+
+@settings(max_examples=25, **SETTINGS)
+@given(seed=st.integers(0, 2**32 - 1), order=st.integers(1, 8),
+       noise=st.floats(0.0, 1.0))
+def test_no_fit_is_ever_unstable_or_non_minimum_phase(seed, order, noise):
+    # random smooth multi-decade spectra, multiplied by random noise
+    rng = np.random.default_rng(seed)
+    w = np.logspace(-2, 2, 80)
+    logS = np.cumsum(rng.normal(0, 0.3, w.size))
+    S = np.exp(logS) * np.exp(noise * rng.standard_normal(w.size))
+    try:
+        fit = gfs.fit_spectrum(w, S, order=order)
+    except ValueError:  # allowed: a documented refusal, never a bad filter
+        return
+    assert _valid(fit.G) and _valid(fit.G_ss)
