@@ -171,20 +171,28 @@ class OrthonormalBasis:
         """
         z = np.exp(1j * np.asarray(theta, dtype=float).ravel())
         out = np.empty((len(self), z.size), dtype=complex)
-        u = np.ones_like(z)
+        u = np.ones_like(z)  # input of the current section
         i = 0
-        for As, Bs, Cs, Ds in self.sections:
+        resolvents = {}  # sections repeat (Laguerre, Kautz): divide once
+        for sec in self.sections:
+            As, Bs, Cs, Ds = sec
+            key = id(As)
             if As.shape[0] == 1:
-                x = (Bs[0, 0] / (z - As[0, 0])) * u
-                out[i] = x
-                u = Cs[0, 0] * x + Ds[0, 0] * u
+                if key not in resolvents:
+                    resolvents[key] = Bs[0, 0] / (z - As[0, 0])
+                x = np.multiply(resolvents[key], u, out=out[i])
+                u *= Ds[0, 0]
+                u += Cs[0, 0] * x
                 i += 1
             else:
-                (a11, a12), (a21, a22) = As
-                b1, b2 = Bs[:, 0]
-                w = u / ((z - a11) * (z - a22) - a12 * a21)
-                x1 = ((z - a22) * b1 + a12 * b2) * w
-                x2 = (a21 * b1 + (z - a11) * b2) * w
+                if key not in resolvents:
+                    (a11, a12), (a21, a22) = As
+                    b1, b2 = Bs[:, 0]
+                    det = (z - a11) * (z - a22) - a12 * a21
+                    resolvents[key] = (((z - a22) * b1 + a12 * b2) / det,
+                                       (a21 * b1 + (z - a11) * b2) / det)
+                r1, r2 = resolvents[key]
+                x1, x2 = r1 * u, r2 * u
                 out[i], out[i + 1] = x1, x2
                 u = Cs[0, 0] * x1 + Cs[0, 1] * x2 + Ds[0, 0] * u
                 i += 2

@@ -110,16 +110,30 @@ def c2d_bilinear(sys, lam):
     if not ct.isctime(sys, strict=True):
         raise ValueError(f"sys must be a continuous-time system, got dt={sys.dt}")
     A, B, C, D = _abcd(sys)
-    n = A.shape[0]
-    if n == 0:
+    if A.shape[0] == 0:
         return ct.ss([], [], [], D, dt=True)
-    eye = np.eye(n)
-    LB = np.linalg.solve(lam * eye - A, B)
-    # C L, computed as (L^T C^T)^T
-    CL = np.linalg.solve((lam * eye - A).T, C.T).T
-    Ad = np.linalg.solve((lam * eye - A).T, (lam * eye + A).T).T  # (lam+A) L
+    return ct.ss(*_c2d(A, B, C, D, lam), dt=True)
+
+
+def _c2d(A, B, C, D, lam):
+    """Arrays of :func:`c2d_bilinear` (n >= 1)."""
+    M = lam * np.eye(A.shape[0]) - A
+    LB = np.linalg.solve(M, B)
+    CL = np.linalg.solve(M.T, C.T).T
+    Ad = np.linalg.solve(M.T, (2 * lam * np.eye(A.shape[0]) - M).T).T
     r = np.sqrt(2.0 * lam)
-    return ct.ss(Ad, r * LB, r * CL, D + C @ LB, dt=True)
+    return Ad, r * LB, r * CL, D + C @ LB
+
+
+def _d2c(A, B, C, D, lam):
+    """Arrays of :func:`d2c_bilinear` (n >= 1, no eigenvalue at -1)."""
+    ApI = A + np.eye(A.shape[0])
+    KB = np.linalg.solve(ApI, B)
+    CK = np.linalg.solve(ApI.T, C.T).T
+    Ac = lam * (np.eye(A.shape[0]) - 2 * np.linalg.solve(ApI.T, np.eye(
+        A.shape[0])).T)  # lam (A - I)(A + I)^{-1} = lam (I - 2 (A+I)^{-1})
+    r = np.sqrt(2.0 * lam)
+    return Ac, r * KB, r * CK, D - C @ KB
 
 
 def d2c_bilinear(sysd, lam):
@@ -167,17 +181,11 @@ def d2c_bilinear(sysd, lam):
     n = A.shape[0]
     if n == 0:
         return ct.ss([], [], [], D)
-    eye = np.eye(n)
-    ApI = A + eye
-    if np.linalg.cond(ApI) > 1e14:
+    if np.linalg.cond(A + np.eye(n)) > 1e14:
         raise ValueError(
             "sysd has a pole at z = -1 (s = infinity under the bilinear map); "
             "it has no continuous-time equivalent")
-    KB = np.linalg.solve(ApI, B)
-    CK = np.linalg.solve(ApI.T, C.T).T
-    Ac = lam * np.linalg.solve(ApI.T, (A - eye).T).T  # lam (A-I) K
-    r = np.sqrt(2.0 * lam)
-    return ct.ss(Ac, r * KB, r * CK, D - C @ KB)
+    return ct.ss(*_d2c(A, B, C, D, lam))
 
 
 def poles_to_discrete(poles, lam):

@@ -15,6 +15,7 @@ __all__ = ["regressor", "lstsq_coefficients", "constrained_lstsq_coefficients",
            "dft_weights"]
 
 _CHUNK = 32768
+_QR_ROWS = 4096
 
 
 def regressor(basis, theta):
@@ -38,10 +39,10 @@ def regressor(basis, theta):
            [ 1., -2.,  2.]])
     """
     theta = np.asarray(theta, dtype=float).ravel()
-    out = np.empty((theta.size, len(basis) + 1))
-    out[:, 0] = 1.0
-    out[:, 1:] = 2.0 * basis.freqresp(theta).real.T
-    return out
+    out = np.empty((len(basis) + 1, theta.size))  # transposed: Fortran order
+    out[0] = 1.0
+    np.multiply(basis.freqresp(theta).real, 2.0, out=out[1:])
+    return out.T
 
 
 def lstsq_coefficients(basis, theta, S, weights=None):
@@ -94,17 +95,28 @@ def _triangular_lstsq(basis, theta, S, weights=None):
             f"got N={N} samples for M+1={m} coefficients; use a smaller "
             f"basis or method='dft'")
     w = None if weights is None else np.asarray(weights, dtype=float).ravel()
-    R = np.zeros((0, m))
-    qb = np.zeros(0)
+    # QR of [W Theta | W S] block by block; only R is formed: its last
+    # column holds Q^T W S (no Q is ever built).  The regressor is evaluated
+    # in large blocks, the QR done on cache-sized slices of them.
+    Rb = np.zeros((0, m + 1))
     for k in range(0, N, _CHUNK):
         sl = slice(k, k + _CHUNK)
-        X, y = regressor(basis, theta[sl]), S[sl]
+        X = np.empty((m + 1, theta[sl].size))
+        X[:m] = regressor(basis, theta[sl]).T
+        X[m] = S[sl]
         if w is not None:
-            X, y = X * w[sl, None], y * w[sl]
-        Q, R = sla.qr(np.vstack([R, X]), mode="economic",
-                      overwrite_a=True, check_finite=False)
-        qb = Q.T @ np.concatenate([qb, y])
-    return R, qb
+            X *= w[sl]
+        for j in range(0, X.shape[1], _QR_ROWS):
+            blk = np.vstack([Rb, X[:, j:j + _QR_ROWS].T])
+            qr, _, _, info = _geqrf(blk, overwrite_a=True)
+            Rb = np.triu(qr[: m + 1])
+    return Rb[:m, :m], Rb[:m, m]
+
+
+def _geqrf(a, overwrite_a=False):
+    """LAPACK Householder QR, factors in place (R in the upper triangle)."""
+    f = sla.get_lapack_funcs("geqrf", (a,))
+    return f(a, lwork=max(1, 64 * a.shape[1]), overwrite_a=overwrite_a)
 
 
 def _lsi(R, qb, G, h):

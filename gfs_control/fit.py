@@ -11,6 +11,7 @@ import operator
 
 import numpy as np
 import control as ct
+from scipy.ndimage import median_filter
 
 from .basis import OrthonormalBasis, fir, takenaka_malmquist
 from .bilinear import (omega_to_theta, theta_to_omega, c2d_bilinear,
@@ -325,10 +326,7 @@ def _reference(s):
                        idx.size - 1)]
     ref = np.where(pos, ref, ref[near])
     if ref.size >= 10:  # running median of 5 in log, against noisy weights
-        lr = np.log(ref)
-        pad = np.r_[lr[:2][::-1], lr, lr[-2:][::-1]]
-        win = np.lib.stride_tricks.sliding_window_view(pad, 5)
-        ref = np.exp(np.median(win, axis=1))
+        ref = np.exp(median_filter(np.log(ref), size=5, mode="mirror"))
     return ref
 
 

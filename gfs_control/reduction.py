@@ -10,7 +10,7 @@ import numpy as np
 import scipy.linalg as sla
 import control as ct
 
-from .bilinear import c2d_bilinear, d2c_bilinear
+from .bilinear import _c2d
 
 __all__ = ["gramians", "hankel_singular_values", "balanced_truncation",
            "stochastic_singular_values", "stochastic_truncation"]
@@ -58,6 +58,16 @@ def gramians(sys, *, input_normal=False):
     return P, Q
 
 
+def _rank_one(W):
+    """True if the PSD matrix W is ``w w^T`` (checked on its largest column)."""
+    k = int(np.argmax(np.diag(W)))
+    if W[k, k] <= 0:
+        return False
+    w = W[:, k] / np.sqrt(W[k, k])
+    return bool(np.allclose(W, np.outer(w, w), rtol=1e-12,
+                            atol=1e-14 * W[k, k]))
+
+
 def _dlyap(A, W, max_doublings=40):
     """``X = A X A^T + W`` for stable A by Smith's doubling.
 
@@ -67,10 +77,16 @@ def _dlyap(A, W, max_doublings=40):
     directly; poles very close to the circle go to scipy's Bartels-Stewart.
     """
     n = A.shape[0]
-    if n and not np.any(np.triu(A)) and np.linalg.matrix_rank(W) == 1:
+    if n and np.array_equal(A, np.eye(n, k=1)) and _rank_one(W):
+        # transposed FIR shift: O is the Hankel matrix of the coefficients
+        k = int(np.argmax(np.diag(W)))
+        c = W[:, k] / np.sqrt(W[k, k])
+        O = sla.hankel(c)
+        return O.T @ O
+    if n and _rank_one(W) and not np.any(np.triu(A)):
         # W = w w^T: X = O^T O with the rows w^T (A^T)^k, k < n.
-        w, V = np.linalg.eigh(W)
-        O = (V[:, -1] * np.sqrt(max(w[-1], 0.0)))[None, :]
+        k = int(np.argmax(np.diag(W)))
+        O = (W[:, k] / np.sqrt(W[k, k]))[None, :]
         Ak = A
         while O.shape[0] < n:  # rows (A^k v)^T, doubling the count
             O = np.vstack([O, O @ Ak.T])
@@ -171,12 +187,20 @@ def _truncate_balanced(sys, parts, order):
     # Truncate the bilinear image: its Gramians are the discrete ones, and a
     # truncated continuous balanced model stays balanced (a directly
     # truncated discrete one does not), with H(-1) kept exactly.
-    sc = d2c_bilinear(sys, 1.0)
-    abcd = tuple(np.atleast_2d(np.asarray(m, dtype=float))
-                 for m in (sc.A, sc.B, sc.C, sc.D))
-    red = c2d_bilinear(_project(abcd, Lc, Lo, U, hsv, Vt, order), 1.0)
-    return ct.ss(red.A, red.B, red.C, red.D, dt=sys.dt)
-
+    # Projected in closed form: with Ac = I - 2 (A + I)^{-1} (lam = 1) and
+    # Tl Tr = I, only (A + I)^{-1} applied to Tr, B and C^T is needed.
+    A, B, C, D = (np.atleast_2d(np.asarray(m, dtype=float))
+                  for m in (sys.A, sys.B, sys.C, sys.D))
+    s = hsv[:order] ** -0.5
+    Tr = Lc @ Vt[:order].T * s
+    Tl = (s[:, None] * U[:, :order].T) @ Lo.T
+    lu = sla.lu_factor(A + np.eye(n), check_finite=False)
+    X = sla.lu_solve(lu, np.hstack([Tr, B]), check_finite=False)
+    Y = sla.lu_solve(lu, C.T, trans=1, check_finite=False)
+    r2 = np.sqrt(2.0)
+    red = (np.eye(order) - 2.0 * Tl @ X[:, :order], r2 * Tl @ X[:, order:],
+           r2 * (Y.T @ Tr), D - C @ X[:, order:])
+    return ct.ss(*_c2d(*red, 1.0), dt=sys.dt)
 
 def _check_ct_biproper(G):
     G = ct.ss(G)
@@ -211,12 +235,16 @@ def _stochastic_balance(G):
     return (A, B, C, D), ssv, Lc, Lo, U, Vt
 
 
-def _project(abcd, Lc, Lo, U, sv, Vt, order):
+def _project_arrays(abcd, Lc, Lo, U, sv, Vt, order):
     A, B, C, D = abcd
     s = sv[:order] ** -0.5
     Tr = Lc @ Vt[:order].T * s
     Tl = (s[:, None] * U[:, :order].T) @ Lo.T
-    return ct.ss(Tl @ A @ Tr, Tl @ B, C @ Tr, D)
+    return Tl @ A @ Tr, Tl @ B, C @ Tr, D
+
+
+def _project(abcd, Lc, Lo, U, sv, Vt, order):
+    return ct.ss(*_project_arrays(abcd, Lc, Lo, U, sv, Vt, order))
 
 
 def stochastic_singular_values(G):

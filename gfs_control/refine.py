@@ -232,13 +232,14 @@ def refine_filter(zeros, poles, gain, omega, S, *, objective="lsq",
         maximum dB error (SLSQP on the epigraph form, from the 'lsq' result).
     max_nfev : int, optional
         Bound on evaluations per start and stage; default
-        ``50 * (parameters + 1)``.
+        ``30 * (parameters + 1)``.
     max_points : int
         Bin the data to at most this many points.
     starts : {'both', 'given'}
         'both' also starts from poles and zeros interlaced log-spaced over
-        the band (same numbers as given) and keeps the better result; both
-        starts are deterministic.
+        the band (same numbers as given), unless the given start already
+        converged below 1e-3 dB, and keeps the better result; both starts
+        are deterministic.
 
     Returns
     -------
@@ -276,7 +277,7 @@ def refine_filter(zeros, poles, gain, omega, S, *, objective="lsq",
     w, ls, wt = _binned(omega, np.asarray(S, float), max_points)
     w2 = w * w
     x0, shape = _pack(zeros, poles, abs(gain))
-    nfev_max = max_nfev or 50 * (x0.size + 1)
+    nfev_max = max_nfev or 30 * (x0.size + 1)
     lo_w, hi_w = np.log(w.min() / 10.0), np.log(w.max() * 10.0)
     # A peak or notch narrower than the sample spacing cannot be identified:
     # its half-power width 2 zeta wn must span a quarter of the finest
@@ -341,7 +342,7 @@ def refine_filter(zeros, poles, gain, omega, S, *, objective="lsq",
         return x, score(x), score(x_init), nfev
 
     x, after, before, nfev = solve(x0, shape)
-    if starts == "both":
+    if starts == "both" and after > 1e-3:  # the given start is not already exact
         z2, p2 = _interlaced(poles.size, zeros.size, w)
         x2, sh2 = _pack(z2, p2, 1.0)
         x2[-1] = 0.5 * np.mean(ls - _log_spectrum(x2, sh2, w2)[0])

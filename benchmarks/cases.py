@@ -1,0 +1,124 @@
+"""Benchmark cases: spectrum samples with a known true spectrum.
+
+Each case is a :class:`Case` with the data to fit (``omega``, ``S``), the true
+spectrum at the same frequencies (``S_true``; equal to ``S`` for noise-free
+cases) against which every model is scored, and whether it is a road case
+(then the road-specific reference models apply).
+
+Road spectra follow Section V of Akcay & Turkay: spatial frequency n in
+cycles/m, ``omega = 2 pi n`` in rad/m, and ``|G(j 2 pi n)|^2`` fits the
+one-sided displacement PSD in m^2/(cycle/m).
+"""
+
+import numpy as np
+import scipy.signal as sig
+import control as ct
+
+import gfs_control as gfs
+
+from gfs_control.road import iso8608_psd, road_example, split_power_law
+
+__all__ = ["Case", "make_cases", "road_profile", "welch_road_case"]
+
+
+class Case:
+    """Spectrum samples and the true spectrum they come from.
+
+    Attributes
+    ----------
+    name : str
+    omega : ndarray
+        Angular frequencies of the samples (rad/unit).
+    S : ndarray
+        Data to fit (noisy for estimated spectra).
+    S_true : ndarray
+        True spectrum at `omega`, used for scoring.
+    road : bool
+        True for the road spectra (Section V reference models apply).
+    G0 : control.TransferFunction or None
+        Known spectral factor, when there is one.
+    """
+
+    def __init__(self, name, omega, S, S_true=None, *, road=False, G0=None,
+                 description=""):
+        self.name = name
+        self.omega = np.asarray(omega, dtype=float)
+        self.S = np.asarray(S, dtype=float)
+        self.S_true = self.S if S_true is None else np.asarray(S_true, float)
+        self.road = road
+        self.G0 = G0
+        self.description = description
+
+    @property
+    def noisy(self):
+        return self.S_true is not self.S
+
+    def __repr__(self):
+        return f"Case({self.name!r}, N={self.omega.size})"
+
+
+def _analytic(name, G0, omega, description):
+    return Case(name, omega, gfs.filter_spectrum(G0, omega), G0=G0,
+                description=description)
+
+
+def road_profile(n_points, dx, psd, rng):
+    """Gaussian road profile with one-sided PSD ``psd(n)`` (m^2 per cycle/m).
+
+    Unit-variance white noise at spacing `dx` has one-sided PSD ``2 dx``;
+    its FFT is shaped by ``sqrt(psd(n) / (2 dx))`` (no DC term).
+    """
+    w = rng.standard_normal(n_points)
+    n = np.fft.rfftfreq(n_points, dx)
+    gain = np.zeros_like(n)
+    gain[1:] = np.sqrt(psd(n[1:]) / (2.0 * dx))
+    return np.fft.irfft(np.fft.rfft(w) * gain, n_points)
+
+
+def welch_road_case(seed=0, length=4000.0, dx=0.05, nperseg=4096):
+    """Welch estimate of a simulated split-power-law road profile.
+
+    Scored against the true split power law at the Welch frequencies in
+    0.01-10 cycles/m (linearly spaced, about 2000 bins, roughly +-1 dB of
+    estimation noise from ~40 half-overlapping segments).
+    """
+    rng = np.random.default_rng(seed)
+    true = split_power_law  # the paper's constants are its defaults
+    z = road_profile(int(round(length / dx)), dx, true, rng)
+    n, P = sig.welch(z, fs=1.0 / dx, nperseg=nperseg)
+    keep = (n >= 0.01) & (n <= 10.0)
+    n, P = n[keep], P[keep]
+    return Case("road-welch", 2 * np.pi * n, P, true(n), road=True,
+                description=f"Welch PSD of a simulated {length:g} m profile "
+                            f"(dx={dx} m, nperseg={nperseg}), N={n.size}")
+
+
+def make_cases(quick=False):
+    """The benchmark cases, in table order."""
+    w = np.logspace(-2, 2, 100)
+    s = ct.tf("s")
+    cases = [
+        _analytic("biproper", (s + 0.2) * (s + 10) / ((s + 1) * (s + 2)), w,
+                  "G0=(s+0.2)(s+10)/((s+1)(s+2)), N=100 log 0.01-100 rad/s"),
+        _analytic("strictly-proper", 1 / ((s + 0.1) * (s + 1)), w,
+                  "G0=1/((s+0.1)(s+1)), N=100"),
+        _analytic("resonance", (s + 3) / (s**2 + 0.06 * s + 1), w,
+                  "G0=(s+3)/(s^2+0.06s+1), zeta=0.03, N=100"),
+    ]
+    omega, S = road_example()
+    cases.append(Case("road-split", omega, S, road=True,
+                      description="paper's split power law, N=63, "
+                                  "0.01-10 cycles/m"))
+    n = np.logspace(-2, 1, 100)
+    for cls in ("A", "C"):
+        cases.append(Case(f"iso8608-{cls}", 2 * np.pi * n,
+                          iso8608_psd(n, cls),
+                          description=f"ISO 8608 class {cls} mean, N=100"))
+    cases.append(welch_road_case())
+    # Resonance on a white noise floor 50 dB below the peak.
+    Gr = 1 / (s**2 + 0.1 * s + 1)
+    wr = np.logspace(-2, 2, 200)
+    Sr = gfs.filter_spectrum(Gr, wr) + 1e-3
+    cases.append(Case("resonance+floor", wr, Sr,
+                      description="|1/(s^2+0.1s+1)|^2 + 1e-3, N=200"))
+    return cases

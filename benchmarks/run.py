@@ -1,0 +1,313 @@
+"""Accuracy and speed of gfs_control against SLICOT SB10YD and the paper.
+
+For each case x method x order: max and RMS error in dB and the sup-norm
+absolute error of ``|G(j omega)|^2`` over the data band (against the true
+spectrum for noisy cases), whether the filter is stable and minimum phase,
+the median fit time and its ratio to SB10YD's time measured in the same
+process.  A second table compares the package with the same fit assembled
+from plain python-control pieces (:mod:`baseline`).
+
+Usage::
+
+    python benchmarks/run.py --quick            # < 2 minutes
+    python benchmarks/run.py --out DIR          # full run, results in DIR
+
+Writes ``results.csv``, ``results.md``, ``baseline.csv`` and ``summary.md``
+(a compact table for the README) to ``--out`` (default
+``benchmarks/results/``).
+"""
+
+import _env  # noqa: F401  (sets BLAS threads before numpy is imported)
+
+import argparse
+import csv
+import datetime
+import os
+import platform
+import sys
+import time
+import warnings
+from pathlib import Path
+
+import numpy as np
+import control as ct
+import scipy
+import slycot
+
+import gfs_control as gfs
+
+from baseline import plain_composition
+from cases import make_cases
+from methods import (all_methods, median_time, methods_for,
+                     plain_lstsq_kwargs, score, sb10yd_fit)
+
+ORDERS = (1, 2, 4, 8)
+HERE = Path(__file__).resolve().parent
+COLUMNS = ["case", "N", "method", "order", "states", "max_db", "rms_db",
+           "sup_abs", "sup_rel", "stable", "minphase", "slow_pole", "time_ms",
+           "x_sb10yd", "note"]
+
+
+def _try(fn):
+    """``(result, None)`` or ``(None, 'ErrorType: message')``."""
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            return fn(), None
+    except gfs.NotPositiveRealError as exc:
+        if getattr(exc, "min_value", None) is None:
+            return None, "NotPositiveRealError"
+        return None, (f"NotPositiveRealError: min S={exc.min_value:.3g} at "
+                      f"theta={exc.theta:.4g}")
+    except Exception as exc:  # a failed fit is a row, not a crash
+        msg = str(exc).split("\n")[0]
+        return None, f"{type(exc).__name__}: {msg[:60]}"
+
+
+def _timed(fn, repeats, min_total):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return median_time(fn, repeats, min_total)
+
+
+def run_case(case, orders, repeats, min_total):
+    """Rows of the main table for one case."""
+    rows, sb_time = [], {}
+    for r in orders:  # SB10YD first: every ratio needs its time
+        f = lambda: sb10yd_fit(case.omega, case.S, r)  # noqa: E731
+        if _try(f)[1] is None:
+            sb_time[r] = _timed(f, repeats, min_total)
+    for m in methods_for(case):
+        for r in (orders[:1] if m.fixed else orders):
+            fit = lambda: m(case, r)  # noqa: E731
+            G, err = _try(fit)
+            row = dict(case=case.name, N=case.omega.size, method=m.name,
+                       order="-" if m.fixed else r, note=err or "")
+            if G is not None:
+                row.update(score(G, case.omega, case.S_true))
+                if m.timed:
+                    t = (sb_time[r] if m.name == "sb10yd" and r in sb_time
+                         else _timed(fit, repeats, min_total))
+                    row["time_ms"] = 1e3 * t
+                    if r in sb_time:
+                        row["x_sb10yd"] = t / sb_time[r]
+            rows.append(row)
+    return rows
+
+
+def run_baseline(case, repeats, order=2, M=30):
+    """Package vs plain python-control composition, same fit (issue 5)."""
+    lam = gfs.default_lam(case.omega)
+    basis = gfs.fir(M)
+    kw = plain_lstsq_kwargs(lam, basis)
+    pkg = lambda: gfs.fit_spectrum(case.omega, case.S, order=order,  # noqa
+                                   **kw).G_ss
+    plain = lambda: plain_composition(case.omega, case.S, order, lam,  # noqa
+                                      basis)
+    rows = []
+    for name, fn in (("gfs.fit_spectrum", pkg), ("plain composition", plain)):
+        G, err = _try(fn)
+        row = dict(case=case.name, N=case.omega.size, method=name,
+                   order=order, note=err or f"FIR M={M}, lstsq, lam={lam:.4g}")
+        if G is not None:
+            row.update(score(G, case.omega, case.S_true))
+            row["time_ms"] = 1e3 * _timed(fn, repeats, 0.2)
+        rows.append(row)
+    if all("time_ms" in r for r in rows):
+        rows[0]["x_plain"] = rows[0]["time_ms"] / rows[1]["time_ms"]
+        rows[1]["x_plain"] = 1.0
+        # Same fit: the two spectra must agree.
+        w = case.omega
+        a, b = (np.abs(ct.ss(fn()).frequency_response(w).complex.ravel())
+                for fn in (pkg, plain))
+        rows[0]["agree_db"] = float(np.max(np.abs(10 * np.log10(a**2 / b**2))))
+    return rows
+
+
+def _fmt(v, col):
+    if v is None or v == "":
+        return ""
+    if isinstance(v, bool):
+        return "yes" if v else "NO"
+    if col in ("max_db", "rms_db"):
+        return f"{v:.3g}" if v < 100 else f"{v:.0f}"
+    if col in ("sup_abs", "sup_rel", "agree_db", "slow_pole"):
+        return f"{v:.2e}"
+    if col in ("time_ms",):
+        return f"{v:.3g}"
+    if col in ("x_sb10yd", "x_plain"):
+        return f"{v:.3g}x"
+    return str(v)
+
+
+def markdown(rows, columns):
+    lines = ["| " + " | ".join(columns) + " |",
+             "|" + "|".join("---" for _ in columns) + "|"]
+    for r in rows:
+        lines.append("| " + " | ".join(_fmt(r.get(c), c) for c in columns)
+                     + " |")
+    return "\n".join(lines)
+
+
+def text_table(rows, columns):
+    cells = [[_fmt(r.get(c), c) for c in columns] for r in rows]
+    width = [max(len(c), *(len(x[i]) for x in cells))
+             for i, c in enumerate(columns)]
+    out = ["  ".join(c.ljust(w) for c, w in zip(columns, width)),
+           "  ".join("-" * w for w in width)]
+    last = None
+    for r, x in zip(rows, cells):
+        if last is not None and r["case"] != last:
+            out.append("")
+        last = r["case"]
+        out.append("  ".join(v.ljust(w) for v, w in zip(x, width)))
+    return "\n".join(out)
+
+
+def write_csv(path, rows, columns):
+    with open(path, "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=columns, extrasaction="ignore")
+        w.writeheader()
+        for r in rows:
+            w.writerow({c: r.get(c, "") for c in columns})
+
+
+def machine():
+    cpu = platform.processor() or platform.machine()
+    return (f"{platform.system()} {platform.machine()}, {cpu}, "
+            f"{os.cpu_count()} CPUs, Python {platform.python_version()}, "
+            f"numpy {np.__version__}, scipy {scipy.__version__}, "
+            f"control {ct.__version__}, slycot {slycot.__version__}, "
+            f"gfs_control {gfs.__version__}, "
+            f"OPENBLAS_NUM_THREADS={_env.THREADS}")
+
+
+def summary(rows, base_rows, command, elapsed, targets=None):
+    """Compact Markdown for the README: gfs vs SB10YD at orders 2, 4, 8."""
+    get = {(r["case"], r["method"], r["order"]): r for r in rows}
+    cases = list(dict.fromkeys(r["case"] for r in rows))
+    orders = [o for o in (2, 4, 8) if any(r["order"] == o for r in rows)]
+
+    def cell(case, method, o):
+        r = get.get((case, method, o))
+        if r is None:
+            return ""
+        if "max_db" not in r:
+            return "fail"
+        flag = "" if r["stable"] and r["minphase"] else "*"
+        if r.get("slow_pole", 1.0) < 1e-2 and not flag:
+            flag = "†"
+        return f"{r['max_db']:.2f}{flag}"
+
+    head = ["case"] + [f"{m} r={o}" for o in orders for m in ("gfs", "SB10YD")]
+    lines = [
+        "Max |error| in dB of |G(jw)|^2 over the data band (against the true "
+        "spectrum for the noisy Welch case); `gfs` is "
+        "`gfs.fit_spectrum(omega, S, order=r)` with its defaults, SB10YD is "
+        "`slycot.sb10yd` on sqrt(S). `*`: not stable or not minimum phase; "
+        "`†`: a pole below 1/100 of the lowest band frequency "
+        "(near-integrator); `fail`: raised.", "",
+        "| " + " | ".join(head) + " |",
+        "|" + "|".join("---" for _ in head) + "|"]
+    for c in cases:
+        lines.append("| " + " | ".join(
+            [c] + [cell(c, m, o) for o in orders for m in ("gfs", "sb10yd")])
+            + " |")
+
+    def med(method):
+        t = [r["time_ms"] for r in rows if r["method"] == method
+             and "time_ms" in r]
+        return f"{np.median(t):.3g} ms" if t else "n/a"
+
+    lines += ["", f"Median fit time over all cases and orders: gfs "
+              f"{med('gfs')}, paper recipe {med('paper')}, SB10YD "
+              f"{med('sb10yd')}."]
+    ref = [r for r in rows if r["case"] == "road-split"
+           and r["method"] in ("eq35", "eq36", "iwn(33)") and "max_db" in r]
+    if ref:
+        lines.append("Road split power law, published models: " + ", ".join(
+            f"{r['method']} {r['max_db']:.2f} dB" for r in ref) + ".")
+    b = {r["method"]: r for r in base_rows}
+    if "x_plain" in b.get("gfs.fit_spectrum", {}):
+        p, q = b["gfs.fit_spectrum"], b["plain composition"]
+        lines.append(
+            f"Same fit ({p['case']}, N={p['N']}, FIR M=30, lstsq, order 2): "
+            f"package {p['time_ms']:.3g} ms, plain python-control "
+            f"composition {q['time_ms']:.3g} ms (speed-up "
+            f"{q['time_ms'] / p['time_ms']:.2f}x).")
+    lines += ["", f"{datetime.date.today().isoformat()}; {machine()}; "
+              f"`{command}` ({elapsed:.0f} s)."]
+    if targets:
+        lines += ["", "Speed targets (`python benchmarks/scaling.py "
+                  "--targets`):", "", targets.strip()]
+    return "\n".join(lines) + "\n"
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--quick", action="store_true",
+                    help="fewer repeats (finishes in under two minutes)")
+    ap.add_argument("--out", type=Path, default=HERE / "results",
+                    help="directory for the CSV/Markdown tables")
+    ap.add_argument("--repeats", type=int, default=None,
+                    help="timed repeats per fit (default 3 quick, 15 full)")
+    ap.add_argument("--cases", nargs="*", default=None,
+                    help="case names to run (default all)")
+    ap.add_argument("--orders", nargs="*", type=int, default=list(ORDERS))
+    args = ap.parse_args(argv)
+    repeats = args.repeats or (3 if args.quick else 15)
+    min_total = 0.02 if args.quick else 0.2
+    t0 = time.perf_counter()
+
+    cases = make_cases()
+    if args.cases:
+        unknown = set(args.cases) - {c.name for c in cases}
+        if unknown:
+            ap.error(f"unknown cases {sorted(unknown)}; choose from "
+                     f"{[c.name for c in cases]}")
+        cases = [c for c in cases if c.name in args.cases]
+    rows = []
+    for case in cases:
+        rows += run_case(case, tuple(args.orders), repeats, min_total)
+        print(f"  {case.name}: done ({time.perf_counter() - t0:.0f} s)",
+              file=sys.stderr)
+    road = next(c for c in make_cases() if c.name == "road-split")
+    base_rows = run_baseline(road, repeats)
+    elapsed = time.perf_counter() - t0
+
+    args.out.mkdir(parents=True, exist_ok=True)
+    write_csv(args.out / "results.csv", rows, COLUMNS)
+    bcols = ["case", "N", "method", "order", "max_db", "stable", "minphase",
+             "time_ms", "x_plain", "agree_db", "note"]
+    write_csv(args.out / "baseline.csv", base_rows, bcols)
+    md = [f"# gfs_control benchmark", "",
+          f"`{' '.join(['python', 'benchmarks/run.py'] + (argv or sys.argv[1:]))}`"
+          f" on {machine()}, {datetime.date.today().isoformat()}.", "",
+          "Methods: " + "; ".join(f"`{m.name}`: {m.description}"
+                                  for m in all_methods()) + ".", "",
+          "Cases: " + "; ".join(f"`{c.name}`: {c.description}"
+                                for c in make_cases()) + ".", "",
+          markdown(rows, COLUMNS), "", "## Plain composition baseline", "",
+          markdown(base_rows, bcols), ""]
+    (args.out / "results.md").write_text("\n".join(md))
+    command = " ".join(["python benchmarks/run.py"] + (argv or sys.argv[1:]))
+    tfile = args.out / "targets.md"
+    targets = None
+    if tfile.exists():  # from scaling.py: keep only its table
+        targets = "\n".join(line for line in tfile.read_text().splitlines()
+                            if line.startswith("|"))
+    summ = summary(rows, base_rows, command, elapsed, targets)
+    (args.out / "summary.md").write_text(summ)
+
+    print(text_table(rows, COLUMNS))
+    print()
+    print("Plain composition baseline (same fit):")
+    print(text_table(base_rows, bcols))
+    print()
+    print(summ)
+    print(f"wrote {args.out}/results.csv, results.md, baseline.csv, summary.md "
+          f"({elapsed:.0f} s)")
+
+
+if __name__ == "__main__":
+    main()
