@@ -23,8 +23,8 @@ from .factor import spectral_factor
 from .positivity import (PositiveRealFit, enforce_positive_real,
                          is_positive_real, spectrum_minimum)
 from .prior import check_prior, decay_prior, relative_degree
-from .reduction import (hankel_singular_values, _balance, _project,
-                        _stochastic_balance, _truncate_balanced)
+from .reduction import (hankel_singular_values, _balance, _ct_balance,
+                        _project, _stochastic_balance, _truncate_balanced)
 from .refine import filter_from_roots, refine_filter
 from .response import filter_spectrum, summand_spectrum
 from .summand import spectral_summand
@@ -631,7 +631,16 @@ def fit_spectrum(omega, S, *, order=None, lam=None, basis=None, method="auto",
             """Full-order factor of the PR summand, stochastically balanced."""
             pr_ = make_pr(b, c0)
             G_full = d2c_bilinear(spectral_factor(pr_.H, check=False), lam)
-            bal = _stochastic_balance(G_full)
+            try:
+                bal = _stochastic_balance(G_full)
+            except (np.linalg.LinAlgError, ValueError):
+                # a spectral zero (nearly) on the axis: no stochastic
+                # balancing; ordinary balanced truncation keeps stability and
+                # mirroring the zeros restores minimum phase (|G| unchanged)
+                bal = _ct_balance(G_full)
+                notes.append("stochastic balancing failed (spectrum nearly "
+                             "zero somewhere): ordinary balanced truncation "
+                             "of the factor used")
             nmax = int(np.sum(bal[1] > 1e3 * np.finfo(float).eps * len(bal[1])))
             return pr_, G_full, bal, nmax
 

@@ -235,6 +235,18 @@ def _stochastic_balance(G):
     return (A, B, C, D), ssv, Lc, Lo, U, Vt
 
 
+def _ct_balance(G):
+    """Ordinary (Lyapunov) balancing of a stable continuous G, same output
+    form as :func:`_stochastic_balance`."""
+    A, B, C, D = (np.atleast_2d(np.asarray(m, dtype=float))
+                  for m in (G.A, G.B, G.C, G.D))
+    P = sla.solve_continuous_lyapunov(A, -B @ B.T)
+    Q = sla.solve_continuous_lyapunov(A.T, -C.T @ C)
+    Lc, Lo = _sqrt_factor(P), _sqrt_factor(Q)
+    U, hsv, Vt = np.linalg.svd(Lo.T @ Lc)
+    return (A, B, C, D), hsv, Lc, Lo, U, Vt
+
+
 def _project_arrays(abcd, Lc, Lo, U, sv, Vt, order):
     A, B, C, D = abcd
     s = sv[:order] ** -0.5
