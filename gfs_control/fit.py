@@ -463,7 +463,8 @@ def fit_spectrum(omega, S, *, order=None, lam=None, basis=None, method="auto",
     tol_db : float
         Tolerance of the automatic order (``order=None``).
     relocate : bool
-        With the default basis, least squares and ``reduction='stochastic'``:
+        With the default basis, least squares and ``reduction='stochastic'``,
+        when the reduced model is more than ``tol_db / 10`` from the data:
         add the poles of
         the reduced model to the basis, fit again and keep the new reduced
         model if it is closer to the data (one generalized-orthonormal-basis
@@ -665,8 +666,10 @@ def fit_spectrum(omega, S, *, order=None, lam=None, basis=None, method="auto",
             order = nmax
         G_hat = (truncate(G_full, bal, order) if order else
                  ct.ss([], [], [], G_full.D))
+        e1 = (np.abs(_db_error(G_hat, w, ref)).max() if order
+              else np.inf)
         if (own_basis and relocate and method == "lstsq"
-                and 0 < order < len(basis)):
+                and 0 < order < len(basis) and e1 > 0.1 * tol_db):
             # GOBF step: the reduced model's poles join the basis, refit.
             pz = poles_to_discrete(np.linalg.eigvals(G_hat.A), lam)
             b2 = takenaka_malmquist(np.r_[basis.poles, pz])
@@ -678,7 +681,6 @@ def fit_spectrum(omega, S, *, order=None, lam=None, basis=None, method="auto",
                     nmax2 = 0
                 if nmax2 >= order:
                     G_hat2 = truncate(G2, bal2, order)
-                    e1 = np.abs(_db_error(G_hat, w, ref)).max()
                     e2 = np.abs(_db_error(G_hat2, w, ref)).max()
                     if e2 < e1:
                         basis, pr, G_hat, bal = b2, pr2, G_hat2, bal2

@@ -114,8 +114,10 @@ def test_paper_road_recipe_never_fails_silently(order):
 def test_relocation_adds_the_reduced_poles_to_the_basis():
     G0 = _tf([1, 2], [1, 0.5])
     S = gfs.filter_spectrum(G0, OMEGA)
-    fit = gfs.fit_spectrum(OMEGA, S, order=1)
+    # relocation runs when the truncated model is off by more than tol_db/10
+    fit = gfs.fit_spectrum(OMEGA, S, order=1, tol_db=1e-4)
     assert len(fit.basis) == 17 and any("relocated" in n for n in fit.notes)
+    assert len(gfs.fit_spectrum(OMEGA, S, order=1).basis) == 16
     # the added pole is the first estimate of G0's (mapped to the disc)...
     assert np.min(np.abs(fit.basis.poles - gfs.poles_to_discrete([-0.5], fit.lam))) < 1e-2
     # ...and the final filter has G0's pole
