@@ -292,15 +292,12 @@ def find_resonances(omega, S, *, min_db=3.0):
     if w.size < 5:
         return np.zeros(0, dtype=complex)
     lw, ls = np.log(w), 10 * np.log10(s)
+    k = np.arange(2, w.size - 2)
+    t = (lw[k] - lw[k - 2]) / (lw[k + 2] - lw[k - 2])
+    height = ls[k] - (ls[k - 2] + t * (ls[k + 2] - ls[k - 2]))
+    peak = (ls[k] >= ls[k - 1]) & (ls[k] >= ls[k + 1]) & (height >= min_db)
     out = []
-    for k in range(2, w.size - 2):
-        if not (ls[k] >= ls[k - 1] and ls[k] >= ls[k + 1]):
-            continue
-        t = (lw[k] - lw[k - 2]) / (lw[k + 2] - lw[k - 2])
-        base = ls[k - 2] + t * (ls[k + 2] - ls[k - 2])
-        height = ls[k] - base
-        if height < min_db:
-            continue
+    for k, hk in zip(k[peak], height[peak]):
         half = ls[k] - 3.0
         i = k
         while i > 0 and ls[i] > half:
@@ -309,7 +306,7 @@ def find_resonances(omega, S, *, min_db=3.0):
         while j < w.size - 1 and ls[j] > half:
             j += 1
         zeta = float(np.clip((w[j] - w[i]) / (2 * w[k]), 1e-4, 0.7))
-        out.append((height, -zeta * w[k] + 1j * w[k] * np.sqrt(1 - zeta**2)))
+        out.append((hk, -zeta * w[k] + 1j * w[k] * np.sqrt(1 - zeta**2)))
     out.sort(key=lambda hp: -hp[0])
     return np.array([p for _, p in out], dtype=complex)
 

@@ -51,7 +51,10 @@ def gramians(sys, *, input_normal=False):
     """
     sys = _check_dt(sys)
     A, B, C = (np.asarray(m, dtype=float) for m in (sys.A, sys.B, sys.C))
-    if np.max(np.abs(np.linalg.eigvals(A)), initial=0.0) >= 1.0:
+    # An input-normal realization (A A^T + B B^T = I, (A, B) controllable)
+    # is stable by construction; otherwise check.
+    if not input_normal and np.max(np.abs(np.linalg.eigvals(A)),
+                                   initial=0.0) >= 1.0:
         raise ValueError("sys must be stable (all poles inside the unit circle)")
     P = np.eye(A.shape[0]) if input_normal else _dlyap(A, B @ B.T)
     Q = _dlyap(A.T, C.T @ C)

@@ -203,15 +203,26 @@ class RefinedFilter:
                 f"{self.after:.4g} dB, nfev={self.nfev})")
 
 
-def _interlaced(n_poles, n_zeros, omega):
-    """Generic start: poles and zeros alternating log-spaced over the band."""
+def _interlaced(n_poles, n_zeros, omega, zeta=None):
+    """Generic start: poles and zeros alternating log-spaced over the band.
+
+    With `zeta`, the poles are taken pairwise as complex pairs of that
+    damping at the geometric mean of the pair's two frequencies.
+    """
     w = omega[omega > 0]
     pts = np.logspace(np.log10(w.min()), np.log10(w.max()),
                       n_poles + n_zeros + 2)[1:-1]
     kinds = ["p", "z"] * n_zeros + ["p"] * (n_poles - n_zeros)
-    p = -pts[[i for i, k in enumerate(kinds) if k == "p"]]
-    z = -pts[[i for i, k in enumerate(kinds) if k == "z"]]
-    return z.astype(complex), p.astype(complex)
+    p = -pts[[i for i, k in enumerate(kinds) if k == "p"]].astype(complex)
+    z = -pts[[i for i, k in enumerate(kinds) if k == "z"]].astype(complex)
+    if zeta is not None:
+        q = []
+        for i in range(0, p.size - 1, 2):
+            wn = np.sqrt(p[i].real * p[i + 1].real)
+            c = complex(-zeta * wn, wn * np.sqrt(1 - zeta * zeta))
+            q += [c, c.conjugate()]
+        p = np.r_[q, p[len(q):]]
+    return z, p
 
 
 def refine_filter(zeros, poles, gain, omega, S, *, objective="lsq",
@@ -237,9 +248,10 @@ def refine_filter(zeros, poles, gain, omega, S, *, objective="lsq",
         Bin the data to at most this many points.
     starts : {'both', 'given'}
         'both' also starts from poles and zeros interlaced log-spaced over
-        the band (same numbers as given), unless the given start already
-        converged below 1e-3 dB, and keeps the better result; both starts
-        are deterministic.
+        the band (same numbers as given; real, then with the poles paired
+        into complex pairs of damping 0.5), as long as the best result so
+        far is above 1e-3 dB, and keeps the best; all starts are
+        deterministic.
 
     Returns
     -------
@@ -342,8 +354,10 @@ def refine_filter(zeros, poles, gain, omega, S, *, objective="lsq",
         return x, score(x), score(x_init), nfev
 
     x, after, before, nfev = solve(x0, shape)
-    if starts == "both" and after > 1e-3:  # the given start is not already exact
-        z2, p2 = _interlaced(poles.size, zeros.size, w)
+    for zeta in (None, 0.5):  # generic starts, while not already exact
+        if starts != "both" or after <= 1e-3 or (zeta and poles.size < 2):
+            break
+        z2, p2 = _interlaced(poles.size, zeros.size, w, zeta)
         x2, sh2 = _pack(z2, p2, 1.0)
         x2[-1] = 0.5 * np.mean(ls - _log_spectrum(x2, sh2, w2)[0])
         y, after2, _, nf2 = solve(x2, sh2)
