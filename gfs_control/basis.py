@@ -81,6 +81,12 @@ class OrthonormalBasis:
     ``len(basis)`` is the number M of basis functions (the constant function
     ``B_0 = 1`` is not counted).  The basis functions are the M outputs of
     :attr:`ss`.
+
+    Examples
+    --------
+    >>> b = gfs.takenaka_malmquist([0.5, 0.1 + 0.2j, 0.1 - 0.2j])
+    >>> isinstance(b, gfs.OrthonormalBasis), len(b), b.kind
+    (True, 3, 'takenaka_malmquist')
     """
 
     def __init__(self, poles, kind="takenaka_malmquist"):
@@ -111,7 +117,13 @@ class OrthonormalBasis:
 
     @property
     def is_fir(self):
-        """True if every pole is at the origin (basis z^-1, ..., z^-M)."""
+        """True if every pole is at the origin (basis z^-1, ..., z^-M).
+
+        Examples
+        --------
+        >>> gfs.fir(3).is_fir, gfs.laguerre(0.5, 3).is_fir
+        (True, False)
+        """
         return bool(np.all(self.poles == 0))
 
     @property

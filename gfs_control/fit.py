@@ -153,6 +153,13 @@ class SpectrumFit:
         ``2 arctan(omega / lam)``.
     notes : list of str
         What the fit did beyond the plain algorithm, in words.
+
+    Examples
+    --------
+    >>> w, S = gfs.road.road_example()
+    >>> fit = gfs.fit_spectrum(w, S, order=4)
+    >>> isinstance(fit, gfs.SpectrumFit), fit.G_ss.nstates, fit.relative_degree
+    (True, 4, 1)
     """
 
     def __init__(self, **fields):
@@ -183,6 +190,15 @@ class SpectrumFit:
         This is the estimate before factorization and reduction, eq. (24),
         times ``|W|^2`` when a prior W was divided out, so that it compares
         with the data.
+
+        Examples
+        --------
+        >>> w = np.logspace(-1, 1, 30)
+        >>> S = (4 + w**2) / (1 + w**2)
+        >>> fit = gfs.fit_spectrum(w, S, order=1)
+        >>> err_db = 10 * np.log10(fit.summand_spectrum() / S)
+        >>> bool(np.max(np.abs(err_db)) < 0.1)
+        True
         """
         w = self.omega if omega is None else np.asarray(omega, dtype=float)
         H = self.H_reduced if reduced else self.H
@@ -193,6 +209,13 @@ class SpectrumFit:
         """Data and fitted spectrum, error in dB beneath; see :func:`plot_fit`.
 
         Returns the array of the two Axes.
+
+        Examples
+        --------
+        >>> w = np.logspace(-1, 1, 30)
+        >>> axs = gfs.fit_spectrum(w, (4 + w**2) / (1 + w**2), order=1).plot()
+        >>> len(axs)
+        2
         """
         from .plot import plot_fit
 
@@ -202,6 +225,13 @@ class SpectrumFit:
         """Error ``10 log10(|G|^2 / S)`` in dB (default: at the samples).
 
         Samples with ``S <= 0`` (noise) give NaN.
+
+        Examples
+        --------
+        >>> w = np.logspace(-1, 1, 30)
+        >>> fit = gfs.fit_spectrum(w, (4 + w**2) / (1 + w**2), order=1)
+        >>> bool(np.max(np.abs(fit.error_db())) < 1e-6)
+        True
         """
         w = self.omega if omega is None else np.asarray(omega, dtype=float)
         s = self.S if S is None else np.asarray(S, dtype=float)

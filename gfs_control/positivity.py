@@ -49,6 +49,12 @@ class SpectrumMinimum:
         Angles in [0, pi] where S crosses zero (empty if S > 0).
 
     The object unpacks as ``value, theta = spectrum_minimum(H)``.
+
+    Examples
+    --------
+    >>> m = gfs.spectrum_minimum(gfs.spectral_summand(gfs.fir(1), [1.0, 0.75]))
+    >>> round(m.value, 12), round(m.theta, 8), m.crossings.size
+    (-0.5, 3.14159265, 2)
     """
 
     def __init__(self, value, theta, crossings):
@@ -240,6 +246,14 @@ class PositiveRealFit:
         Constraint-exchange rounds used (0 if the input was already PR).
     scheme : str
         ``'none'``, ``'constrained'`` or ``'lift'``.
+
+    Examples
+    --------
+    >>> th = np.linspace(0.01, 3.1, 60)
+    >>> res = gfs.enforce_positive_real(gfs.fir(8), th, np.exp(-3 * th),
+    ...                                 lambda t: 0.5 * np.exp(-3 * t))
+    >>> isinstance(res, gfs.PositiveRealFit), res.rounds >= 1
+    (True, True)
     """
 
     def __init__(self, coefficients, H, minimum, rounds, scheme):
@@ -248,7 +262,14 @@ class PositiveRealFit:
 
     @property
     def minimum(self):
-        """Exact minimum of the summand's spectrum (computed on first use)."""
+        """Exact minimum of the summand's spectrum (computed on first use).
+
+        Examples
+        --------
+        >>> H = gfs.spectral_summand(gfs.fir(1), [1.0, 0.25])
+        >>> round(gfs.PositiveRealFit(None, H, None, 0, "none").minimum.value, 12)
+        0.5
+        """
         if self._minimum is None:
             self._minimum = spectrum_minimum(self.H)
         return self._minimum

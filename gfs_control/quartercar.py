@@ -133,6 +133,13 @@ class RideStudy:
         Intensity of the white noise ``'w'`` (1/2 for a one-sided road PSD).
     response : control.TimeResponseData or None
         The simulated outputs, if a simulation was run.
+
+    Examples
+    --------
+    >>> G = ct.tf([0.01], [1, 0.3]) * gfs.road.convergence_factor(3.0)
+    >>> study = gfs.ride_study(G, v=10.0)
+    >>> isinstance(study, gfs.RideStudy), study.rms.shape
+    (True, (3,))
     """
 
     def __init__(self, **fields):

@@ -192,6 +192,13 @@ class RefinedFilter:
         Objective value (dB, RMS or max) at the start and at the result.
     nfev : int
         Function evaluations used.
+
+    Examples
+    --------
+    >>> w = np.logspace(-1, 1, 30)
+    >>> res = gfs.refine_filter([-1.5], [-0.8], 1.0, w, (4 + w**2) / (1 + w**2))
+    >>> isinstance(res, gfs.RefinedFilter), res.objective
+    (True, 'lsq')
     """
 
     def __init__(self, **fields):

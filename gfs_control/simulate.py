@@ -322,6 +322,13 @@ class RoadProfile:
     sysd : control.StateSpace
         The exact sampled model (:func:`discretize_noise`), driven by unit
         discrete white noise, that generated `z`.
+
+    Examples
+    --------
+    >>> G = ct.tf([0.01], [1, 0.3])
+    >>> x, z = gfs.simulate_profile(G, length=100.0, spacing=0.5, seed=1)
+    >>> x.shape == z.shape
+    True
     """
 
     def __init__(self, **fields):
