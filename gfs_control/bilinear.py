@@ -11,6 +11,8 @@ are the same on both sides.
 import numpy as np
 import control as ct
 
+from .response import as_statespace
+
 __all__ = [
     "omega_to_theta",
     "theta_to_omega",
@@ -106,7 +108,7 @@ def c2d_bilinear(sys, lam):
     (True, True)
     """
     lam = _check_lam(lam)
-    sys = ct.ss(sys)
+    sys = as_statespace(sys)
     if not ct.isctime(sys, strict=True):
         raise ValueError(f"sys must be a continuous-time system, got dt={sys.dt}")
     A, B, C, D = _abcd(sys)
@@ -173,7 +175,7 @@ def d2c_bilinear(sysd, lam):
     (0, True)
     """
     lam = _check_lam(lam)
-    sysd = ct.ss(sysd)
+    sysd = as_statespace(sysd)
     if not ct.isdtime(sysd, strict=True):
         raise ValueError(
             f"sysd must be a discrete-time system, got dt={sysd.dt}")

@@ -16,6 +16,8 @@ import numpy as np
 import scipy.linalg as sla
 import control as ct
 
+from .response import as_statespace
+
 from .exceptions import NotPositiveRealError
 from .positivity import spectrum_minimum
 
@@ -84,7 +86,7 @@ def spectral_factor(H, *, check=True):
     >>> np.allclose(gfs.filter_spectrum(Gd, th), 1 + 0.5 * np.cos(th))
     True
     """
-    H = ct.ss(H)
+    H = as_statespace(H)
     A, F, C, D = (np.atleast_2d(np.asarray(m, dtype=float))
                   for m in (H.A, H.B, H.C, H.D))
     E = 2.0 * D

@@ -10,6 +10,8 @@ import numpy as np
 import scipy.linalg as sla
 import control as ct
 
+from .response import as_statespace
+
 from .bilinear import _c2d
 
 __all__ = ["gramians", "hankel_singular_values", "balanced_truncation",
@@ -17,7 +19,7 @@ __all__ = ["gramians", "hankel_singular_values", "balanced_truncation",
 
 
 def _check_dt(sys):
-    sys = ct.ss(sys)
+    sys = as_statespace(sys)
     if not ct.isdtime(sys, strict=True):
         raise ValueError(
             f"sys must be a discrete-time system, got dt={sys.dt}; for "
@@ -206,7 +208,7 @@ def _truncate_balanced(sys, parts, order):
     return ct.ss(*_c2d(*red, 1.0), dt=sys.dt)
 
 def _check_ct_biproper(G):
-    G = ct.ss(G)
+    G = as_statespace(G)
     if not ct.isctime(G, strict=True):
         raise ValueError(f"G must be a continuous-time system, got dt={G.dt}")
     if G.ninputs != 1 or G.noutputs != 1:

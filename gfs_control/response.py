@@ -11,7 +11,8 @@ import numpy as np
 import scipy.linalg as sla
 import control as ct
 
-__all__ = ["ss_response", "evaluator", "summand_spectrum", "filter_spectrum"]
+__all__ = ["ss_response", "evaluator", "as_statespace", "summand_spectrum",
+           "filter_spectrum"]
 
 
 def ss_response(sys, points):
@@ -39,6 +40,21 @@ def ss_response(sys, points):
     return evaluator(sys)(pts.ravel()).reshape(pts.shape)
 
 
+def as_statespace(sys):
+    """`sys` as a ``control.StateSpace``, without a copy if it already is one.
+
+    ``control.ss(sys)`` copies (and re-validates) a StateSpace; inside the
+    pipeline, where systems are only read, that is wasted work.
+
+    Examples
+    --------
+    >>> G = ct.ss(-1, 1, 1, 0)
+    >>> gfs.as_statespace(G) is G, gfs.as_statespace(ct.tf([1], [1, 1])).nstates
+    (True, 1)
+    """
+    return sys if isinstance(sys, ct.StateSpace) else ct.ss(sys)
+
+
 def evaluator(sys):
     """A function ``p -> sys(p)`` for 1-D arrays of points, Schur form cached.
 
@@ -51,7 +67,7 @@ def evaluator(sys):
     >>> f(np.array([0j, 1j]))
     array([1. +0.j , 0.5-0.5j])
     """
-    sys = ct.ss(sys)
+    sys = as_statespace(sys)
     if sys.ninputs != 1 or sys.noutputs != 1:
         raise ValueError(
             f"sys must be SISO, got {sys.ninputs} inputs and "
