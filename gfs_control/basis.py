@@ -186,28 +186,38 @@ class OrthonormalBasis:
         u = np.ones_like(z)  # input of the current section
         i = 0
         resolvents = {}  # sections repeat (Laguerre, Kautz): divide once
-        for sec in self.sections:
-            As, Bs, Cs, Ds = sec
+        secs = self.sections
+        j = 0
+        while j < len(secs):
+            As, Bs, Cs, Ds = secs[j]
             key = id(As)
             if As.shape[0] == 1:
-                if key not in resolvents:
-                    resolvents[key] = Bs[0, 0] / (z - As[0, 0])
-                x = np.multiply(resolvents[key], u, out=out[i])
-                u *= Ds[0, 0]
-                u += Cs[0, 0] * x
-                i += 1
-            else:
-                if key not in resolvents:
-                    (a11, a12), (a21, a22) = As
-                    b1, b2 = Bs[:, 0]
-                    det = (z - a11) * (z - a22) - a12 * a21
-                    resolvents[key] = (((z - a22) * b1 + a12 * b2) / det,
-                                       (a21 * b1 + (z - a11) * b2) / det)
-                r1, r2 = resolvents[key]
-                x1, x2 = r1 * u, r2 * u
-                out[i], out[i + 1] = x1, x2
-                u = Cs[0, 0] * x1 + Cs[0, 1] * x2 + Ds[0, 0] * u
-                i += 2
+                # a run of identical first-order sections (Laguerre, FIR):
+                # x_k = r u phi^(k-1) with the all-pass phi = D + C r
+                run = 1
+                while j + run < len(secs) and secs[j + run][0] is As:
+                    run += 1
+                r = Bs[0, 0] / (z - As[0, 0])
+                phi = Ds[0, 0] + Cs[0, 0] * r
+                np.multiply(r, u, out=out[i])
+                for k in range(i + 1, i + run):  # one product per function
+                    np.multiply(out[k - 1], phi, out=out[k])
+                u = out[i + run - 1] * (phi / r)
+                i += run
+                j += run
+                continue
+            if key not in resolvents:
+                (a11, a12), (a21, a22) = As
+                b1, b2 = Bs[:, 0]
+                det = (z - a11) * (z - a22) - a12 * a21
+                resolvents[key] = (((z - a22) * b1 + a12 * b2) / det,
+                                   (a21 * b1 + (z - a11) * b2) / det)
+            r1, r2 = resolvents[key]
+            x1, x2 = r1 * u, r2 * u
+            out[i], out[i + 1] = x1, x2
+            u = Cs[0, 0] * x1 + Cs[0, 1] * x2 + Ds[0, 0] * u
+            i += 2
+            j += 1
         return out
 
 

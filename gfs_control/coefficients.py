@@ -15,7 +15,7 @@ __all__ = ["regressor", "lstsq_coefficients", "constrained_lstsq_coefficients",
            "dft_weights"]
 
 _CHUNK = 32768
-_QR_ROWS = 4096
+_QR_ROWS = 2048
 
 
 def regressor(basis, theta):

@@ -693,10 +693,10 @@ def fit_spectrum(omega, S, *, order=None, lam=None, basis=None, method="auto",
             order = nmax
         G_hat = (truncate(G_full, bal, order) if order else
                  ct.ss([], [], [], G_full.D))
-        e1 = (np.abs(_db_error(G_hat, w, ref)).max() if order
-              else np.inf)
-        if (own_basis and relocate and method == "lstsq"
-                and 0 < order < len(basis) and e1 > 0.1 * tol_db):
+        can_relocate = (own_basis and relocate and method == "lstsq"
+                        and 0 < order < len(basis))
+        e1 = np.abs(_db_error(G_hat, w, ref)).max() if can_relocate else 0.0
+        if can_relocate and e1 > 0.1 * tol_db:
             # GOBF step: the reduced model's poles join the basis, refit.
             pz = poles_to_discrete(np.linalg.eigvals(G_hat.A), lam)
             b2 = takenaka_malmquist(np.r_[basis.poles, pz])
@@ -734,7 +734,11 @@ def fit_spectrum(omega, S, *, order=None, lam=None, basis=None, method="auto",
         target = s
     refined = None
     if refine:
-        refined = refine_filter(z, p, k, w, target, objective=refine)
+        pos = target > 0
+        peaks = find_resonances(w[pos], target[pos])
+        notches = find_resonances(w[pos], 1.0 / target[pos])
+        refined = refine_filter(z, p, k, w, target, objective=refine,
+                                peaks=peaks, notches=notches)
         z, p, k = refined.zeros, refined.poles, refined.gain
     if W is not None and not r_auto:
         wz, wp, wk = _zpk_tf(W)

@@ -232,8 +232,20 @@ def _interlaced(n_poles, n_zeros, omega, zeta=None):
     return z, p
 
 
+def _featured(n_poles, n_zeros, omega, peaks, notches):
+    """Start with pole pairs at `peaks`, zero pairs at `notches`, rest
+    interlaced real (see :func:`_interlaced`)."""
+    z0, p0 = _interlaced(n_poles, n_zeros, omega)
+    pp = [q for c in list(peaks)[: n_poles // 2] for q in (c, np.conj(c))]
+    zz = [q for c in list(notches)[: n_zeros // 2] for q in (c, np.conj(c))]
+    p = np.r_[pp, p0[len(pp):]] if pp else p0
+    z = np.r_[zz, z0[len(zz):]] if zz else z0
+    return z.astype(complex), p.astype(complex)
+
+
 def refine_filter(zeros, poles, gain, omega, S, *, objective="lsq",
-                  max_nfev=None, max_points=2048, starts="both"):
+                  max_nfev=None, max_points=1024, starts="both",
+                  peaks=(), notches=()):
     """Lower the dB error of a stable, minimum-phase filter by local search.
 
     Parameters
@@ -256,9 +268,12 @@ def refine_filter(zeros, poles, gain, omega, S, *, objective="lsq",
     starts : {'both', 'given'}
         'both' also starts from poles and zeros interlaced log-spaced over
         the band (same numbers as given; real, then with the poles paired
-        into complex pairs of damping 0.5), as long as the best result so
-        far is above 1e-3 dB, and keeps the best; all starts are
-        deterministic.
+        into complex pairs of damping 0.5, then with pole pairs at `peaks`
+        and zero pairs at `notches`), as long as the best result so far is
+        above 1e-3 dB, and keeps the best; all starts are deterministic.
+    peaks, notches : sequence of complex
+        Upper-half-plane roots for the last start, e.g. from
+        :func:`find_resonances` of ``S`` and of ``1/S``.
 
     Returns
     -------
@@ -361,10 +376,13 @@ def refine_filter(zeros, poles, gain, omega, S, *, objective="lsq",
         return x, score(x), score(x_init), nfev
 
     x, after, before, nfev = solve(x0, shape)
-    for zeta in (None, 0.5):  # generic starts, while not already exact
-        if starts != "both" or after <= 1e-3 or (zeta and poles.size < 2):
+    generic = [(_interlaced, (None,)), (_interlaced, (0.5,))]
+    if len(peaks) or len(notches):
+        generic.append((_featured, (peaks, notches)))
+    for make, extra in generic:  # while not already exact
+        if starts != "both" or after <= 1e-3:
             break
-        z2, p2 = _interlaced(poles.size, zeros.size, w, zeta)
+        z2, p2 = make(poles.size, zeros.size, w, *extra)
         x2, sh2 = _pack(z2, p2, 1.0)
         x2[-1] = 0.5 * np.mean(ls - _log_spectrum(x2, sh2, w2)[0])
         y, after2, _, nf2 = solve(x2, sh2)
