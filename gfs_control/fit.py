@@ -298,8 +298,12 @@ def find_resonances(omega, S, *, min_db=3.0):
     """Lightly damped peaks in spectrum samples, as continuous-time poles.
 
     A sample that is a local maximum and lies at least `min_db` above the
-    log-log line through its neighbours two samples away counts as a peak;
-    its half-power width gives the damping, ``zeta ~ (w2 - w1) / (2 w0)``.
+    log-log line through the samples a fifth of a decade (and at least two
+    samples) away on either side counts as a peak; its half-power width
+    gives the damping, ``zeta ~ (w2 - w1) / (2 w0)``.  On noisy samples
+    (a robust noise level, from second differences, above ``min_db / 10``)
+    no peak is reported: the bumps of an estimate are not resonances.
+    Notches are the peaks of ``1/S``.
 
     Returns
     -------
@@ -322,9 +326,20 @@ def find_resonances(omega, S, *, min_db=3.0):
     if w.size < 5:
         return np.zeros(0, dtype=complex)
     lw, ls = np.log(w), 10 * np.log10(s)
-    k = np.arange(2, w.size - 2)
-    t = (lw[k] - lw[k - 2]) / (lw[k + 2] - lw[k - 2])
-    height = ls[k] - (ls[k - 2] + t * (ls[k + 2] - ls[k - 2]))
+    k = np.arange(1, w.size - 1)
+    # neighbours a fifth of a decade away (at least two samples)
+    span = 0.2 * np.log(10.0)
+    lo = np.minimum(np.searchsorted(lw, lw[k] - span, side="right") - 1, k - 2)
+    hi = np.maximum(np.searchsorted(lw, lw[k] + span, side="left"), k + 2)
+    ok = (lo >= 0) & (hi <= w.size - 1)
+    k, lo, hi = k[ok], lo[ok], hi[ok]
+    t = (lw[k] - lw[lo]) / (lw[hi] - lw[lo])
+    height = ls[k] - (ls[lo] + t * (ls[hi] - ls[lo]))
+    # noise level of the samples (robust, from second differences): a peak
+    # must stand six of them above the line, so noise makes none
+    noise = np.median(np.abs(np.diff(ls, 2))) / (0.6745 * np.sqrt(6.0))
+    if noise > 0.1 * min_db:  # noisy estimate: its bumps are not peaks
+        return np.zeros(0, dtype=complex)
     peak = (ls[k] >= ls[k - 1]) & (ls[k] >= ls[k + 1]) & (height >= min_db)
     out = []
     for k, hk in zip(k[peak], height[peak]):

@@ -9,7 +9,10 @@ import gfs_control as gfs
 from ._util import assert_roots_close
 
 OMEGA = np.logspace(-2, 2, 120)
-SETTINGS = dict(deadline=None, suppress_health_check=[HealthCheck.too_slow])
+# derandomize: CI runs the same examples every time (no flaky failures), and
+# a failure found locally with a random seed is added as an explicit case
+SETTINGS = dict(deadline=None, derandomize=True,
+                suppress_health_check=[HealthCheck.too_slow])
 
 
 @st.composite
@@ -62,6 +65,20 @@ def test_random_filters_with_defaults_are_valid_and_close(G0):
     # without knowledge of G0 the local refinement can stop short (repeated
     # poles are the hard case): close, not exact; see the seeded study below
     assert np.abs(fit.error_db()).max() < 6.0
+
+
+@pytest.mark.parametrize("num, den", [
+    # cases hypothesis found: a broad resonance, a notch, a notch and a peak
+    ([1, 1], [1, 10.5, 6, 10]),
+    ([1, 10.25, 3.5, 10], [1, 2, 2, 1]),
+    ([2.001, 5.742, 0.329, 0.097], [1, 2.904, 5.592, 2.933, 0.85, 0.222]),
+])
+def test_found_cases_are_recovered_with_defaults(num, den):
+    G0 = ct.tf(num, den)
+    fit = gfs.fit_spectrum(OMEGA, gfs.filter_spectrum(G0, OMEGA),
+                           order=len(den) - 1)
+    assert _valid(fit.G)
+    assert np.abs(fit.error_db()).max() < 1e-3
 
 
 def test_defaults_recover_most_random_filters_exactly():
