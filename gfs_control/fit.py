@@ -165,6 +165,36 @@ class SpectrumFit:
     def __init__(self, **fields):
         self.__dict__.update(fields)
 
+    @property
+    def Gd(self):
+        """Discrete-time image of `G` under the bilinear map (10).
+
+        Examples
+        --------
+        >>> w = np.logspace(-1, 1, 30)
+        >>> fit = gfs.fit_spectrum(w, (4 + w**2) / (1 + w**2), order=1)
+        >>> fit.Gd.dt, bool(np.all(np.abs(fit.Gd.poles()) < 1))
+        (True, True)
+        """
+        if "_Gd" not in self.__dict__:
+            self._Gd = c2d_bilinear(self.G_ss, self.lam)
+        return self._Gd
+
+    @property
+    def hsv(self):
+        """Hankel singular values of the full summand `H`, descending.
+
+        Examples
+        --------
+        >>> w = np.logspace(-1, 1, 30)
+        >>> fit = gfs.fit_spectrum(w, (4 + w**2) / (1 + w**2), order=1)
+        >>> bool(np.all(np.diff(fit.hsv) <= 0)), fit.hsv.size == len(fit.basis)
+        (True, True)
+        """
+        if self.__dict__.get("_hsv") is None:
+            self._hsv = hankel_singular_values(self.H, input_normal=True)
+        return self._hsv
+
     def __repr__(self):
         err = self.error_db()
         return (f"<SpectrumFit order={self.order} lam={self.lam:.4g} "
@@ -730,7 +760,7 @@ def fit_spectrum(omega, S, *, order=None, lam=None, basis=None, method="auto",
                             f"basis relocated with the poles of the order-"
                             f"{order} model ({e1:.3g} -> {e2:.3g} dB)")
         H = pr.H
-        hsv = hankel_singular_values(H, input_normal=True)
+        hsv = None  # computed on first use (SpectrumFit.hsv)
         ssv = bal[1]
         Hr = H
 
@@ -762,9 +792,8 @@ def fit_spectrum(omega, S, *, order=None, lam=None, basis=None, method="auto",
     if np.any(np.real(p) >= 0) or np.any(np.real(z) >= 0):
         raise RuntimeError(  # cannot happen by construction: never silent
             "internal error: the filter is not stable and minimum phase")
-    Gd = c2d_bilinear(G_ss, lam)
-    return SpectrumFit(G=G, G_ss=G_ss, Gd=Gd, H=H, H_raw=H_raw, H_reduced=Hr,
-                       hsv=hsv, ssv=ssv,
+    return SpectrumFit(G=G, G_ss=G_ss, H=H, H_raw=H_raw, H_reduced=Hr,
+                       _hsv=hsv, ssv=ssv,
                        coefficients=c if reduction == "summand" else pr.coefficients,
                        lam=lam, basis=basis, order=order, method=method,
                        weighting=weighting, reduction=reduction,
