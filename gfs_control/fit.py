@@ -780,10 +780,13 @@ def fit_spectrum(omega, S, *, order=None, lam=None, basis=None, method="auto",
     refined = None
     if refine:
         pos = target > 0
-        peaks = find_resonances(w[pos], target[pos])
-        notches = find_resonances(w[pos], 1.0 / target[pos])
+
+        def features():
+            return (find_resonances(w[pos], target[pos]),
+                    find_resonances(w[pos], 1.0 / target[pos]))
+
         refined = refine_filter(z, p, k, w, target, objective=refine,
-                                peaks=peaks, notches=notches)
+                                features=features)
         z, p, k = refined.zeros, refined.poles, refined.gain
     if W is not None and not r_auto:
         wz, wp, wk = _zpk_tf(W)

@@ -245,7 +245,7 @@ def _featured(n_poles, n_zeros, omega, peaks, notches):
 
 def refine_filter(zeros, poles, gain, omega, S, *, objective="lsq",
                   max_nfev=None, max_points=1024, starts="both",
-                  peaks=(), notches=()):
+                  features=None):
     """Lower the dB error of a stable, minimum-phase filter by local search.
 
     Parameters
@@ -271,9 +271,10 @@ def refine_filter(zeros, poles, gain, omega, S, *, objective="lsq",
         into complex pairs of damping 0.5, then with pole pairs at `peaks`
         and zero pairs at `notches`), as long as the best result so far is
         above 1e-3 dB, and keeps the best; all starts are deterministic.
-    peaks, notches : sequence of complex
-        Upper-half-plane roots for the last start, e.g. from
-        :func:`find_resonances` of ``S`` and of ``1/S``.
+    features : callable, optional
+        Returns ``(peaks, notches)``, upper-half-plane roots for the last
+        start (e.g. :func:`find_resonances` of ``S`` and of ``1/S``); called
+        only if that start is reached.
 
     Returns
     -------
@@ -376,13 +377,16 @@ def refine_filter(zeros, poles, gain, omega, S, *, objective="lsq",
         return x, score(x), score(x_init), nfev
 
     x, after, before, nfev = solve(x0, shape)
-    generic = [(_interlaced, (None,)), (_interlaced, (0.5,))]
-    if len(peaks) or len(notches):
-        generic.append((_featured, (peaks, notches)))
+    generic = [(_interlaced, lambda: (None,)), (_interlaced, lambda: (0.5,))]
+    if features is not None:
+        generic.append((_featured, features))
     for make, extra in generic:  # while not already exact
         if starts != "both" or after <= 1e-3:
             break
-        z2, p2 = make(poles.size, zeros.size, w, *extra)
+        args = extra()
+        if make is _featured and not (len(args[0]) or len(args[1])):
+            continue
+        z2, p2 = make(poles.size, zeros.size, w, *args)
         x2, sh2 = _pack(z2, p2, 1.0)
         x2[-1] = 0.5 * np.mean(ls - _log_spectrum(x2, sh2, w2)[0])
         y, after2, _, nf2 = solve(x2, sh2)
