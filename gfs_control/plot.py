@@ -11,7 +11,6 @@ figures.
 import numpy as np
 import control as ct
 
-from .response import filter_spectrum
 
 __all__ = ["plot_fit", "bode_filter", "plot_hsv"]
 

@@ -54,7 +54,7 @@ class SpectrumMinimum:
     --------
     >>> m = gfs.spectrum_minimum(gfs.spectral_summand(gfs.fir(1), [1.0, 0.75]))
     >>> round(m.value, 12), round(m.theta, 8), m.crossings.size
-    (-0.5, 3.14159265, 2)
+    (-0.5, 3.14159265, 1)
     """
 
     def __init__(self, value, theta, crossings):
@@ -90,7 +90,7 @@ def level_crossings(H, level=0.0):
     Returns
     -------
     theta : ndarray
-        Sorted angles (tangencies included, possibly repeated).
+        Sorted angles, one per crossing (a tangency may appear twice).
 
     Examples
     --------
@@ -110,6 +110,8 @@ def level_crossings(H, level=0.0):
     ev = sla.eigvals(Mm, Nm, check_finite=False)
     ev = ev[np.isfinite(ev)]
     on = ev[np.abs(np.abs(ev) - 1.0) < _CIRCLE_TOL]
+    # each crossing at theta gives the conjugate pair e^{+-j theta}: keep one
+    on = on[on.imag >= -_CIRCLE_TOL]
     return np.sort(np.abs(np.angle(on)))
 
 

@@ -18,7 +18,6 @@ singular (``E - C P C^T -> 0``).  Two ways around it, both on purpose:
 import numpy as np
 import control as ct
 
-from .response import filter_spectrum
 
 __all__ = ["relative_degree", "decay_prior", "check_prior"]
 
@@ -120,6 +119,3 @@ def check_prior(W):
             f"half-plane), found zeros {np.real_if_close(z)}")
     return Ws
 
-
-def _divide_prior(W, omega, S):
-    return S / filter_spectrum(W, omega)

@@ -35,16 +35,25 @@ def test_minimum_agrees_with_dense_sampling(seed):
 
 
 def test_narrow_dip_between_samples_is_found():
-    # S = 1.001 - ... a sharp resonance dip that a coarse grid misses
-    G0 = ct.ss(ct.tf([1, -1.9 * np.cos(0.7001), 0.9025], [1, -1.998 * np.cos(0.7), 0.998]
-                     , dt=True))
-    th = np.linspace(0, np.pi, 64)
-    H0 = gfs.spectral_summand(gfs.fir(1), [1.0, 0.0])
-    m = gfs.spectrum_minimum(H0)
-    assert m.value == pytest.approx(1.0)
-    # Summand of |G0|^2 - 0.999 * max on a coarse grid looks positive...
-    S_fine = gfs.filter_spectrum(G0, THETA)
-    assert np.isfinite(S_fine).all()
+    # S = 1 - 1.02 P/P(0.7), P the Poisson kernel of poles 0.9999 e^{+-0.7j}:
+    # negative only in a sliver around theta = 0.7 that a grid misses.
+    p = 0.9999 * np.exp(0.7j)
+    basis = gfs.takenaka_malmquist([p, np.conj(p)])
+    fine = np.linspace(0, np.pi, 400001)
+    z = np.exp(1j * fine)
+    P = (np.abs(1 - abs(p) ** 2) / np.abs(z - p) ** 2
+         + np.abs(1 - abs(p) ** 2) / np.abs(z - np.conj(p)) ** 2)
+    k = np.argmin(np.abs(fine - 0.7))
+    S = 1 - 1.02 * P / P[k]
+    H = gfs.spectral_summand(basis, gfs.lstsq_coefficients(basis, fine, S))
+    grid = np.linspace(0, np.pi, 4096)
+    assert gfs.summand_spectrum(H, grid).min() > 0   # sampling says positive
+    m = gfs.spectrum_minimum(H)
+    assert m.value < 0 and abs(m.theta - 0.7) < 1e-3
+    dense = gfs.summand_spectrum(H, fine).min()   # 400001 points
+    assert m.value <= dense + 1e-12 and m.value == pytest.approx(dense, abs=1e-3)
+    assert not gfs.is_positive_real(H)
+    assert m.crossings.size == 2 and np.all(np.abs(m.crossings - 0.7) < 1e-3)
 
 
 def test_factor_reproduces_the_summand_spectrum():
