@@ -6,6 +6,8 @@ continuous-time model; ``hsvd`` raises), so the discrete case is done here
 from the discrete Gramians with the square-root method.
 """
 
+import warnings
+
 import numpy as np
 import scipy.linalg as sla
 import control as ct
@@ -219,6 +221,23 @@ def _check_ct_biproper(G):
     return G
 
 
+def _care(A, B, Q, R):
+    """Stabilizing CARE solution: SLICOT first (fast), scipy if SLICOT
+    warns, fails or leaves a residual above 1e-8 (relative)."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        try:
+            X = ct.care(A, B, Q, R, method="slycot")[0]
+            K = np.linalg.solve(R, B.T @ X)
+            res = A.T @ X + X @ A - X @ B @ K + Q
+            if np.abs(res).max() <= 1e-8 * max(np.abs(X).max(), 1e-300) * (
+                    1.0 + np.abs(A).max()):
+                return X
+        except Exception:
+            pass
+    return sla.solve_continuous_are(A, B, Q, R)
+
+
 def _stochastic_balance(G):
     """Gramians of balanced stochastic truncation (Desai & Pal; Green 1988).
 
@@ -234,7 +253,8 @@ def _stochastic_balance(G):
     Ri = np.linalg.inv(R)
     Bw = P @ C.T + B @ D.T
     # With X = -Q this is a standard CARE; its stabilizing solution is -Q.
-    X = sla.solve_continuous_are(A - Bw @ Ri @ C, Bw, -C.T @ Ri @ C, R)
+    Qc = -C.T @ Ri @ C
+    X = _care(A - Bw @ Ri @ C, Bw, (Qc + Qc.T) / 2.0, R)
     Lc, Lo = _sqrt_factor(P), _sqrt_factor(-X)
     U, ssv, Vt = np.linalg.svd(Lo.T @ Lc)
     return (A, B, C, D), ssv, Lc, Lo, U, Vt
