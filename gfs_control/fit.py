@@ -536,7 +536,7 @@ def fit_spectrum(omega, S, *, order=None, lam=None, basis=None, method="auto",
         Tolerance of the automatic order (``order=None``).
     relocate : bool
         With the default basis, least squares and ``reduction='stochastic'``,
-        when the reduced model is more than ``tol_db / 10`` from the data:
+        when the reduced model is more than `tol_db` from the data:
         add the poles of
         the reduced model to the basis, fit again and keep the new reduced
         model if it is closer to the data (one generalized-orthonormal-basis
@@ -741,7 +741,7 @@ def fit_spectrum(omega, S, *, order=None, lam=None, basis=None, method="auto",
         can_relocate = (own_basis and relocate and method == "lstsq"
                         and 0 < order < len(basis))
         e1 = np.abs(_db_error(G_hat, w, ref)).max() if can_relocate else 0.0
-        if can_relocate and e1 > 0.1 * tol_db:
+        if can_relocate and e1 > tol_db:
             # GOBF step: the reduced model's poles join the basis, refit.
             pz = poles_to_discrete(np.linalg.eigvals(G_hat.A), lam)
             b2 = takenaka_malmquist(np.r_[basis.poles, pz])

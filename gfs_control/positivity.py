@@ -296,8 +296,9 @@ def enforce_positive_real(basis, theta, S, floor, *, weights=None,
     scheme : {'constrained', 'lift'}
         ``'constrained'``: least squares subject to ``S_hat >= floor`` on a
         set of angles, enlarged by the points where the exact test of
-        :func:`spectrum_minimum` still finds ``S_hat <= 0`` until it finds
-        none (an exchange method).  ``'lift'``: raise ``c_0`` until
+        :func:`level_crossings` still finds ``S_hat`` crossing `margin` (the
+        crossings and the middle of each interval between them) until it
+        finds none (an exchange method).  ``'lift'``: raise ``c_0`` until
         ``min S_hat = min floor`` (:func:`lift_summand`).
     coefficients : array_like, optional
         Unconstrained solution, if already computed; returned unchanged when
