@@ -13,6 +13,7 @@ from .summand import *  # noqa: F401,F403
 from .reduction import *  # noqa: F401,F403
 from .positivity import *  # noqa: F401,F403
 from .factor import *  # noqa: F401,F403
+from .placement import *  # noqa: F401,F403
 from .prior import *  # noqa: F401,F403
 from .refine import *  # noqa: F401,F403
 from .fit import *  # noqa: F401,F403

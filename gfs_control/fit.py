@@ -22,7 +22,9 @@ from .exceptions import NotPositiveRealError
 from .factor import spectral_factor
 from .positivity import (PositiveRealFit, enforce_positive_real,
                          is_positive_real, spectrum_minimum)
-from .prior import check_prior, decay_prior, relative_degree
+from .placement import default_basis, find_resonances
+from .prior import (check_prior, decay_prior, relative_degree, _fit_gain,
+                    _with_relative_degree)
 from .reduction import (hankel_singular_values, _balance, _ct_balance,
                         _project, _stochastic_balance, _truncate_balanced)
 from .refine import filter_from_roots, refine_filter
@@ -30,7 +32,7 @@ from .response import filter_spectrum, summand_spectrum
 from .summand import spectral_summand
 
 __all__ = ["SpectrumFit", "fit_spectrum", "shaping_filter", "paper_recipe",
-           "default_lam", "default_basis", "find_resonances"]
+           "default_lam"]
 
 _METHODS = ("auto", "lstsq", "dft")
 
@@ -276,116 +278,6 @@ _WEIGHTING = ("auto", "relative", "absolute", None)
 _FLOOR = 0.1      # positivity floor: -10 dB below the data envelope
 
 
-def default_basis(omega, lam, *, S=None, per_decade=4, extend=0.0,
-                  max_size=None):
-    """Basis with poles placed from the data (the paper's "prior knowledge").
-
-    Real continuous-time poles ``-omega_k`` log-spaced at `per_decade` per
-    decade over the band (extended by `extend` decades on each side), plus,
-    when `S` is given, a complex pair at each resonance peak found in the
-    data (:func:`find_resonances`); all mapped to the disc with
-    :func:`poles_to_discrete`.  Real poles this dense approximate the
-    power laws of road and wind spectra to a fraction of a dB.
-
-    Parameters
-    ----------
-    omega : array_like
-        Sample frequencies; the band is their positive range.
-    lam : float
-        Scaling of the bilinear map.
-    S : array_like, optional
-        Samples, to locate resonances.
-    per_decade : float
-    extend : float
-    max_size : int, optional
-        Cap on the number of poles (default: half the number of samples,
-        so that least squares stays well determined).
-
-    Returns
-    -------
-    OrthonormalBasis
-
-    Examples
-    --------
-    >>> b = gfs.default_basis(np.logspace(-1, 1, 60), lam=1.0)
-    >>> len(b)
-    8
-    """
-    w = np.asarray(omega, dtype=float)
-    w = w[w > 0]
-    lo, hi = np.log10(w.min()) - extend, np.log10(w.max()) + extend
-    cap = max(1, (w.size - 1) // 2) if max_size is None else int(max_size)
-    pairs = [] if S is None else find_resonances(omega, S)
-    n_real = int(np.clip(np.ceil(per_decade * (hi - lo)), 1,
-                         max(1, cap - 2 * len(pairs))))
-    pc = list(-np.logspace(lo, hi, n_real))
-    for p in pairs[: max(0, (cap - n_real) // 2)]:
-        pc += [p, np.conj(p)]
-    return takenaka_malmquist(poles_to_discrete(pc, lam))
-
-
-def find_resonances(omega, S, *, min_db=3.0):
-    """Lightly damped peaks in spectrum samples, as continuous-time poles.
-
-    A sample that is a local maximum and lies at least `min_db` above the
-    log-log line through the samples a fifth of a decade (and at least two
-    samples) away on either side counts as a peak; its half-power width
-    gives the damping, ``zeta ~ (w2 - w1) / (2 w0)``.  On noisy samples
-    (a robust noise level, from second differences, above ``min_db / 10``)
-    no peak is reported: the bumps of an estimate are not resonances.
-    Notches are the peaks of ``1/S``.
-
-    Returns
-    -------
-    ndarray of complex
-        One pole ``-zeta w0 + j w0 sqrt(1 - zeta^2)`` per peak (upper half
-        plane), strongest first.
-
-    Examples
-    --------
-    >>> w = np.logspace(-1, 1, 200)
-    >>> S = gfs.filter_spectrum(ct.tf([1], [1, 0.05, 1]), w)
-    >>> p = gfs.find_resonances(w, S)
-    >>> len(p), bool(abs(abs(p[0]) - 1) < 0.02), bool(abs(p[0].real) < 0.05)
-    (1, True, True)
-    """
-    w = np.asarray(omega, dtype=float)
-    s = np.asarray(S, dtype=float)
-    ok = (w > 0) & (s > 0)
-    w, s = w[ok], s[ok]
-    if w.size < 5:
-        return np.zeros(0, dtype=complex)
-    lw, ls = np.log(w), 10 * np.log10(s)
-    k = np.arange(1, w.size - 1)
-    # neighbours a fifth of a decade away (at least two samples)
-    span = 0.2 * np.log(10.0)
-    lo = np.minimum(np.searchsorted(lw, lw[k] - span, side="right") - 1, k - 2)
-    hi = np.maximum(np.searchsorted(lw, lw[k] + span, side="left"), k + 2)
-    ok = (lo >= 0) & (hi <= w.size - 1)
-    k, lo, hi = k[ok], lo[ok], hi[ok]
-    t = (lw[k] - lw[lo]) / (lw[hi] - lw[lo])
-    height = ls[k] - (ls[lo] + t * (ls[hi] - ls[lo]))
-    # noise level of the samples (robust, from second differences): a peak
-    # must stand six of them above the line, so noise makes none
-    noise = np.median(np.abs(np.diff(ls, 2))) / (0.6745 * np.sqrt(6.0))
-    if noise > 0.1 * min_db:  # noisy estimate: its bumps are not peaks
-        return np.zeros(0, dtype=complex)
-    peak = (ls[k] >= ls[k - 1]) & (ls[k] >= ls[k + 1]) & (height >= min_db)
-    out = []
-    for k, hk in zip(k[peak], height[peak]):
-        half = ls[k] - 3.0
-        i = k
-        while i > 0 and ls[i] > half:
-            i -= 1
-        j = k
-        while j < w.size - 1 and ls[j] > half:
-            j += 1
-        zeta = float(np.clip((w[j] - w[i]) / (2 * w[k]), 1e-4, 0.7))
-        out.append((hk, -zeta * w[k] + 1j * w[k] * np.sqrt(1 - zeta**2)))
-    out.sort(key=lambda hp: -hp[0])
-    return np.array([p for _, p in out], dtype=complex)
-
-
 def _reference(s):
     """Smooth positive version of the samples, for weights and floors."""
     ref = s.copy()
@@ -423,37 +315,6 @@ def _mirror(roots):
     r = np.asarray(roots, dtype=complex)
     re = -np.maximum(np.abs(r.real), 1e-12 * np.maximum(np.abs(r), 1e-300))
     return re + 1j * r.imag
-
-
-def _with_relative_degree(zeros, poles, r, order, a):
-    """Zeros and poles of an order-`order` filter of relative degree r.
-
-    ``G_hat`` was fitted to ``S |W_r|^2`` with ``W_r = (a/(s+a))^r``.  The
-    filter is ``W_r G_hat`` with, where that exceeds `order`, the zeros of
-    ``G_hat`` nearest ``-a`` (log distance; a complex pair counts as one real
-    zero) cancelled against poles of ``W_r``: they are the ones that
-    ``G_hat`` needed only because of the division.
-    """
-    z = list(np.asarray(zeros, dtype=complex))
-    r = min(r, order)
-    drop = int(np.clip(len(np.atleast_1d(poles)) + r - order, 0, len(z)))
-    for _ in range(drop):
-        d = [abs(np.log(abs(q) / a)) + abs(np.angle(-q)) for q in z]
-        q = z.pop(int(np.argmin(d)))
-        if abs(q.imag) > 1e-9 * abs(q):  # replace the pair by one real zero
-            z.pop(int(np.argmin([abs(x - np.conj(q)) for x in z])))
-            z.append(complex(-abs(q)))
-    extra = [complex(-a)] * (r - drop)
-    return np.array(z, dtype=complex), np.r_[np.asarray(poles, complex), extra]
-
-
-def _fit_gain(zeros, poles, omega, S):
-    """Gain minimizing the RMS dB error for fixed zeros and poles."""
-    ok = S > 0
-    jw = 1j * omega[ok]
-    lg = (np.sum(np.log(np.abs(jw[:, None] - zeros[None, :]) ** 2), axis=1)
-          - np.sum(np.log(np.abs(jw[:, None] - poles[None, :]) ** 2), axis=1))
-    return float(np.exp(np.mean(np.log(S[ok]) - lg) / 2.0))
 
 
 def _db_error(G, omega, S_ref):

@@ -119,3 +119,33 @@ def check_prior(W):
             f"half-plane), found zeros {np.real_if_close(z)}")
     return Ws
 
+
+def _with_relative_degree(zeros, poles, r, order, a):
+    """Zeros and poles of an order-`order` filter of relative degree r.
+
+    ``G_hat`` was fitted to ``S |W_r|^2`` with ``W_r = (a/(s+a))^r``.  The
+    filter is ``W_r G_hat`` with, where that exceeds `order`, the zeros of
+    ``G_hat`` nearest ``-a`` (log distance; a complex pair counts as one real
+    zero) cancelled against poles of ``W_r``: they are the ones that
+    ``G_hat`` needed only because of the division.
+    """
+    z = list(np.asarray(zeros, dtype=complex))
+    r = min(r, order)
+    drop = int(np.clip(len(np.atleast_1d(poles)) + r - order, 0, len(z)))
+    for _ in range(drop):
+        d = [abs(np.log(abs(q) / a)) + abs(np.angle(-q)) for q in z]
+        q = z.pop(int(np.argmin(d)))
+        if abs(q.imag) > 1e-9 * abs(q):  # replace the pair by one real zero
+            z.pop(int(np.argmin([abs(x - np.conj(q)) for x in z])))
+            z.append(complex(-abs(q)))
+    extra = [complex(-a)] * (r - drop)
+    return np.array(z, dtype=complex), np.r_[np.asarray(poles, complex), extra]
+
+
+def _fit_gain(zeros, poles, omega, S):
+    """Gain minimizing the RMS dB error for fixed zeros and poles."""
+    ok = S > 0
+    jw = 1j * omega[ok]
+    lg = (np.sum(np.log(np.abs(jw[:, None] - zeros[None, :]) ** 2), axis=1)
+          - np.sum(np.log(np.abs(jw[:, None] - poles[None, :]) ** 2), axis=1))
+    return float(np.exp(np.mean(np.log(S[ok]) - lg) / 2.0))
