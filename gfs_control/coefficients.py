@@ -281,14 +281,15 @@ def dft_coefficients(theta, S, M, *, n_grid=None, kind="linear", s_pi=0.0):
     True
     """
     K = dft_grid_size(M) if n_grid is None else int(n_grid)
-    if K < M + 1:
-        raise ValueError(f"n_grid must be at least M + 1 = {M + 1}, got {n_grid=}")
-    half = uniform_grid_samples(theta, S, K, kind=kind, s_pi=s_pi)
-    return _dft_of_grid(half, M)
+    return _dft_of_grid(uniform_grid_samples(theta, S, K, kind=kind,
+                                             s_pi=s_pi), M)
 
 
 def _dft_of_grid(half, M):
     """Eq. (34) on grid values ``half`` at ``theta_l = pi l / K``, l = 0..K."""
+    K = half.size - 1
+    if K < M + 1:
+        raise ValueError(f"n_grid must be at least M + 1 = {M + 1}, got n_grid={K}")
     full = np.concatenate([half, half[-2:0:-1]])
     return np.fft.ifft(full).real[: M + 1]
 

@@ -17,6 +17,8 @@ import os
 import numpy as np
 import control as ct
 
+from .response import _siso
+
 __all__ = ["save_filter", "load_filter", "read_spectrum"]
 
 _FORMAT = "gfs_control.filter"
@@ -97,9 +99,7 @@ def save_filter(path, fit_or_G, **meta):
         raise ValueError(
             "fit_or_G must be a SpectrumFit, TransferFunction or StateSpace, "
             f"got {type(fit_or_G).__name__}")
-    if G.ninputs != 1 or G.noutputs != 1:
-        raise ValueError(f"the filter must be SISO, got {G.ninputs} inputs "
-                         f"and {G.noutputs} outputs")
+    _siso(G, "the filter")
     num = np.trim_zeros(np.atleast_1d(np.asarray(G.num[0][0], float)), "f")
     den = np.trim_zeros(np.atleast_1d(np.asarray(G.den[0][0], float)), "f")
     if num.size == 0:

@@ -16,8 +16,8 @@ from scipy.ndimage import median_filter
 from .basis import OrthonormalBasis, fir, takenaka_malmquist
 from .bilinear import (omega_to_theta, theta_to_omega, c2d_bilinear,
                        d2c_bilinear, poles_to_discrete, _check_lam)
-from .coefficients import (lstsq_coefficients, dft_coefficients,
-                           dft_grid_size, dft_weights, uniform_grid_samples)
+from .coefficients import (lstsq_coefficients, dft_grid_size, dft_weights,
+                           uniform_grid_samples, _dft_of_grid)
 from .exceptions import NotPositiveRealError
 from .factor import spectral_factor
 from .positivity import (PositiveRealFit, enforce_positive_real,
@@ -505,12 +505,13 @@ def fit_spectrum(omega, S, *, order=None, lam=None, basis=None, method="auto",
         wt = 1.0 / ref if weighting == "relative" else None
         c = lstsq_coefficients(basis, th_ls, s_ls, wt)
     else:
+        # Section V: the samples on the uniform grid, then eq. (34); the grid
+        # values are also the data of a constrained fit, if one is needed.
         K = dft_grid_size(len(basis)) if n_grid is None else int(n_grid)
-        c = dft_coefficients(theta, s_fit, len(basis), n_grid=K,
-                             kind=interpolation, s_pi=s_pi)
-        th_ls = np.pi * np.arange(K + 1) / K
         s_ls = uniform_grid_samples(theta, s_fit, K, kind=interpolation,
                                     s_pi=s_pi)
+        c = _dft_of_grid(s_ls, len(basis))
+        th_ls = np.pi * np.arange(K + 1) / K
         wt = dft_weights(K)
     H_raw = spectral_summand(basis, c)
     floor = _floor_function(theta, ref)

@@ -25,7 +25,7 @@ from .coefficients import (lstsq_coefficients, regressor, _triangular_lstsq,
                            _lsi)
 from .exceptions import NotPositiveRealError
 from .summand import spectral_summand
-from .response import evaluator, summand_spectrum, as_statespace
+from .response import evaluator, summand_spectrum, _siso
 
 __all__ = ["SpectrumMinimum", "level_crossings", "spectrum_minimum",
            "is_positive_real", "lift_summand", "PositiveRealFit",
@@ -69,11 +69,7 @@ class SpectrumMinimum:
 
 
 def _abcd(H):
-    H = as_statespace(H)
-    if not ct.isdtime(H, strict=True):
-        raise ValueError(f"H must be a discrete-time summand, got dt={H.dt}")
-    if H.ninputs != 1 or H.noutputs != 1:
-        raise ValueError("H must be SISO")
+    H = _siso(H, "H", "discrete")
     return tuple(np.atleast_2d(np.asarray(m, dtype=float))
                  for m in (H.A, H.B, H.C, H.D))
 

@@ -18,6 +18,8 @@ singular (``E - C P C^T -> 0``).  Two ways around it, both on purpose:
 import numpy as np
 import control as ct
 
+from .response import _siso
+
 
 __all__ = ["relative_degree", "decay_prior", "check_prior"]
 
@@ -103,10 +105,7 @@ def check_prior(W):
         raise ValueError(
             f"prior must be a control.TransferFunction or StateSpace, got "
             f"{type(W).__name__}") from None
-    if not ct.isctime(Ws, strict=True):
-        raise ValueError(f"prior must be continuous time, got dt={Ws.dt}")
-    if Ws.ninputs != 1 or Ws.noutputs != 1:
-        raise ValueError("prior must be SISO")
+    Ws = _siso(Ws, "prior", "continuous")
     p = Ws.poles()
     if np.any(p.real >= 0):
         raise ValueError(

@@ -31,6 +31,7 @@ import warnings
 import numpy as np
 import control as ct
 
+from .response import _siso
 from .road import spatial_to_temporal_filter, white_noise_intensity, _positive
 from .simulate import stationary_covariance, white_noise_response
 
@@ -206,11 +207,7 @@ def ride_study(G_road, v, car=None, *, psd="one-sided", duration=None, dt=None,
     True
     """
     v = _positive("v", v)
-    sys_road = ct.ss(G_road)
-    if sys_road.ninputs != 1 or sys_road.noutputs != 1:
-        raise ValueError(
-            f"G_road must be SISO, got {sys_road.ninputs} inputs and "
-            f"{sys_road.noutputs} outputs")
+    sys_road = _siso(G_road, "G_road")
     road_t = spatial_to_temporal_filter(sys_road, v)
     road = ct.ss(road_t.A, road_t.B, road_t.C, road_t.D, inputs=["w"],
                  outputs=["z_r"], name="road",

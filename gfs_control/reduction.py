@@ -12,7 +12,7 @@ import numpy as np
 import scipy.linalg as sla
 import control as ct
 
-from .response import as_statespace
+from .response import as_statespace, _siso
 
 from .bilinear import _c2d
 
@@ -109,6 +109,23 @@ def _dlyap(A, W, max_doublings=40):
     return sla.solve_discrete_lyapunov(A, W, method="bilinear")
 
 
+def _square_root(P, Q):
+    """Square-root balancing from Gramians: ``(sv, Lc, Lo, U, Vt)``.
+
+    ``P = Lc Lc^T``, ``Q = Lo Lo^T``, ``Lo^T Lc = U diag(sv) Vt``.
+    """
+    Lc, Lo = _sqrt_factor(P), _sqrt_factor(Q)
+    U, sv, Vt = np.linalg.svd(Lo.T @ Lc)
+    return sv, Lc, Lo, U, Vt
+
+
+def _projections(parts, order):
+    """Left and right projections of balanced truncation to `order`."""
+    sv, Lc, Lo, U, Vt = parts
+    s = sv[:order] ** -0.5
+    return (s[:, None] * U[:, :order].T) @ Lo.T, Lc @ Vt[:order].T * s
+
+
 def _sqrt_factor(X):
     # X = L L^T for a symmetric positive semidefinite X known to rounding.
     w, V = np.linalg.eigh((X + X.T) / 2.0)
@@ -124,10 +141,7 @@ def _balance(sys, input_normal=False):
         hsv = np.sqrt(w)
         eye = np.eye(Q.shape[0])
         return hsv, eye, V * hsv, eye, V.T
-    Lc = _sqrt_factor(P)
-    Lo = _sqrt_factor(Q)
-    U, hsv, Vt = np.linalg.svd(Lo.T @ Lc)
-    return hsv, Lc, Lo, U, Vt
+    return _square_root(P, Q)
 
 
 def hankel_singular_values(sys, *, input_normal=False):
@@ -186,7 +200,7 @@ def _truncate_balanced(sys, parts, order):
     order = int(order)
     if not 1 <= order <= n:
         raise ValueError(f"order must be between 1 and {n}, got {order=}")
-    hsv, Lc, Lo, U, Vt = parts
+    hsv = parts[0]
     if hsv[order - 1] <= hsv[0] * 1e3 * np.finfo(float).eps * n:
         raise ValueError(
             f"order={order} exceeds the numerical rank of sys (Hankel "
@@ -198,9 +212,7 @@ def _truncate_balanced(sys, parts, order):
     # Tl Tr = I, only (A + I)^{-1} applied to Tr, B and C^T is needed.
     A, B, C, D = (np.atleast_2d(np.asarray(m, dtype=float))
                   for m in (sys.A, sys.B, sys.C, sys.D))
-    s = hsv[:order] ** -0.5
-    Tr = Lc @ Vt[:order].T * s
-    Tl = (s[:, None] * U[:, :order].T) @ Lo.T
+    Tl, Tr = _projections(parts, order)
     lu = sla.lu_factor(A + np.eye(n), check_finite=False)
     X = sla.lu_solve(lu, np.hstack([Tr, B]), check_finite=False)
     Y = sla.lu_solve(lu, C.T, trans=1, check_finite=False)
@@ -209,12 +221,9 @@ def _truncate_balanced(sys, parts, order):
            r2 * (Y.T @ Tr), D - C @ X[:, order:])
     return ct.ss(*_c2d(*red, 1.0), dt=sys.dt)
 
+
 def _check_ct_biproper(G):
-    G = as_statespace(G)
-    if not ct.isctime(G, strict=True):
-        raise ValueError(f"G must be a continuous-time system, got dt={G.dt}")
-    if G.ninputs != 1 or G.noutputs != 1:
-        raise ValueError("G must be SISO")
+    G = _siso(G, "G", "continuous")
     D = float(np.asarray(G.D).item())
     if D == 0.0:
         raise ValueError("G must be biproper (D != 0) for stochastic truncation")
@@ -255,9 +264,7 @@ def _stochastic_balance(G):
     # With X = -Q this is a standard CARE; its stabilizing solution is -Q.
     Qc = -C.T @ Ri @ C
     X = _care(A - Bw @ Ri @ C, Bw, (Qc + Qc.T) / 2.0, R)
-    Lc, Lo = _sqrt_factor(P), _sqrt_factor(-X)
-    U, ssv, Vt = np.linalg.svd(Lo.T @ Lc)
-    return (A, B, C, D), ssv, Lc, Lo, U, Vt
+    return ((A, B, C, D),) + _square_root(P, -X)
 
 
 def _ct_balance(G):
@@ -267,16 +274,12 @@ def _ct_balance(G):
                   for m in (G.A, G.B, G.C, G.D))
     P = sla.solve_continuous_lyapunov(A, -B @ B.T)
     Q = sla.solve_continuous_lyapunov(A.T, -C.T @ C)
-    Lc, Lo = _sqrt_factor(P), _sqrt_factor(Q)
-    U, hsv, Vt = np.linalg.svd(Lo.T @ Lc)
-    return (A, B, C, D), hsv, Lc, Lo, U, Vt
+    return ((A, B, C, D),) + _square_root(P, Q)
 
 
 def _project_arrays(abcd, Lc, Lo, U, sv, Vt, order):
     A, B, C, D = abcd
-    s = sv[:order] ** -0.5
-    Tr = Lc @ Vt[:order].T * s
-    Tl = (s[:, None] * U[:, :order].T) @ Lo.T
+    Tl, Tr = _projections((sv, Lc, Lo, U, Vt), order)
     return Tl @ A @ Tr, Tl @ B, C @ Tr, D
 
 

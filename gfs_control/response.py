@@ -55,6 +55,25 @@ def as_statespace(sys):
     return sys if isinstance(sys, ct.StateSpace) else ct.ss(sys)
 
 
+def _siso(sys, name, time=None):
+    """`sys` as a SISO StateSpace, checked; `time` 'continuous' or 'discrete'.
+
+    The messages name the argument: ``f"{name} must be SISO, ..."``.
+    """
+    sys = as_statespace(sys)
+    if sys.ninputs != 1 or sys.noutputs != 1:
+        raise ValueError(
+            f"{name} must be SISO, got {sys.ninputs} inputs and "
+            f"{sys.noutputs} outputs")
+    if time == "continuous" and not ct.isctime(sys, strict=True):
+        raise ValueError(
+            f"{name} must be a continuous-time system, got dt={sys.dt}")
+    if time == "discrete" and not ct.isdtime(sys, strict=True):
+        raise ValueError(
+            f"{name} must be a discrete-time system, got dt={sys.dt}")
+    return sys
+
+
 def evaluator(sys):
     """A function ``p -> sys(p)`` for 1-D arrays of points, Schur form cached.
 
@@ -67,11 +86,7 @@ def evaluator(sys):
     >>> f(np.array([0j, 1j]))
     array([1. +0.j , 0.5-0.5j])
     """
-    sys = as_statespace(sys)
-    if sys.ninputs != 1 or sys.noutputs != 1:
-        raise ValueError(
-            f"sys must be SISO, got {sys.ninputs} inputs and "
-            f"{sys.noutputs} outputs")
+    sys = _siso(sys, "sys")
     D = complex(np.asarray(sys.D).item())
     n = sys.nstates
     if n == 0:

@@ -33,7 +33,7 @@ import scipy.linalg as sla
 import scipy.signal
 import control as ct
 
-from .response import filter_spectrum, ss_response
+from .response import filter_spectrum, ss_response, _siso
 from .road import white_noise_intensity, _positive
 
 __all__ = ["discretize_noise", "stationary_covariance", "white_noise_response",
@@ -432,10 +432,7 @@ def simulate_profile(G, length, spacing, *, psd="one-sided", seed=None):
     >>> x[:3], z.shape
     (array([0.  , 0.25, 0.5 ]), (4001,))
     """
-    sys = _stable_ss(G, "G")
-    if sys.ninputs != 1 or sys.noutputs != 1:
-        raise ValueError(
-            f"G must be SISO, got {sys.ninputs} inputs and {sys.noutputs} outputs")
+    sys = _siso(_stable_ss(G, "G"), "G")
     _check_strictly_proper(sys, "G")
     length = _positive("length", length)
     spacing = _positive("spacing", spacing)

@@ -107,7 +107,7 @@ def test_explicit_prior():
         gfs.fit_spectrum(w, S, prior=ct.tf([1, -1], [1, 1]))
     with pytest.raises(ValueError, match="prior must be stable"):
         gfs.fit_spectrum(w, S, prior=ct.tf([1], [1, -1]))
-    with pytest.raises(ValueError, match="prior must be continuous time"):
+    with pytest.raises(ValueError, match="prior must be a continuous-time system, got dt=True"):
         gfs.fit_spectrum(w, S, prior=ct.tf([1], [1, 0.5], dt=True))
 
 
