@@ -15,6 +15,7 @@ from .positivity import *  # noqa: F401,F403
 from .factor import *  # noqa: F401,F403
 from .placement import *  # noqa: F401,F403
 from .prior import *  # noqa: F401,F403
+from .leakage import *  # noqa: F401,F403
 from .refine import *  # noqa: F401,F403
 from .fit import *  # noqa: F401,F403
 

@@ -22,7 +22,8 @@ from .exceptions import NotPositiveRealError
 from .factor import spectral_factor
 from .positivity import (PositiveRealFit, enforce_positive_real,
                          is_positive_real, spectrum_minimum)
-from .placement import default_basis, find_resonances
+from .leakage import WINDOWS, dft_bin_width
+from .placement import NOISY_DB, default_basis, find_resonances, noise_level
 from .prior import (check_prior, decay_prior, relative_degree, _fit_gain,
                     _with_relative_degree)
 from .reduction import (hankel_singular_values, _balance, _ct_balance,
@@ -275,6 +276,7 @@ _REDUCTIONS = ("auto", "stochastic", "summand")
 _POSITIVITY = ("auto", "constrained", "lift", "raise")
 _REFINE = ("auto", "lsq", "minimax", False, None)
 _WEIGHTING = ("auto", "relative", "absolute", None)
+_LEAKAGE = ("auto", None) + tuple(WINDOWS)
 _FLOOR = 0.1      # positivity floor: -10 dB below the data envelope
 
 
@@ -324,7 +326,8 @@ def _db_error(G, omega, S_ref):
 def fit_spectrum(omega, S, *, order=None, lam=None, basis=None, method="auto",
                  weighting="auto", prior="auto", positivity="auto",
                  reduction="auto", refine="auto", tol_db=1.0, relocate=True,
-                 n_grid=None, interpolation="linear", s_pi=0.0):
+                 leakage="auto", n_grid=None, interpolation="linear",
+                 s_pi=0.0):
     """Fit a stable, minimum-phase shaping filter to power spectrum samples.
 
     Akcay & Turkay's Algorithm 3: ``theta = 2 arctan(omega/lam)`` (27); the
@@ -392,7 +395,11 @@ def fit_spectrum(omega, S, *, order=None, lam=None, basis=None, method="auto",
     refine : {'auto', 'lsq', 'minimax', False}
         Refinement of the dB error from the GFS estimate
         (:func:`refine_filter`), kept only if it improves: 'lsq' (default)
-        the RMS error, 'minimax' also the largest error; False: none.
+        the RMS error, 'minimax' also the largest error; False: none.  On
+        noisy samples (:func:`noise_level` above :data:`NOISY_DB` dB) every
+        peak or notch of the refined filter spans at least eight sample
+        spacings (``min_width=8``; a quarter otherwise), so that it fits the
+        spectrum and not the bumps of the estimate.
     tol_db : float
         Tolerance of the automatic order (``order=None``).
     relocate : bool
@@ -402,6 +409,17 @@ def fit_spectrum(omega, S, *, order=None, lam=None, basis=None, method="auto",
         the reduced model to the basis, fit again and keep the new reduced
         model if it is closer to the data (one generalized-orthonormal-basis
         step, the paper's "prior knowledge" taken from a first fit).
+    leakage : {'auto', None, 'hann', 'hamming', 'boxcar'}
+        What the samples are, for the refinement.  None: values of the
+        spectrum.  A window name: an FFT-based estimate (Welch, periodogram)
+        with that window on the DFT grid ``omega_k = k d``; its lowest 64
+        bins are compared with the estimate's expectation, the filter's
+        spectrum seen through the window (:mod:`gfs_control.leakage`),
+        which removes their leakage bias (+2.3 dB at the first bin of the
+        benchmark's Welch road estimate).  'auto' (default): 'hann', the
+        default window of ``scipy.signal.welch``, when the samples are
+        noisy (:func:`noise_level` above :data:`NOISY_DB` dB) and lie on a
+        DFT grid, else None.
     n_grid, interpolation, s_pi
         Options of the DFT estimator (:func:`dft_coefficients`): grid
         half-length, 'linear' or 'cubic', value at ``theta = pi``.
@@ -438,12 +456,18 @@ def fit_spectrum(omega, S, *, order=None, lam=None, basis=None, method="auto",
                                ("weighting", weighting, _WEIGHTING),
                                ("positivity", positivity, _POSITIVITY),
                                ("reduction", reduction, _REDUCTIONS),
-                               ("refine", refine, _REFINE)):
+                               ("refine", refine, _REFINE),
+                               ("leakage", leakage, _LEAKAGE)):
         if not any(val is a or (isinstance(val, str) and val == a)
                    for a in allowed):
             raise ValueError(f"{name} must be one of {allowed}, got {val!r}")
     if not (np.isfinite(tol_db) and tol_db > 0):
         raise ValueError(f"tol_db must be a positive number, got {tol_db=}")
+    bin_width = dft_bin_width(w)
+    if leakage not in ("auto", None) and bin_width is None:
+        raise ValueError(
+            f"leakage={leakage!r} needs omega on a DFT grid k*d (an FFT "
+            "estimate's bins); omega is not evenly spaced from 0")
     if basis is not None and not isinstance(basis, OrthonormalBasis):
         raise ValueError(
             f"basis must be an OrthonormalBasis (gfs.fir, gfs.laguerre, "
@@ -642,13 +666,26 @@ def fit_spectrum(omega, S, *, order=None, lam=None, basis=None, method="auto",
     refined = None
     if refine:
         pos = target > 0
+        noisy = noise_level(w[pos], target[pos]) > NOISY_DB
+        if leakage == "auto":
+            leakage = ("hann" if noisy and bin_width is not None
+                       and (W is None or r_auto) else None)
+        if leakage is not None:
+            notes.append(f"refined against the expected {leakage!r}-window "
+                         f"estimate at its lowest bins (bin width "
+                         f"{bin_width:.4g})")
+        if noisy:
+            notes.append("noisy samples: peaks and notches of the refined "
+                         "filter span at least 8 sample spacings")
 
         def features():
             return (find_resonances(w[pos], target[pos]),
                     find_resonances(w[pos], 1.0 / target[pos]))
 
         refined = refine_filter(z, p, k, w, target, objective=refine,
-                                features=features)
+                                features=features, leakage=leakage,
+                                bin_width=bin_width,
+                                min_width=8.0 if noisy else 0.25)
         z, p, k = refined.zeros, refined.poles, refined.gain
     if W is not None and not r_auto:
         wz, wp, wk = _zpk_tf(W)

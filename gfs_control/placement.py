@@ -11,7 +11,11 @@ import numpy as np
 from .basis import takenaka_malmquist
 from .bilinear import poles_to_discrete
 
-__all__ = ["default_basis", "find_resonances"]
+__all__ = ["default_basis", "find_resonances", "noise_level", "NOISY_DB"]
+
+#: Noise level (dB, :func:`noise_level`) above which samples are treated as
+#: a noisy estimate rather than values of a spectrum.
+NOISY_DB = 0.3
 
 
 def default_basis(omega, lam, *, S=None, per_decade=4, extend=0.0,
@@ -62,6 +66,33 @@ def default_basis(omega, lam, *, S=None, per_decade=4, extend=0.0,
     return takenaka_malmquist(poles_to_discrete(pc, lam))
 
 
+def noise_level(omega, S):
+    """Robust noise level of spectrum samples, in dB.
+
+    The median absolute second difference of ``10 log10 S`` (in frequency
+    order), scaled to the standard deviation of independent Gaussian noise
+    (``0.6745 sqrt(6)``).  A smooth spectrum sampled densely gives nearly 0;
+    a Welch estimate with ``K`` averages about ``4.3 / sqrt(K)``.
+
+    Examples
+    --------
+    >>> w = np.linspace(0.1, 10, 500)
+    >>> S = gfs.filter_spectrum(ct.tf([1], [1, 1]), w)
+    >>> bool(gfs.noise_level(w, S) < 0.01)
+    True
+    >>> noisy = S * np.random.default_rng(0).chisquare(16, w.size) / 16
+    >>> 1.0 < gfs.noise_level(w, noisy) < 2.0
+    True
+    """
+    w = np.asarray(omega, dtype=float)
+    s = np.asarray(S, dtype=float)
+    ok = (w > 0) & (s > 0)
+    if np.count_nonzero(ok) < 3:
+        return 0.0
+    ls = 10 * np.log10(s[ok][np.argsort(w[ok])])
+    return float(np.median(np.abs(np.diff(ls, 2))) / (0.6745 * np.sqrt(6.0)))
+
+
 def find_resonances(omega, S, *, min_db=3.0):
     """Lightly damped peaks in spectrum samples, as continuous-time poles.
 
@@ -103,10 +134,8 @@ def find_resonances(omega, S, *, min_db=3.0):
     k, lo, hi = k[ok], lo[ok], hi[ok]
     t = (lw[k] - lw[lo]) / (lw[hi] - lw[lo])
     height = ls[k] - (ls[lo] + t * (ls[hi] - ls[lo]))
-    # noise level of the samples (robust, from second differences): a peak
-    # must stand six of them above the line, so noise makes none
-    noise = np.median(np.abs(np.diff(ls, 2))) / (0.6745 * np.sqrt(6.0))
-    if noise > 0.1 * min_db:  # noisy estimate: its bumps are not peaks
+    # a peak must stand ten noise levels above the line, so noise makes none
+    if noise_level(w, s) > 0.1 * min_db:  # noisy estimate: bumps, not peaks
         return np.zeros(0, dtype=complex)
     peak = (ls[k] >= ls[k - 1]) & (ls[k] >= ls[k + 1]) & (height >= min_db)
     out = []

@@ -22,6 +22,8 @@ import scipy.linalg as sla
 import control as ct
 from scipy.optimize import least_squares, minimize
 
+from .leakage import LeakageOperator, dft_bin_width
+
 __all__ = ["RefinedFilter", "refine_filter", "filter_from_roots"]
 
 _DB = 10.0 / np.log(10.0)
@@ -105,19 +107,34 @@ def _log_spectrum(x, shape, w2):
 
 
 def _binned(omega, S, max_points):
-    """Geometric means of the positive samples in log-spaced bins."""
+    """Samples (averaged in log-spaced bins if more than `max_points`) and
+    their least-squares weights.
+
+    A point's squared weight is ``sqrt(n * L)``: ``n`` samples covering a
+    log-frequency width ``L`` (in mean sample widths), the geometric mean of
+    one weight per sample and one per unit of log frequency.  On a
+    logarithmic grid both are the same; on the linear grid of an FFT
+    estimate weighting by samples leaves the lowest decade with 1 % of the
+    weight (unfitted), and weighting by width lets its few noisy samples
+    carry a hundred times the weight of one at the top.
+    """
     ok = (omega > 0) & (S > 0)
     w, s = omega[ok], S[ok]
+    lw = np.log(w)
+    d = np.gradient(lw) if w.size > 1 else np.ones(w.size)
+    d = d / d.mean()
     if w.size <= max_points:
-        return w, np.log(s), np.ones(w.size)
-    edges = np.linspace(np.log(w[0]), np.log(w[-1]), max_points + 1)
-    idx = np.clip(np.searchsorted(edges, np.log(w), side="right") - 1,
+        return w, np.log(s), d ** 0.25
+    edges = np.linspace(lw[0], lw[-1], max_points + 1)
+    idx = np.clip(np.searchsorted(edges, lw, side="right") - 1,
                   0, max_points - 1)
     cnt = np.bincount(idx, minlength=max_points)
-    lw = np.bincount(idx, np.log(w), max_points)
+    lwm = np.bincount(idx, lw, max_points)
     ls = np.bincount(idx, np.log(s), max_points)
+    width = np.bincount(idx, d, max_points)
     k = cnt > 0
-    return (np.exp(lw[k] / cnt[k]), ls[k] / cnt[k], np.sqrt(cnt[k]))
+    return (np.exp(lwm[k] / cnt[k]), ls[k] / cnt[k],
+            (cnt[k] * width[k]) ** 0.25)
 
 
 def filter_from_roots(zeros, poles, gain):
@@ -245,7 +262,8 @@ def _featured(n_poles, n_zeros, omega, peaks, notches):
 
 def refine_filter(zeros, poles, gain, omega, S, *, objective="lsq",
                   max_nfev=None, max_points=1024, starts="both",
-                  features=None):
+                  features=None, leakage=None, bin_width=None,
+                  min_width=0.25):
     """Lower the dB error of a stable, minimum-phase filter by local search.
 
     Parameters
@@ -275,6 +293,22 @@ def refine_filter(zeros, poles, gain, omega, S, *, objective="lsq",
         Returns ``(peaks, notches)``, upper-half-plane roots for the last
         start (e.g. :func:`find_resonances` of ``S`` and of ``1/S``); called
         only if that start is reached.
+    leakage : {None, 'hann', 'hamming', 'boxcar'}
+        None: `S` are samples of the spectrum.  A window name: `S` is an
+        FFT-based estimate (Welch, periodogram) with that window, and the
+        filter's spectrum is compared with the estimate's expectation, its
+        spectrum seen through the window's kernel, at the lowest 64 bins
+        (:class:`LeakageOperator`); this removes the upward bias of the
+        first bins of a steeply falling spectrum.
+    bin_width : float, optional
+        The estimate's bin width in the units of `omega`; by default read
+        off the samples, which must then lie on a DFT grid ``k d``.
+    min_width : float
+        Narrowest peak or notch, in local sample spacings: a section's
+        half-power width ``2 zeta wn`` must span `min_width` times the
+        relative spacing of the samples near ``wn``.  The default a quarter
+        of a spacing keeps resonances between samples from being fitted; on
+        a noisy estimate a few spacings keep the fit off the noise.
 
     Returns
     -------
@@ -284,12 +318,13 @@ def refine_filter(zeros, poles, gain, omega, S, *, objective="lsq",
     -----
     A section ``s^2 + 2 zeta wn s + wn^2`` is parametrized by ``log wn`` and
     ``log zeta`` (``zeta > 1`` is a real pair), bounded to ``wn`` within a
-    decade of the band and ``zeta_min <= zeta <= 10``, so that no pole or
-    zero escapes to 0 or infinity (no spurious integrators below the band);
-    ``zeta_min`` is an eighth of the finest relative spacing of the samples
-    (at least 1e-4), since a resonance narrower than the sample spacing is
-    not identified by the data (a fit to noise could put one between two
-    samples).
+    decade of the band and ``zeta_req(wn) <= zeta <= 10``, so that no pole
+    or zero escapes to 0 or infinity (no spurious integrators below the
+    band); ``zeta_req(wn)`` is ``min_width / 2`` times the relative spacing
+    of the samples near ``wn`` (between 1e-4 and 0.5), since a resonance
+    narrower than the sample spacing is not identified by the data (a fit
+    to noise could put one between two samples).  It is imposed by the
+    change of variables ``zeta = zeta_req(wn) + exp(t)``.
 
     Examples
     --------
@@ -311,70 +346,120 @@ def refine_filter(zeros, poles, gain, omega, S, *, objective="lsq",
     omega = np.asarray(omega, float)
     w, ls, wt = _binned(omega, np.asarray(S, float), max_points)
     w2 = w * w
+    leak = None
+    if leakage is not None:
+        if bin_width is None:
+            bin_width = dft_bin_width(omega)
+            if bin_width is None:
+                raise ValueError(
+                    f"leakage={leakage!r} needs samples on a DFT grid "
+                    "k*d (or bin_width=d); omega is not evenly spaced from 0")
+        leak = LeakageOperator(w, bin_width, leakage)
+        if not leak.index.size:
+            leak = None
+        else:
+            n2 = leak.nodes ** 2
     x0, shape = _pack(zeros, poles, abs(gain))
     nfev_max = max_nfev or 30 * (x0.size + 1)
     lo_w, hi_w = np.log(w.min() / 10.0), np.log(w.max() * 10.0)
     # A peak or notch narrower than the sample spacing cannot be identified:
-    # its half-power width 2 zeta wn must span a quarter of the finest
-    # relative spacing of the samples.
-    lw = np.log(omega[omega > 0])
-    gap = np.min(np.diff(np.unique(lw))) if lw.size > 1 else 1.0
-    lo_z = np.log(min(max(1e-4, 0.125 * gap), 0.5))
+    # the half-power width 2 zeta wn of a section must span `min_width`
+    # local spacings of the samples, zeta >= zeta_req(wn).  This is a change
+    # of variables, zeta = zeta_req(wn) + exp(t), so it holds at every
+    # iterate and the bounds stay a box.
+    lw = np.unique(np.log(omega[omega > 0]))
+    gap = np.gradient(lw) if lw.size > 1 else np.ones(1)
+    dgap = np.gradient(np.log(gap), lw) if lw.size > 2 else np.zeros(lw.size)
+    lo_zr, hi_zr = np.log(1e-4), np.log(0.5)
+
+    def zeta_req(lwn):
+        """log zeta_req at log wn, and its derivative in log wn."""
+        raw = np.log(0.5 * min_width * np.interp(lwn, lw, gap))
+        d = np.interp(lwn, lw, dgap) * (lwn > lw[0]) * (lwn < lw[-1])
+        inside = (raw > lo_zr) & (raw < hi_zr)
+        return np.clip(raw, lo_zr, hi_zr), d * inside
 
     def bounds(shape):
         # natural frequencies within a decade of the band, damping in
-        # [zeta_min, 10]: every root lies within [w_min/200, 200 w_max]
+        # [zeta_req, 10]: every root lies within [w_min/200, 200 w_max]
         nzs, nzf, nps, npf = shape
         lo, hi = [], []
         for ns, nf in ((nzs, nzf), (nps, npf)):
-            lo += [lo_w, lo_z] * ns + [lo_w] * nf
+            lo += [lo_w, np.log(1e-6)] * ns + [lo_w] * nf
             hi += [hi_w, np.log(10.0)] * ns + [hi_w] * nf
         return np.r_[lo, -np.inf], np.r_[hi, np.inf]
 
+    def slots(shape):
+        nzs, nzf, nps, npf = shape
+        iw = np.r_[2 * np.arange(nzs), 2 * nzs + nzf + 2 * np.arange(nps)]
+        return iw.astype(int), iw.astype(int) + 1
+
     def solve(x_init, shape):
         lo, hi = bounds(shape)
-        x_init = np.clip(x_init, lo + 1e-9, hi - 1e-9)
+        iw, iz = slots(shape)
+        y_init = np.clip(x_init, lo + 1e-9, hi - 1e-9)
+        zr = np.exp(zeta_req(y_init[iw])[0])
+        y_init[iz] = np.log(np.maximum(np.exp(x_init[iz]) - zr, 1e-2 * zr))
+        y_init = np.clip(y_init, lo + 1e-9, hi - 1e-9)
         cache = {}
 
-        def ev(x):
-            key = x.tobytes()
+        def to_x(y):
+            x = np.array(y, dtype=float, copy=True)
+            lzr, dlzr = zeta_req(y[iw])
+            zr = np.exp(lzr)
+            x[iz] = np.log(zr + np.exp(y[iz]))
+            return x, zr, dlzr
+
+        def ev(y):
+            key = y.tobytes()
             if key not in cache:
                 cache.clear()
+                x, zr, dlzr = to_x(y)
                 v, J = _log_spectrum(x, shape, w2)
+                if leak is not None:  # the estimate's expectation, low bins
+                    vn, Jn = _log_spectrum(x, shape, n2)
+                    Sn = np.exp(vn - vn.max())
+                    E = leak.K @ Sn
+                    v[leak.index] = np.log(E) + vn.max()
+                    J[leak.index] = (leak.K @ (Sn[:, None] * Jn)) / E[:, None]
+                z = np.exp(x[iz])
+                Jz = J[:, iz].copy()
+                J[:, iz] = Jz * (np.exp(y[iz]) / z)
+                J[:, iw] += Jz * (zr * dlzr / z)
                 cache[key] = (wt * _DB * (v - ls), (wt * _DB)[:, None] * J)
             return cache[key]
 
-        def score(x):
-            e = ev(x)[0] / wt
+        def score(y):
+            e = ev(y)[0] / wt
             if objective == "lsq":
                 return float(np.sqrt(np.average(e * e, weights=wt * wt)))
             return float(np.max(np.abs(e)))
 
-        sol = least_squares(lambda x: ev(x)[0], x_init, jac=lambda x: ev(x)[1],
+        sol = least_squares(lambda y: ev(y)[0], y_init, jac=lambda y: ev(y)[1],
                             bounds=(lo, hi), method="trf", x_scale="jac",
                             max_nfev=nfev_max)
-        x, nfev = sol.x, sol.nfev
+        y, nfev = sol.x, sol.nfev
         if objective == "minimax":
             J1 = np.ones((w.size, 1))
             cons = [{"type": "ineq",
-                     "fun": lambda y: y[-1] - ev(y[:-1])[0] / wt,
-                     "jac": lambda y: np.hstack([-ev(y[:-1])[1] / wt[:, None],
+                     "fun": lambda u: u[-1] - ev(u[:-1])[0] / wt,
+                     "jac": lambda u: np.hstack([-ev(u[:-1])[1] / wt[:, None],
                                                  J1])},
                     {"type": "ineq",
-                     "fun": lambda y: y[-1] + ev(y[:-1])[0] / wt,
-                     "jac": lambda y: np.hstack([ev(y[:-1])[1] / wt[:, None],
+                     "fun": lambda u: u[-1] + ev(u[:-1])[0] / wt,
+                     "jac": lambda u: np.hstack([ev(u[:-1])[1] / wt[:, None],
                                                  J1])}]
-            y0 = np.r_[x, np.max(np.abs(ev(x)[0] / wt))]
-            g = np.zeros(y0.size)
+            u0 = np.r_[y, np.max(np.abs(ev(y)[0] / wt))]
+            g = np.zeros(u0.size)
             g[-1] = 1.0
-            mm = minimize(lambda y: y[-1], y0, jac=lambda y: g,
+            mm = minimize(lambda u: u[-1], u0, jac=lambda u: g,
                           method="SLSQP", constraints=cons,
                           bounds=list(zip(np.r_[lo, 0], np.r_[hi, np.inf])),
                           options={"maxiter": nfev_max})
             nfev += mm.nfev
-            if np.all(np.isfinite(mm.x)) and score(mm.x[:-1]) < score(x):
-                x = mm.x[:-1]
-        return x, score(x), score(x_init), nfev
+            if np.all(np.isfinite(mm.x)) and score(mm.x[:-1]) < score(y):
+                y = mm.x[:-1]
+        return to_x(y)[0], score(y), score(y_init), nfev
 
     x, after, before, nfev = solve(x0, shape)
     generic = [(_interlaced, lambda: (None,)), (_interlaced, lambda: (0.5,))]

@@ -1,0 +1,161 @@
+"""Spectral leakage of FFT-based spectrum estimates (Welch, periodogram).
+
+A Welch estimate with window ``w`` of length ``L`` does not sample ``S``: its
+expectation at the bin frequency ``f_k = k df`` (``df = fs / L``) is ``S``
+seen through the window's spectral kernel,
+
+::
+
+    E[P(f_k)] = integral K(u) S(|f_k + u df|) du,
+    K(u) = |W(u)|^2 / integral |W|^2,
+
+with ``u`` in bins.  For a cosine window ``w[n] = a0 - a1 cos(2 pi n / L)``
+(Hann: ``a0 = a1 = 1/2``; Hamming: 0.54, 0.46; boxcar: 1, 0) and large ``L``,
+``W(u) = a0 sinc(u) + (a1 / 2) (sinc(u - 1) + sinc(u + 1))``.  Where ``S``
+falls steeply towards the top of its first bins (a road spectrum near DC)
+the lowest bins are biased upwards by several dB: the benchmark's Welch road
+case has +2.3, +1.2 and +0.7 dB at its first three bins, on average over 100
+profiles, which this kernel reproduces to 0.1 dB.  Fitting the expected
+estimate instead of ``S`` removes that bias; this is the idea of the
+debiased Whittle likelihood (A. M. Sykulski, S. C. Olhede, A. P. Guillaumin,
+J. M. Lilly and J. J. Early, "The debiased Whittle likelihood", Biometrika
+106(2):251-266, 2019).
+"""
+
+import numpy as np
+
+__all__ = ["WINDOWS", "window_kernel", "dft_bin_width", "LeakageOperator"]
+
+#: Cosine windows ``a0 - a1 cos(2 pi n / L)`` by name, as ``(a0, a1)``.
+#: 'hann' is the default window of ``scipy.signal.welch``.
+WINDOWS = {"hann": (0.5, 0.5), "hamming": (0.54, 0.46), "boxcar": (1.0, 0.0)}
+
+
+def _window(window):
+    if isinstance(window, str) and window in WINDOWS:
+        return WINDOWS[window]
+    raise ValueError(f"window must be one of {sorted(WINDOWS)}, got "
+                     f"{window=!r}")
+
+
+def window_kernel(u, window="hann"):
+    """Spectral kernel ``K(u)`` of a window, `u` in bins, unit area.
+
+    Parameters
+    ----------
+    u : array_like
+        Offset from the bin centre, in bins.
+    window : {'hann', 'hamming', 'boxcar'}
+
+    Returns
+    -------
+    ndarray
+        ``|W(u)|^2 / integral |W|^2`` (the large-``L`` limit).
+
+    Examples
+    --------
+    >>> u = np.linspace(-400, 400, 800001)
+    >>> round(float(np.trapezoid(gfs.window_kernel(u), u)), 6)
+    1.0
+    >>> float(gfs.window_kernel(2.0))  # Hann: zero at whole bins beyond 1
+    0.0
+    """
+    a0, a1 = _window(window)
+    u = np.asarray(u, dtype=float)
+    W = a0 * np.sinc(u) + 0.5 * a1 * (np.sinc(u - 1.0) + np.sinc(u + 1.0))
+    return W * W / (a0 * a0 + 0.5 * a1 * a1)
+
+
+def dft_bin_width(omega, rtol=1e-6):
+    """The bin width if `omega` lies on a DFT grid ``k d``, else None.
+
+    The positive frequencies must be whole multiples of their smallest
+    spacing (to `rtol`); bins may be missing, and ``omega = 0`` is allowed.
+
+    Examples
+    --------
+    >>> gfs.dft_bin_width(0.5 * np.arange(3, 40))
+    0.5
+    >>> gfs.dft_bin_width(np.logspace(-1, 1, 20)) is None
+    True
+    """
+    w = np.asarray(omega, dtype=float)
+    if w.ndim != 1 or np.any(w < 0):
+        return None
+    w = np.sort(w[w > 0])
+    if w.size < 3:
+        return None
+    d = np.min(np.diff(w))
+    if not d > 0:
+        return None
+    k = w / d
+    if np.any(np.abs(k - np.round(k)) > rtol * k):
+        return None
+    # refine the width from the last sample (least rounding), recheck
+    d = w[-1] / np.round(k[-1])
+    k = w / d
+    return float(d) if np.all(np.abs(k - np.round(k)) <= rtol * k) else None
+
+
+class LeakageOperator:
+    """Expected FFT estimate of a spectrum at its lowest bins, by quadrature.
+
+    ``E[P(omega_i)] = sum_j K_ij S(nu_j)`` for the samples ``omega_i`` below
+    `k_max` bins, on nodes ``nu_j`` spaced ``d / 16`` from 0 to ``k_max +
+    32`` bins (the kernel's mirror image about 0 included: a one-sided
+    estimate sees ``S(|f|)``).  Above `k_max` bins the kernel's effect on a
+    spectrum smooth on the scale of a bin is below 0.01 dB and
+    ``E[P] = S`` is used.
+
+    Parameters
+    ----------
+    omega : array_like
+        Sample frequencies, increasing.
+    bin_width : float
+        ``d``, the estimate's bin width in the units of `omega`.
+    window : {'hann', 'hamming', 'boxcar'}
+    k_max : int
+
+    Attributes
+    ----------
+    index : ndarray of int
+        Samples corrected.
+    nodes : ndarray
+        Quadrature frequencies.
+    K : ndarray
+        ``(index.size, nodes.size)`` weights; each row sums to ~1.
+
+    Examples
+    --------
+    >>> d = 0.01
+    >>> op = gfs.LeakageOperator(d * np.arange(3, 200), d)
+    >>> flat = op.apply(np.ones(op.nodes.size), np.ones(197))
+    >>> bool(np.allclose(flat, 1.0, atol=2e-4))  # a flat spectrum is unbiased
+    True
+    """
+
+    def __init__(self, omega, bin_width, window="hann", k_max=64):
+        w = np.asarray(omega, dtype=float)
+        d = float(bin_width)
+        if not d > 0:
+            raise ValueError(f"bin_width must be positive, got {bin_width=!r}")
+        self.window = window
+        self.bin_width = d
+        self.index = np.flatnonzero(w <= k_max * d)
+        step = 1.0 / 16.0
+        u = np.arange(0.0, k_max + 32.0 + step, step)  # node offsets, bins
+        self.nodes = u * d
+        if self.index.size:
+            k = w[self.index, None] / d
+            wq = np.full(u.size, step)  # trapezoid weights
+            wq[0] = wq[-1] = 0.5 * step
+            self.K = (window_kernel(u[None, :] - k, window)
+                      + window_kernel(u[None, :] + k, window)) * wq
+        else:
+            self.K = np.zeros((0, u.size))
+
+    def apply(self, S_nodes, S_samples):
+        """``E[P]`` at the samples, from ``S`` at the nodes and samples."""
+        out = np.array(S_samples, dtype=float, copy=True)
+        out[self.index] = self.K @ S_nodes
+        return out
