@@ -1,0 +1,158 @@
+"""Spectral leakage of FFT estimates, and fits to noisy Welch estimates.
+
+Independent truths: the kernel against the numerical DFT of scipy's own
+windows; the expected Welch estimate against a Monte-Carlo average of
+``scipy.signal.welch`` over a process with a known spectrum (an AR(2)
+process with a double pole near DC, steep enough to leak at the first bins).
+"""
+
+import numpy as np
+import pytest
+import scipy.signal as sig
+import control as ct
+
+import gfs_control as gfs
+from gfs_control.refine import _log_spectrum, _pack
+
+
+@pytest.mark.parametrize("window", ["hann", "hamming", "boxcar"])
+def test_kernel_is_the_windows_dft(window):
+    L = 1024
+    win = sig.get_window(window, L)  # periodic (DFT-even), as welch uses
+    u = np.linspace(-6.0, 6.0, 241)
+    n = np.arange(L)
+    W = np.exp(-2j * np.pi * np.outer(u, n) / L) @ win
+    K_num = np.abs(W) ** 2 / (L * np.sum(win ** 2))  # Parseval: unit area
+    np.testing.assert_allclose(gfs.window_kernel(u, window), K_num,
+                               atol=2e-3 * K_num.max())
+
+
+def test_kernel_unit_area_and_names():
+    u = np.linspace(-2000, 2000, 4_000_001)
+    for window in ("hann", "hamming"):
+        assert abs(np.trapezoid(gfs.window_kernel(u, window), u) - 1) < 1e-3
+    with pytest.raises(ValueError, match="window must be one of"):
+        gfs.window_kernel(0.0, "kaiser")
+
+
+def test_dft_bin_width():
+    d = 2 * np.pi / 4096
+    assert gfs.dft_bin_width(d * np.arange(0, 50)) == pytest.approx(d)
+    assert gfs.dft_bin_width(d * np.r_[3, 4, 7, 9, 200]) == pytest.approx(d)
+    assert gfs.dft_bin_width(d * (np.arange(3, 50) + 0.5)) is None
+    assert gfs.dft_bin_width(np.logspace(-2, 1, 40)) is None
+
+
+def _ar2_welch(r=0.999, L=512, segments=600, realizations=8, seed=0):
+    """Mean Welch estimate (fs = 1) of x_t = 2r x_{t-1} - r^2 x_{t-2} + e_t."""
+    rng = np.random.default_rng(seed)
+    a = [1.0, -2 * r, r * r]
+    n = L * (segments + 1) // 2
+    P = []
+    for _ in range(realizations):
+        x = sig.lfilter([1.0], a, rng.standard_normal(n + 20_000))[20_000:]
+        f, p = sig.welch(x, fs=1.0, nperseg=L)
+        P.append(p)
+    return f, np.mean(P, axis=0), a
+
+
+def _ar_psd(f, a):
+    """One-sided PSD of the AR process (unit innovation variance, fs = 1)."""
+    z = np.exp(-2j * np.pi * np.asarray(f))
+    return 2.0 / np.abs(a[0] + a[1] * z + a[2] * z * z) ** 2
+
+
+def test_operator_reproduces_the_welch_expectation():
+    f, P, a = _ar2_welch()
+    k = np.arange(3, 40)
+    op = gfs.LeakageOperator(f[k], f[1])
+    E = op.apply(_ar_psd(op.nodes, a), _ar_psd(f[k], a))
+    bias = 10 * np.log10(P[k] / _ar_psd(f[k], a))
+    pred = 10 * np.log10(E / _ar_psd(f[k], a))
+    assert bias[0] > 1.0  # the first bins leak: the test has teeth
+    # ~4800 averaged segments: Monte-Carlo error ~0.07 dB (1 sigma)
+    np.testing.assert_allclose(pred, bias, atol=0.25)
+    # every row of the operator integrates the kernel to ~1
+    np.testing.assert_allclose(op.K.sum(axis=1), 1.0, atol=1e-3)
+
+
+def test_refinement_fits_the_expected_estimate():
+    """Given the expected Welch estimate of |G0|^2 (G0 = 1/(s+a)^2, with
+    a half a bin: steep at the first bins), the refinement with the
+    leakage model recovers G0; without it, it follows the bias."""
+    d = 2 * np.pi / 512
+    a = 0.5 * d
+    w = d * np.arange(3, 120)
+
+    def S0(x):
+        return 1.0 / (a * a + np.asarray(x) ** 2) ** 2
+
+    E = gfs.LeakageOperator(w, d).apply(S0(gfs.LeakageOperator(w, d).nodes),
+                                        S0(w))
+    assert 10 * np.log10(E[0] / S0(w[0])) > 1.0  # the first bins leak
+    start = ([], [-2 * a + 0j, -0.5 * a + 0j], 1.5)
+    with_leak = gfs.refine_filter(*start, w, E, leakage="hann", bin_width=d,
+                                  starts="given")
+    plain = gfs.refine_filter(*start, w, E, starts="given")
+    np.testing.assert_allclose(with_leak.poles, -a, rtol=1e-3)
+    err = {}
+    for name, res in (("leak", with_leak), ("plain", plain)):
+        x, shape = _pack(res.zeros, res.poles, res.gain)
+        v, _ = _log_spectrum(x, shape, w * w)
+        err[name] = 10 * np.log10(np.exp(v) / S0(w))
+    assert np.max(np.abs(err["leak"])) < 0.01
+    assert np.max(np.abs(err["plain"][:3])) > 1.0  # it follows the bias
+
+
+def test_noisy_refinement_keeps_peaks_wide():
+    """min_width: on noisy samples no peak or notch narrower than the
+    requested number of local sample spacings."""
+    rng = np.random.default_rng(3)
+    w = 0.01 * np.arange(2, 2000)
+    S = gfs.filter_spectrum(ct.tf([1.0, 0.5], [1.0, 0.3, 0.09]), w)
+    S = S * rng.chisquare(16, w.size) / 16
+    res = gfs.refine_filter([-0.6], [-0.2, -0.4], 1.0, w, S, min_width=8.0)
+    assert res.accepted
+    for root in np.r_[res.zeros, res.poles]:
+        wn, zeta = abs(root), -root.real / abs(root)
+        if root.imag > 0:
+            spacing = 0.01 / wn  # relative spacing of the grid at wn
+            assert 2 * zeta >= 8.0 * spacing * (1 - 1e-6) or zeta >= 0.5
+
+
+def test_fit_spectrum_leakage_options():
+    w = np.logspace(-2, 1, 60)
+    S = 1.0 / (1 + w ** 2)
+    with pytest.raises(ValueError, match="leakage='hann' needs omega on a DFT"):
+        gfs.fit_spectrum(w, S, order=1, leakage="hann")
+    with pytest.raises(ValueError, match="leakage must be one of"):
+        gfs.fit_spectrum(w, S, order=1, leakage="kaiser")
+    # clean samples on a DFT grid: 'auto' does not treat them as an estimate
+    wd = 0.05 * np.arange(1, 400)
+    fit = gfs.fit_spectrum(wd, 1.0 / (1 + wd ** 2), order=1)
+    assert not any("window" in n for n in fit.notes)
+    assert np.allclose(fit.G.poles(), -1.0, rtol=1e-4)
+
+
+def test_welch_road_estimate_with_defaults():
+    """A Welch estimate of a simulated road profile (the benchmark's case,
+    smaller): the defaults model the leakage, return a valid filter, and
+    at the first bins are closer to the true spectrum than without it."""
+    rng = np.random.default_rng(0)
+    dx, L, n = 0.05, 4096, 40_000
+    nf = np.fft.rfftfreq(n, dx)
+    gain = np.zeros_like(nf)
+    gain[1:] = np.sqrt(gfs.road.split_power_law(nf[1:]) / (2 * dx))
+    z = np.fft.irfft(np.fft.rfft(rng.standard_normal(n)) * gain, n)
+    f, P = sig.welch(z, fs=1 / dx, nperseg=L)
+    keep = (f >= 0.01) & (f <= 10)
+    omega, P, S_true = 2 * np.pi * f[keep], P[keep], gfs.road.split_power_law(f[keep])
+    errs = {}
+    for leak in ("auto", None):
+        fit = gfs.fit_spectrum(omega, P, order=4, leakage=leak)
+        G = fit.G
+        assert np.all(G.poles().real < 0) and np.all(G.zeros().real < 0)
+        errs[leak] = 10 * np.log10(gfs.filter_spectrum(G, omega) / S_true)
+    assert not any("window" in n for n in fit.notes)  # leakage=None
+    assert np.max(np.abs(errs["auto"][:3])) < np.max(np.abs(errs[None][:3]))
+    assert np.max(np.abs(errs["auto"])) < 2.0
