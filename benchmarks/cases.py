@@ -16,7 +16,8 @@ import control as ct
 
 import gfs_control as gfs
 
-from gfs_control.road import iso8608_psd, road_example, split_power_law
+from gfs_control.road import (dodds_robson, iso8608_psd, road_example,
+                              split_power_law)
 
 __all__ = ["Case", "make_cases", "road_profile", "welch_road_case"]
 
@@ -75,20 +76,23 @@ def road_profile(n_points, dx, psd, rng):
     return np.fft.irfft(np.fft.rfft(w) * gain, n_points)
 
 
-def welch_road_case(seed=0, length=4000.0, dx=0.05, nperseg=4096):
-    """Welch estimate of a simulated split-power-law road profile.
+def welch_road_case(seed=0, length=4000.0, dx=0.05, nperseg=4096,
+                    psd=None, name="road-welch"):
+    """Welch estimate of a simulated road profile (scipy's defaults: Hann).
 
-    Scored against the true split power law at the Welch frequencies in
-    0.01-10 cycles/m (linearly spaced, about 2000 bins, roughly +-1 dB of
-    estimation noise from ~40 half-overlapping segments).
+    Scored against the true spectrum `psd` (default the paper's split power
+    law) at the Welch frequencies in 0.01-10 cycles/m (linearly spaced,
+    about 2000 bins, roughly +-1 dB of estimation noise from ~40
+    half-overlapping segments; the first bins are biased upwards by window
+    leakage, +2.3 dB at the first on average for the split power law).
     """
     rng = np.random.default_rng(seed)
-    true = split_power_law  # the paper's constants are its defaults
+    true = split_power_law if psd is None else psd
     z = road_profile(int(round(length / dx)), dx, true, rng)
     n, P = sig.welch(z, fs=1.0 / dx, nperseg=nperseg)
     keep = (n >= 0.01) & (n <= 10.0)
     n, P = n[keep], P[keep]
-    return Case("road-welch", 2 * np.pi * n, P, true(n), road=True,
+    return Case(name, 2 * np.pi * n, P, true(n), road=True,
                 description=f"Welch PSD of a simulated {length:g} m profile "
                             f"(dx={dx} m, nperseg={nperseg}), N={n.size}")
 
@@ -114,7 +118,15 @@ def make_cases(quick=False):
         cases.append(Case(f"iso8608-{cls}", 2 * np.pi * n,
                           iso8608_psd(n, cls),
                           description=f"ISO 8608 class {cls} mean, N=100"))
+    n0 = 1 / (2 * np.pi)
+    for w1, w2 in ((3.0, 2.0), (2.5, 1.5)):
+        cases.append(Case(f"dodds-robson-{w1:g}-{w2:g}", 2 * np.pi * n,
+                          dodds_robson(n, c=1e-6, n0=n0, w1=w1, w2=w2),
+                          description=f"Dodds-Robson w1={w1:g}, w2={w2:g}, "
+                                      "n0=1/(2 pi), N=100 log 0.01-10 c/m"))
     cases.append(welch_road_case())
+    cases.append(welch_road_case(
+        psd=lambda n: iso8608_psd(n, "C"), name="iso8608-C-welch"))
     # Resonance on a white noise floor 50 dB below the peak.
     Gr = 1 / (s**2 + 0.1 * s + 1)
     wr = np.logspace(-2, 2, 200)

@@ -397,9 +397,11 @@ def fit_spectrum(omega, S, *, order=None, lam=None, basis=None, method="auto",
         (:func:`refine_filter`), kept only if it improves: 'lsq' (default)
         the RMS error, 'minimax' also the largest error; False: none.  On
         noisy samples (:func:`noise_level` above :data:`NOISY_DB` dB) every
-        peak or notch of the refined filter spans at least eight sample
-        spacings (``min_width=8``; a quarter otherwise), so that it fits the
-        spectrum and not the bumps of the estimate.
+        peak or notch of the refined filter spans at least sixteen sample
+        spacings (``min_width=16``; a quarter otherwise), so that it fits
+        the spectrum and not the bumps of the estimate (16 measured best of
+        8, 16 and 32 on Welch estimates of split power-law and ISO 8608
+        road profiles).
     tol_db : float
         Tolerance of the automatic order (``order=None``).
     relocate : bool
@@ -676,7 +678,7 @@ def fit_spectrum(omega, S, *, order=None, lam=None, basis=None, method="auto",
                          f"{bin_width:.4g})")
         if noisy:
             notes.append("noisy samples: peaks and notches of the refined "
-                         "filter span at least 8 sample spacings")
+                         "filter span at least 16 sample spacings")
 
         def features():
             return (find_resonances(w[pos], target[pos]),
@@ -685,7 +687,7 @@ def fit_spectrum(omega, S, *, order=None, lam=None, basis=None, method="auto",
         refined = refine_filter(z, p, k, w, target, objective=refine,
                                 features=features, leakage=leakage,
                                 bin_width=bin_width,
-                                min_width=8.0 if noisy else 0.25)
+                                min_width=16.0 if noisy else 0.25)
         z, p, k = refined.zeros, refined.poles, refined.gain
     if W is not None and not r_auto:
         wz, wp, wk = _zpk_tf(W)
