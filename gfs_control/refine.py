@@ -321,7 +321,9 @@ def refine_filter(zeros, poles, gain, omega, S, *, objective="lsq",
     decade of the band and ``zeta_req(wn) <= zeta <= 10``, so that no pole
     or zero escapes to 0 or infinity (no spurious integrators below the
     band); ``zeta_req(wn)`` is ``min_width / 2`` times the relative spacing
-    of the samples near ``wn`` (between 1e-4 and 0.5), since a resonance
+    of the samples near ``wn``, between 1e-4 and ``1/sqrt(2)`` (where the
+    samples are too sparse for the width, a section has no peak at all: a
+    second-order section with ``zeta >= 1/sqrt(2)`` has none), since a resonance
     narrower than the sample spacing is not identified by the data (a fit
     to noise could put one between two samples).  It is imposed by the
     change of variables ``zeta = zeta_req(wn) + exp(t)``.
@@ -370,7 +372,7 @@ def refine_filter(zeros, poles, gain, omega, S, *, objective="lsq",
     lw = np.unique(np.log(omega[omega > 0]))
     gap = np.gradient(lw) if lw.size > 1 else np.ones(1)
     dgap = np.gradient(np.log(gap), lw) if lw.size > 2 else np.zeros(lw.size)
-    lo_zr, hi_zr = np.log(1e-4), np.log(0.5)
+    lo_zr, hi_zr = np.log(1e-4), np.log(np.sqrt(0.5))
 
     def zeta_req(lwn):
         """log zeta_req at log wn, and its derivative in log wn."""
