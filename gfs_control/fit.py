@@ -414,7 +414,7 @@ def fit_spectrum(omega, S, *, order=None, lam=None, basis=None, method="auto",
     leakage : {'auto', None, 'hann', 'hamming', 'boxcar'}
         What the samples are, for the refinement.  None: values of the
         spectrum.  A window name: an FFT-based estimate (Welch, periodogram)
-        with that window on the DFT grid ``omega_k = k d``; its lowest 64
+        with that window on the DFT grid ``omega_k = k d``; its lowest 32
         bins are compared with the estimate's expectation, the filter's
         spectrum seen through the window (:mod:`gfs_control.leakage`),
         which removes their leakage bias (+2.3 dB at the first bin of the

@@ -100,12 +100,15 @@ def dft_bin_width(omega, rtol=1e-6):
 class LeakageOperator:
     """Expected FFT estimate of a spectrum at its lowest bins, by quadrature.
 
-    ``E[P(omega_i)] = sum_j K_ij S(nu_j)`` for the samples ``omega_i`` below
-    `k_max` bins, on nodes ``nu_j`` spaced ``d / 16`` from 0 to ``k_max +
-    32`` bins (the kernel's mirror image about 0 included: a one-sided
-    estimate sees ``S(|f|)``).  Above `k_max` bins the kernel's effect on a
-    spectrum smooth on the scale of a bin is below 0.01 dB and
-    ``E[P] = S`` is used.
+    ``E[P(omega_i)] = sum_j K_ij S(nu_j)`` for the samples ``omega_i`` at or
+    below `k_max` bins.  The nodes ``nu_j`` run from 0 to ``k_max + 16``
+    bins, geometric from 1e-3 to 1 bin (a model pole far below the first
+    bin is resolved) and every 1/8 bin above; the kernel's mirror image
+    about 0 is included (a one-sided estimate sees ``S(|f|)``), and each row
+    is normalized to unit sum (the kernel's mass beyond the nodes is given
+    to them).  Above `k_max` bins ``E[P] = S`` is used: for a power law
+    ``n^-p`` the bias there is about ``p (p + 1) / (4 k^2)``, below 0.02 dB
+    for ``p <= 3.2`` and ``k > 32``.
 
     Parameters
     ----------
@@ -123,34 +126,40 @@ class LeakageOperator:
     nodes : ndarray
         Quadrature frequencies.
     K : ndarray
-        ``(index.size, nodes.size)`` weights; each row sums to ~1.
+        ``(index.size, nodes.size)`` weights, rows summing to 1.
 
     Examples
     --------
     >>> d = 0.01
     >>> op = gfs.LeakageOperator(d * np.arange(3, 200), d)
     >>> flat = op.apply(np.ones(op.nodes.size), np.ones(197))
-    >>> bool(np.allclose(flat, 1.0, atol=2e-4))  # a flat spectrum is unbiased
+    >>> bool(np.allclose(flat, 1.0))  # a flat spectrum is unbiased
     True
+    >>> S = lambda f: 1.0 / (f * f + (0.5 * d) ** 2) ** 2  # steep below bin 1
+    >>> E = op.apply(S(op.nodes), S(d * np.arange(3, 200)))
+    >>> [round(float(10 * np.log10(E[i] / S(d * (3 + i)))), 2) for i in range(3)]
+    [2.01, 1.09, 0.68]
     """
 
-    def __init__(self, omega, bin_width, window="hann", k_max=64):
+    def __init__(self, omega, bin_width, window="hann", k_max=32):
         w = np.asarray(omega, dtype=float)
         d = float(bin_width)
         if not d > 0:
             raise ValueError(f"bin_width must be positive, got {bin_width=!r}")
+        _window(window)
         self.window = window
         self.bin_width = d
         self.index = np.flatnonzero(w <= k_max * d)
-        step = 1.0 / 16.0
-        u = np.arange(0.0, k_max + 32.0 + step, step)  # node offsets, bins
+        u = np.unique(np.r_[0.0, np.geomspace(1e-3, 1.0, 40),
+                            np.arange(1.0, k_max + 16.0 + 1e-9, 0.125)])
         self.nodes = u * d
+        # trapezoid weights on the non-uniform nodes
+        wq = 0.5 * np.r_[u[1] - u[0], u[2:] - u[:-2], u[-1] - u[-2]]
         if self.index.size:
             k = w[self.index, None] / d
-            wq = np.full(u.size, step)  # trapezoid weights
-            wq[0] = wq[-1] = 0.5 * step
-            self.K = (window_kernel(u[None, :] - k, window)
-                      + window_kernel(u[None, :] + k, window)) * wq
+            K = (window_kernel(u[None, :] - k, window)
+                 + window_kernel(u[None, :] + k, window)) * wq
+            self.K = K / K.sum(axis=1, keepdims=True)
         else:
             self.K = np.zeros((0, u.size))
 

@@ -297,7 +297,7 @@ def refine_filter(zeros, poles, gain, omega, S, *, objective="lsq",
         None: `S` are samples of the spectrum.  A window name: `S` is an
         FFT-based estimate (Welch, periodogram) with that window, and the
         filter's spectrum is compared with the estimate's expectation, its
-        spectrum seen through the window's kernel, at the lowest 64 bins
+        spectrum seen through the window's kernel, at the lowest 32 bins
         (:class:`LeakageOperator`); this removes the upward bias of the
         first bins of a steeply falling spectrum.
     bin_width : float, optional
