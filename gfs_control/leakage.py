@@ -82,11 +82,16 @@ def dft_bin_width(omega, rtol=1e-6):
     w = np.asarray(omega, dtype=float)
     if w.ndim != 1 or np.any(w < 0):
         return None
-    w = np.sort(w[w > 0])
+    w = w[w > 0]
+    if np.any(np.diff(w) < 0):
+        w = np.sort(w)
     if w.size < 3:
         return None
     d = np.min(np.diff(w))
     if not d > 0:
+        return None
+    k = w[:8] / d  # cheap rejection first (a logarithmic grid fails here)
+    if np.any(np.abs(k - np.round(k)) > rtol * k):
         return None
     k = w / d
     if np.any(np.abs(k - np.round(k)) > rtol * k):

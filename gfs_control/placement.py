@@ -89,7 +89,10 @@ def noise_level(omega, S):
     ok = (w > 0) & (s > 0)
     if np.count_nonzero(ok) < 3:
         return 0.0
-    ls = 10 * np.log10(s[ok][np.argsort(w[ok])])
+    w, s = w[ok], s[ok]
+    if np.any(np.diff(w) < 0):
+        s = s[np.argsort(w)]
+    ls = 10 * np.log10(s)
     return float(np.median(np.abs(np.diff(ls, 2))) / (0.6745 * np.sqrt(6.0)))
 
 
