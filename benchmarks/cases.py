@@ -16,8 +16,8 @@ import control as ct
 
 import gfs_control as gfs
 
-from gfs_control.road import (dodds_robson, iso8608_psd, road_example,
-                              split_power_law)
+from gfs_control.road import (dodds_robson, fft_profile, iso8608_psd,
+                              road_example, split_power_law)
 
 __all__ = ["Case", "make_cases", "road_profile", "welch_road_case"]
 
@@ -64,16 +64,8 @@ def _analytic(name, G0, omega, description):
 
 
 def road_profile(n_points, dx, psd, rng):
-    """Gaussian road profile with one-sided PSD ``psd(n)`` (m^2 per cycle/m).
-
-    Unit-variance white noise at spacing `dx` has one-sided PSD ``2 dx``;
-    its FFT is shaped by ``sqrt(psd(n) / (2 dx))`` (no DC term).
-    """
-    w = rng.standard_normal(n_points)
-    n = np.fft.rfftfreq(n_points, dx)
-    gain = np.zeros_like(n)
-    gain[1:] = np.sqrt(psd(n[1:]) / (2.0 * dx))
-    return np.fft.irfft(np.fft.rfft(w) * gain, n_points)
+    """Gaussian road profile with one-sided PSD ``psd(n)`` (m^2 per cycle/m)."""
+    return fft_profile(psd, n_points, dx, rng)
 
 
 def welch_road_case(seed=0, length=4000.0, dx=0.05, nperseg=4096,

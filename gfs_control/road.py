@@ -52,6 +52,7 @@ __all__ = [
     "iso8608_psd",
     "ISO8608_CLASSES",
     "road_example",
+    "fft_profile",
     "convergence_factor",
     "white_noise_intensity",
     "spatial_to_temporal",
@@ -318,6 +319,51 @@ def road_example():
     """
     n = np.logspace(-2, 1, 63)
     return 2.0 * np.pi * n, split_power_law(n)
+
+
+def fft_profile(psd, n_points, spacing, rng=None):
+    """Gaussian profile with a one-sided PSD, by FFT synthesis.
+
+    Unit-variance white noise at `spacing` has the one-sided PSD
+    ``2 spacing``; its DFT is shaped by ``sqrt(psd(n) / (2 spacing))`` at the
+    DFT frequencies ``n = k / (n_points spacing)``, ``k >= 1`` (no mean), so
+    the profile is a periodic Gaussian process whose spectral lines carry
+    ``psd(n)`` per cycle/m.  Unlike :func:`gfs_control.simulate_profile` it
+    needs no filter, only the PSD (the benchmark's Welch cases use it).
+
+    Parameters
+    ----------
+    psd : callable
+        One-sided PSD ``psd(n)``, m^2/(cycle/m), for ``n > 0`` cycles/m.
+    n_points : int
+    spacing : float
+        Sample spacing, m.
+    rng : numpy.random.Generator, optional
+
+    Returns
+    -------
+    z : ndarray, shape (n_points,)
+        Heights, m.
+
+    Examples
+    --------
+    >>> psd = lambda n: gfs.road.iso8608_psd(n, "C")
+    >>> z = gfs.road.fft_profile(psd, 2**16, 0.05, np.random.default_rng(0))
+    >>> n = np.fft.rfftfreq(2**16, 0.05)[1:]
+    >>> variance = np.sum(psd(n)) / (2**16 * 0.05)  # sum of the lines
+    >>> bool(abs(z.var() / variance - 1) < 0.3)
+    True
+    """
+    n_points = int(n_points)
+    if n_points < 2:
+        raise ValueError(f"n_points must be at least 2, got {n_points=}")
+    spacing = _positive("spacing", spacing)
+    rng = np.random.default_rng() if rng is None else rng
+    w = rng.standard_normal(n_points)
+    n = np.fft.rfftfreq(n_points, spacing)
+    gain = np.zeros_like(n)
+    gain[1:] = np.sqrt(np.asarray(psd(n[1:]), dtype=float) / (2.0 * spacing))
+    return np.fft.irfft(np.fft.rfft(w) * gain, n_points)
 
 
 def convergence_factor(a=0.3):

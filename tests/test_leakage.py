@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 import scipy.signal as sig
 import control as ct
+import slycot
 
 import gfs_control as gfs
 from gfs_control.refine import _log_spectrum, _pack
@@ -28,7 +29,7 @@ def test_kernel_is_the_windows_dft(window):
 
 
 def test_kernel_unit_area_and_names():
-    u = np.linspace(-2000, 2000, 4_000_001)
+    u = np.linspace(-2000, 2000, 800_001)
     for window in ("hann", "hamming"):
         assert abs(np.trapezoid(gfs.window_kernel(u, window), u) - 1) < 1e-3
     with pytest.raises(ValueError, match="window must be one of"):
@@ -134,19 +135,22 @@ def test_fit_spectrum_leakage_options():
     assert np.allclose(fit.G.poles(), -1.0, rtol=1e-4)
 
 
-def test_welch_road_estimate_with_defaults():
-    """A Welch estimate of a simulated road profile (the benchmark's case,
-    smaller): the defaults model the leakage, return a valid filter, and
-    at the first bins are closer to the true spectrum than without it."""
-    rng = np.random.default_rng(0)
-    dx, L, n = 0.05, 4096, 40_000
-    nf = np.fft.rfftfreq(n, dx)
-    gain = np.zeros_like(nf)
-    gain[1:] = np.sqrt(gfs.road.split_power_law(nf[1:]) / (2 * dx))
-    z = np.fft.irfft(np.fft.rfft(rng.standard_normal(n)) * gain, n)
-    f, P = sig.welch(z, fs=1 / dx, nperseg=L)
+def _welch_road(seed, length=4000.0, dx=0.05, nperseg=4096, psd=None):
+    """The benchmark's Welch road case: scipy's defaults (Hann, half
+    overlap) on an FFT-synthesized profile, 0.01-10 cycles/m."""
+    psd = gfs.road.split_power_law if psd is None else psd
+    z = gfs.road.fft_profile(psd, int(round(length / dx)), dx,
+                             np.random.default_rng(seed))
+    f, P = sig.welch(z, fs=1 / dx, nperseg=nperseg)
     keep = (f >= 0.01) & (f <= 10)
-    omega, P, S_true = 2 * np.pi * f[keep], P[keep], gfs.road.split_power_law(f[keep])
+    return 2 * np.pi * f[keep], P[keep], psd(f[keep])
+
+
+def test_welch_road_estimate_with_defaults():
+    """A Welch estimate of a simulated road profile (shorter than the
+    benchmark's): the defaults model the leakage, return a valid filter,
+    and at the first bins are closer to the true spectrum than without."""
+    omega, P, S_true = _welch_road(0, length=2000.0)
     errs = {}
     for leak in ("auto", None):
         fit = gfs.fit_spectrum(omega, P, order=4, leakage=leak)
@@ -156,3 +160,19 @@ def test_welch_road_estimate_with_defaults():
     assert not any("window" in n for n in fit.notes)  # leakage=None
     assert np.max(np.abs(errs["auto"][:3])) < np.max(np.abs(errs[None][:3]))
     assert np.max(np.abs(errs["auto"])) < 2.0
+
+
+def test_welch_road_estimate_against_sb10yd():
+    """Issue 6 on the benchmark's noisy case (seed 0, N = 2046 bins):
+    against the true split power law, the defaults' max dB error is no
+    larger than SLICOT SB10YD's (fitting sqrt(S), stable and minimum
+    phase) at orders 2, 4 and 8."""
+    omega, P, S_true = _welch_road(0)
+    for r in (2, 4, 8):
+        G = gfs.fit_spectrum(omega, P, order=r).G
+        n, A, B, C, D = slycot.sb10yd(0, 1, omega.size, np.sqrt(P),
+                                      np.zeros_like(P), omega, r, 0.0)
+        Gs = ct.ss(A[:n, :n], B[:n], C[:, :n], D)
+        e = np.max(np.abs(10 * np.log10(gfs.filter_spectrum(G, omega) / S_true)))
+        es = np.max(np.abs(10 * np.log10(gfs.filter_spectrum(Gs, omega) / S_true)))
+        assert e <= es, (r, e, es)
