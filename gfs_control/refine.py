@@ -13,8 +13,15 @@ whatever the optimizer does.
 squares, ``scipy.optimize.least_squares``); ``'minimax'`` then minimizes the
 largest error over the epigraph form with SLSQP.  Both have a bounded number
 of iterations, start from the given filter and from a deterministic generic
-start, and the result is kept only if it lowers the objective.  With more than ``max_points`` samples the data are averaged in
-log-spaced frequency bins first.
+start, and the result is kept only if it lowers the objective.  With more
+than ``max_points`` samples the data are averaged in log-spaced frequency
+bins first.
+
+Two options make it fit estimates rather than samples of a spectrum:
+``leakage`` compares the filter's spectrum seen through an FFT window with
+the lowest bins of a Welch or periodogram estimate (:mod:`.leakage`), and
+``min_width`` keeps every peak and notch wider than a number of local
+sample spacings, so that noise is not fitted.
 """
 
 import numpy as np
@@ -22,7 +29,7 @@ import scipy.linalg as sla
 import control as ct
 from scipy.optimize import least_squares, minimize
 
-from .leakage import LeakageOperator, dft_bin_width
+from .leakage import WINDOWS, LeakageOperator, dft_bin_width
 
 __all__ = ["RefinedFilter", "refine_filter", "filter_from_roots"]
 
@@ -345,6 +352,12 @@ def refine_filter(zeros, poles, gain, omega, S, *, objective="lsq",
     if objective not in ("lsq", "minimax"):
         raise ValueError(
             f"objective must be 'lsq' or 'minimax', got {objective=!r}")
+    if leakage is not None and leakage not in WINDOWS:
+        raise ValueError(f"leakage must be None or one of {sorted(WINDOWS)}, "
+                         f"got {leakage=!r}")
+    if not (np.isfinite(min_width) and min_width > 0):
+        raise ValueError(
+            f"min_width must be a positive number, got {min_width=!r}")
     omega = np.asarray(omega, float)
     w, ls, wt = _binned(omega, np.asarray(S, float), max_points)
     w2 = w * w

@@ -121,6 +121,18 @@ def test_noisy_refinement_keeps_peaks_wide():
             assert 2 * zeta >= 8.0 * spacing * (1 - 1e-6) or zeta >= 0.5
 
 
+def test_refine_filter_option_errors():
+    w = 0.1 * np.arange(1, 50)
+    S = 1.0 / (1 + w ** 2)
+    with pytest.raises(ValueError, match="leakage must be None or one of"):
+        gfs.refine_filter([], [-1.0], 1.0, w, S, leakage="kaiser")
+    with pytest.raises(ValueError, match="min_width must be a positive"):
+        gfs.refine_filter([], [-1.0], 1.0, w, S, min_width=0.0)
+    with pytest.raises(ValueError, match="needs samples on a DFT grid"):
+        gfs.refine_filter([], [-1.0], 1.0, np.logspace(-1, 1, 20),
+                          np.ones(20), leakage="hann")
+
+
 def test_fit_spectrum_leakage_options():
     w = np.logspace(-2, 1, 60)
     S = 1.0 / (1 + w ** 2)
