@@ -155,3 +155,19 @@ def test_no_fit_is_ever_unstable_or_non_minimum_phase(seed, order, noise):
     except ValueError:  # allowed: a documented refusal, never a bad filter
         return
     assert _valid(fit.G) and _valid(fit.G_ss)
+
+
+@settings(max_examples=20, **SETTINGS)
+@given(G0=filters(), seed=st.integers(0, 2**32 - 1), order=st.integers(1, 8),
+       dof=st.sampled_from([8, 16, 64]))
+def test_noisy_fft_estimates_give_valid_filters(G0, seed, order, dof):
+    """Noisy samples on a DFT grid take the leakage and width-rule paths:
+    the filter is still stable and minimum phase, never NaN, and the fit
+    says what it did."""
+    rng = np.random.default_rng(seed)
+    w = 0.02 * np.arange(3, 600)  # a DFT grid over 2.3 decades
+    S = gfs.filter_spectrum(G0, w) * rng.chisquare(dof, w.size) / dof
+    fit = gfs.fit_spectrum(w, S, order=order)
+    assert _valid(fit.G) and _valid(fit.G_ss)
+    assert np.all(np.isfinite(fit.error_db()))
+    assert any("window" in n for n in fit.notes)
