@@ -13,3 +13,22 @@ def assert_roots_close(actual, desired, rtol=1e-6, atol=0.0):
         err = abs(a[k] - r)
         assert err <= atol + rtol * abs(r), f"root {r} matched by {a[k]} (err {err:.3g})"
         a.pop(k)
+
+
+def sb10yd_filter(omega, S, order):
+    """SLICOT SB10YD's fit of sqrt(S) (zero phase; stable, minimum phase),
+    the peer the accuracy tests compare with, as a continuous StateSpace."""
+    import control as ct
+    import slycot
+    w = np.asarray(omega, dtype=float)
+    mag = np.sqrt(np.asarray(S, dtype=float))
+    n, A, B, C, D = slycot.sb10yd(0, 1, w.size, mag, np.zeros_like(mag), w,
+                                  int(order), 0.0)
+    return ct.ss(A[:n, :n], B[:n], C[:, :n], D)
+
+
+def max_db_error(G, omega, S):
+    """max |10 log10(|G(j omega)|^2 / S)|, with python-control's response."""
+    r = G.frequency_response(np.asarray(omega, dtype=float))
+    return float(np.max(np.abs(10 * np.log10(np.abs(r.complex.ravel()) ** 2
+                                             / np.asarray(S)))))

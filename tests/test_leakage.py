@@ -10,10 +10,10 @@ import numpy as np
 import pytest
 import scipy.signal as sig
 import control as ct
-import slycot
 
 import gfs_control as gfs
 from gfs_control.refine import _log_spectrum, _pack
+from ._util import max_db_error, sb10yd_filter
 
 
 @pytest.mark.parametrize("window", ["hann", "hamming", "boxcar"])
@@ -181,10 +181,6 @@ def test_welch_road_estimate_against_sb10yd():
     phase) at orders 2, 4 and 8."""
     omega, P, S_true = _welch_road(0)
     for r in (2, 4, 8):
-        G = gfs.fit_spectrum(omega, P, order=r).G
-        n, A, B, C, D = slycot.sb10yd(0, 1, omega.size, np.sqrt(P),
-                                      np.zeros_like(P), omega, r, 0.0)
-        Gs = ct.ss(A[:n, :n], B[:n], C[:, :n], D)
-        e = np.max(np.abs(10 * np.log10(gfs.filter_spectrum(G, omega) / S_true)))
-        es = np.max(np.abs(10 * np.log10(gfs.filter_spectrum(Gs, omega) / S_true)))
+        e = max_db_error(gfs.fit_spectrum(omega, P, order=r).G, omega, S_true)
+        es = max_db_error(sb10yd_filter(omega, P, r), omega, S_true)
         assert e <= es, (r, e, es)
