@@ -119,6 +119,16 @@ def make_cases(quick=False):
     cases.append(welch_road_case())
     cases.append(welch_road_case(
         psd=lambda n: iso8608_psd(n, "C"), name="iso8608-C-welch"))
+    # A resonance (zeta = 0.05, half-power width 10 bins) in a noisy
+    # estimate: chi-square scatter of 16 averages on a DFT grid.
+    G_n = (s + 3) / (s**2 + 0.1 * s + 1)
+    w_n = 0.01 * np.arange(3, 1000)
+    S_n = gfs.filter_spectrum(G_n, w_n)
+    rng = np.random.default_rng(0)
+    cases.append(Case("resonance-noisy", w_n,
+                      S_n * rng.chisquare(32, w_n.size) / 32, S_n,
+                      description="|(s+3)/(s^2+0.1s+1)|^2 x chi2_32/32 on a "
+                                  "DFT grid 0.03-10 rad/s, N=997"))
     # Resonance on a white noise floor 50 dB below the peak.
     Gr = 1 / (s**2 + 0.1 * s + 1)
     wr = np.logspace(-2, 2, 200)

@@ -401,7 +401,9 @@ def fit_spectrum(omega, S, *, order=None, lam=None, basis=None, method="auto",
         spacings (``min_width=16``; a quarter otherwise), so that it fits
         the spectrum and not the bumps of the estimate (16 measured best of
         8, 16 and 32 on Welch estimates of split power-law and ISO 8608
-        road profiles).
+        road profiles), except within a fifth of a decade of a peak or
+        notch that stands ten noise levels out of the samples
+        (:func:`find_resonances`), where a quarter is kept.
     tol_db : float
         Tolerance of the automatic order (``order=None``).
     relocate : bool
@@ -676,9 +678,21 @@ def fit_spectrum(omega, S, *, order=None, lam=None, basis=None, method="auto",
             notes.append(f"refined against the expected {leakage!r}-window "
                          f"estimate at its lowest bins (bin width "
                          f"{bin_width:.4g})")
+        min_width = 0.25
         if noisy:
+            # no narrow peak or notch on noise, except at the resonances
+            # that stand ten noise levels out of the estimate
+            found = np.r_[find_resonances(w[pos], target[pos]),
+                          find_resonances(w[pos], 1.0 / target[pos])]
+            min_width = np.full(w.size, 16.0)
+            for q in found:
+                near = np.abs(np.log(w / abs(q))) <= 0.2 * np.log(10.0)
+                min_width[near] = 0.25
             notes.append("noisy samples: peaks and notches of the refined "
-                         "filter span at least 16 sample spacings")
+                         "filter span at least 16 sample spacings" +
+                         (f", except within a fifth of a decade of the "
+                          f"{found.size} resonance(s) found" if found.size
+                          else ""))
 
         def features():
             return (find_resonances(w[pos], target[pos]),
@@ -687,7 +701,7 @@ def fit_spectrum(omega, S, *, order=None, lam=None, basis=None, method="auto",
         refined = refine_filter(z, p, k, w, target, objective=refine,
                                 features=features, leakage=leakage,
                                 bin_width=bin_width,
-                                min_width=16.0 if noisy else 0.25)
+                                min_width=min_width)
         z, p, k = refined.zeros, refined.poles, refined.gain
     if W is not None and not r_auto:
         wz, wp, wk = _zpk_tf(W)

@@ -102,9 +102,11 @@ def find_resonances(omega, S, *, min_db=3.0):
     A sample that is a local maximum and lies at least `min_db` above the
     log-log line through the samples a fifth of a decade (and at least two
     samples) away on either side counts as a peak; its half-power width
-    gives the damping, ``zeta ~ (w2 - w1) / (2 w0)``.  On noisy samples
-    (a robust noise level, from second differences, above ``min_db / 10``)
-    no peak is reported: the bumps of an estimate are not resonances.
+    gives the damping, ``zeta ~ (w2 - w1) / (2 w0)``.  On noisy samples a
+    peak must stand ten noise levels (:func:`noise_level`) above the line,
+    if that is more than `min_db` (the bumps of an estimate are not
+    resonances, a peak far above its noise is), and only the highest sample
+    within a fifth of a decade counts.
     Notches are the peaks of ``1/S``.
 
     Returns
@@ -138,11 +140,18 @@ def find_resonances(omega, S, *, min_db=3.0):
     t = (lw[k] - lw[lo]) / (lw[hi] - lw[lo])
     height = ls[k] - (ls[lo] + t * (ls[hi] - ls[lo]))
     # a peak must stand ten noise levels above the line, so noise makes none
-    if noise_level(w, s) > 0.1 * min_db:  # noisy estimate: bumps, not peaks
-        return np.zeros(0, dtype=complex)
+    noise = noise_level(w, s)
+    min_db = max(min_db, 10.0 * noise)
     peak = (ls[k] >= ls[k - 1]) & (ls[k] >= ls[k + 1]) & (height >= min_db)
+    k, height = k[peak], height[peak]
+    if noise > NOISY_DB:
+        # the bumps on a noisy peak's flanks are local maxima too: keep only
+        # the highest sample within the stencil's fifth of a decade
+        keep = [i for i in range(k.size)
+                if np.all(ls[k[i]] >= ls[k][np.abs(lw[k] - lw[k[i]]) <= span])]
+        k, height = k[keep], height[keep]
     out = []
-    for k, hk in zip(k[peak], height[peak]):
+    for k, hk in zip(k, height):
         half = ls[k] - 3.0
         i = k
         while i > 0 and ls[i] > half:

@@ -310,12 +310,14 @@ def refine_filter(zeros, poles, gain, omega, S, *, objective="lsq",
     bin_width : float, optional
         The estimate's bin width in the units of `omega`; by default read
         off the samples, which must then lie on a DFT grid ``k d``.
-    min_width : float
+    min_width : float or array_like
         Narrowest peak or notch, in local sample spacings: a section's
         half-power width ``2 zeta wn`` must span `min_width` times the
         relative spacing of the samples near ``wn``.  The default a quarter
         of a spacing keeps resonances between samples from being fitted; on
-        a noisy estimate a few spacings keep the fit off the noise.
+        a noisy estimate several spacings keep the fit off the noise.  One
+        value per sample (of `omega`) sets it by frequency, for example
+        small only at the resonances found in a noisy estimate.
 
     Returns
     -------
@@ -355,9 +357,12 @@ def refine_filter(zeros, poles, gain, omega, S, *, objective="lsq",
     if leakage is not None and leakage not in WINDOWS:
         raise ValueError(f"leakage must be None or one of {sorted(WINDOWS)}, "
                          f"got {leakage=!r}")
-    if not (np.isfinite(min_width) and min_width > 0):
+    mw = np.asarray(min_width, dtype=float)
+    if not (mw.ndim == 0 or mw.shape == np.shape(omega)) or not (
+            np.all(np.isfinite(mw)) and np.all(mw > 0)):
         raise ValueError(
-            f"min_width must be a positive number, got {min_width=!r}")
+            "min_width must be a positive number or one per sample, got "
+            f"{min_width=!r}")
     omega = np.asarray(omega, float)
     w, ls, wt = _binned(omega, np.asarray(S, float), max_points)
     w2 = w * w
@@ -382,14 +387,16 @@ def refine_filter(zeros, poles, gain, omega, S, *, objective="lsq",
     # local spacings of the samples, zeta >= zeta_req(wn).  This is a change
     # of variables, zeta = zeta_req(wn) + exp(t), so it holds at every
     # iterate and the bounds stay a box.
-    lw = np.unique(np.log(omega[omega > 0]))
-    gap = np.gradient(lw) if lw.size > 1 else np.ones(1)
+    lw, first = np.unique(np.log(omega[omega > 0]), return_index=True)
+    mw = (np.broadcast_to(mw, omega.shape)[omega > 0][first] if mw.ndim
+          else np.full(lw.size, float(mw)))
+    gap = mw * (np.gradient(lw) if lw.size > 1 else np.ones(1))
     dgap = np.gradient(np.log(gap), lw) if lw.size > 2 else np.zeros(lw.size)
     lo_zr, hi_zr = np.log(1e-4), np.log(np.sqrt(0.5))
 
     def zeta_req(lwn):
         """log zeta_req at log wn, and its derivative in log wn."""
-        raw = np.log(0.5 * min_width * np.interp(lwn, lw, gap))
+        raw = np.log(0.5 * np.interp(lwn, lw, gap))
         d = np.interp(lwn, lw, dgap) * (lwn > lw[0]) * (lwn < lw[-1])
         inside = (raw > lo_zr) & (raw < hi_zr)
         return np.clip(raw, lo_zr, hi_zr), d * inside

@@ -184,3 +184,40 @@ def test_welch_road_estimate_against_sb10yd():
         e = max_db_error(gfs.fit_spectrum(omega, P, order=r).G, omega, S_true)
         es = max_db_error(sb10yd_filter(omega, P, r), omega, S_true)
         assert e <= es, (r, e, es)
+
+
+def _noisy_resonance(zeta, seed, dof=32):
+    """|(s+3)/(s^2 + 2 zeta s + 1)|^2 times chi-square noise on a DFT grid
+    (a Welch estimate's scatter, no leakage), 0.03-10 rad/s."""
+    w = 0.01 * np.arange(3, 1000)
+    G0 = ct.tf([1.0, 3.0], [1.0, 2 * zeta, 1.0])
+    S0 = gfs.filter_spectrum(G0, w)
+    rng = np.random.default_rng(seed)
+    return w, S0 * rng.chisquare(dof, w.size) / dof, S0
+
+
+def test_find_resonances_on_noisy_samples():
+    """One peak per real resonance however noisy its flanks; none in the
+    noise of a resonance-free estimate."""
+    for zeta in (0.1, 0.05, 0.02):
+        for seed in range(3):
+            w, S, _ = _noisy_resonance(zeta, seed)
+            p = gfs.find_resonances(w, S)
+            assert p.size == 1 and abs(abs(p[0]) - 1) < 0.06, p
+    omega, P, _ = _welch_road(1)
+    assert gfs.find_resonances(omega, P).size == 0
+    assert gfs.find_resonances(omega, 1 / P).size == 0
+
+
+@pytest.mark.parametrize("zeta", [0.05, 0.02])
+def test_noisy_resonance_is_kept_sharp(zeta):
+    """The width rule for noise spares the resonance found in the data:
+    a half-power width of 10 or 4 bins is fitted (a flat 16-bin rule
+    misses the peak by 4 and 12 dB), within 1.5 dB of the truth and no
+    worse than SB10YD."""
+    w, S, S0 = _noisy_resonance(zeta, 0)
+    for order in (2, 4):
+        fit = gfs.fit_spectrum(w, S, order=order)
+        assert any("resonance(s) found" in n for n in fit.notes)
+        e = max_db_error(fit.G, w, S0)
+        assert e < 1.5 and e <= max_db_error(sb10yd_filter(w, S, order), w, S0)
