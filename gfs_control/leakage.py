@@ -24,7 +24,7 @@ J. M. Lilly and J. J. Early, "The debiased Whittle likelihood", Biometrika
 
 import numpy as np
 
-__all__ = ["WINDOWS", "window_kernel", "dft_bin_width", "LeakageOperator"]
+__all__ = ["WINDOWS", "LeakageOperator", "dft_bin_width", "window_kernel"]
 
 #: Cosine windows ``a0 - a1 cos(2 pi n / L)`` by name, as ``(a0, a1)``.
 #: 'hann' is the default window of ``scipy.signal.welch``.

@@ -11,7 +11,7 @@ import numpy as np
 from .basis import takenaka_malmquist
 from .bilinear import poles_to_discrete
 
-__all__ = ["default_basis", "find_resonances", "noise_level", "NOISY_DB"]
+__all__ = ["NOISY_DB", "default_basis", "find_resonances", "noise_level"]
 
 #: Noise level (dB, :func:`noise_level`) above which samples are treated as
 #: a noisy estimate rather than values of a spectrum.

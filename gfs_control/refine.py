@@ -412,7 +412,7 @@ def refine_filter(zeros, poles, gain, omega, S, *, objective="lsq",
         return np.r_[lo, -np.inf], np.r_[hi, np.inf]
 
     def slots(shape):
-        nzs, nzf, nps, npf = shape
+        nzs, nzf, nps, _ = shape
         iw = np.r_[2 * np.arange(nzs), 2 * nzs + nzf + 2 * np.arange(nps)]
         return iw.astype(int), iw.astype(int) + 1
 
