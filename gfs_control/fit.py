@@ -326,8 +326,8 @@ def _db_error(G, omega, S_ref):
 def fit_spectrum(omega, S, *, order=None, lam=None, basis=None, method="auto",
                  weighting="auto", prior="auto", positivity="auto",
                  reduction="auto", refine="auto", tol_db=1.0, relocate=True,
-                 leakage="auto", n_grid=None, interpolation="linear",
-                 s_pi=0.0):
+                 leakage="auto", detrend="constant", n_grid=None,
+                 interpolation="linear", s_pi=0.0):
     """Fit a stable, minimum-phase shaping filter to power spectrum samples.
 
     Akcay & Turkay's Algorithm 3: ``theta = 2 arctan(omega/lam)`` (27); the
@@ -424,6 +424,10 @@ def fit_spectrum(omega, S, *, order=None, lam=None, basis=None, method="auto",
         default window of ``scipy.signal.welch``, when the samples are
         noisy (:func:`noise_level` above :data:`NOISY_DB` dB) and lie on a
         DFT grid, else None.
+    detrend : {'constant', None}
+        With `leakage`: the estimate's per-segment detrending, 'constant'
+        (the default of ``scipy.signal.welch``) or None.  Only bin 1
+        depends on it.
     n_grid, interpolation, s_pi
         Options of the DFT estimator (:func:`dft_coefficients`): grid
         half-length, 'linear' or 'cubic', value at ``theta = pi``.
@@ -467,6 +471,9 @@ def fit_spectrum(omega, S, *, order=None, lam=None, basis=None, method="auto",
             raise ValueError(f"{name} must be one of {allowed}, got {val!r}")
     if not (np.isfinite(tol_db) and tol_db > 0):
         raise ValueError(f"tol_db must be a positive number, got {tol_db=}")
+    if detrend not in ("constant", None, False):
+        raise ValueError(
+            f"detrend must be 'constant' or None, got {detrend=!r}")
     bin_width = dft_bin_width(w)
     if leakage not in ("auto", None) and bin_width is None:
         raise ValueError(
@@ -700,7 +707,7 @@ def fit_spectrum(omega, S, *, order=None, lam=None, basis=None, method="auto",
 
         refined = refine_filter(z, p, k, w, target, objective=refine,
                                 features=features, leakage=leakage,
-                                bin_width=bin_width,
+                                bin_width=bin_width, detrend=detrend,
                                 min_width=min_width)
         z, p, k = refined.zeros, refined.poles, refined.gain
     if W is not None and not r_auto:

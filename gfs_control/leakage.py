@@ -61,9 +61,14 @@ def window_kernel(u, window="hann"):
     0.0
     """
     a0, a1 = _window(window)
-    u = np.asarray(u, dtype=float)
-    W = a0 * np.sinc(u) + 0.5 * a1 * (np.sinc(u - 1.0) + np.sinc(u + 1.0))
+    W = _amplitude(u, a0, a1)
     return W * W / (a0 * a0 + 0.5 * a1 * a1)
+
+
+def _amplitude(u, a0, a1):
+    """``W(u) / L`` of the cosine window (a0, a1), up to its phase."""
+    u = np.asarray(u, dtype=float)
+    return a0 * np.sinc(u) + 0.5 * a1 * (np.sinc(u - 1.0) + np.sinc(u + 1.0))
 
 
 def dft_bin_width(omega, rtol=1e-6):
@@ -110,8 +115,8 @@ class LeakageOperator:
     bins, geometric from 1e-3 to 1 bin (a model pole far below the first
     bin is resolved) and every 1/8 bin above; the kernel's mirror image
     about 0 is included (a one-sided estimate sees ``S(|f|)``), and each row
-    is normalized to unit sum (the kernel's mass beyond the nodes is given
-    to them).  Above `k_max` bins ``E[P] = S`` is used: for a power law
+    is divided by the kernel's mass on the nodes (its mass beyond them is
+    given to them).  Above `k_max` bins ``E[P] = S`` is used: for a power law
     ``n^-p`` the bias there is about ``p (p + 1) / (4 k^2)``, below 0.02 dB
     for ``p <= 3.2`` and ``k > 32``.
 
@@ -123,6 +128,12 @@ class LeakageOperator:
         ``d``, the estimate's bin width in the units of `omega`.
     window : {'hann', 'hamming', 'boxcar'}
     k_max : int
+    detrend : {'constant', None}
+        The estimate's per-segment detrending: 'constant' (the default of
+        ``scipy.signal.welch``) removes each segment's mean, which changes
+        bin 1 only (the window's DFT vanishes at the other bins): its kernel
+        is ``(A(u) - (a1/2) sinc(nu))^2`` with ``A`` the window's amplitude
+        and ``nu`` the frequency in bins.
 
     Attributes
     ----------
@@ -131,7 +142,8 @@ class LeakageOperator:
     nodes : ndarray
         Quadrature frequencies.
     K : ndarray
-        ``(index.size, nodes.size)`` weights, rows summing to 1.
+        ``(index.size, nodes.size)`` weights, rows summing to 1 (bin 1 less,
+        with detrending).
 
     Examples
     --------
@@ -146,13 +158,18 @@ class LeakageOperator:
     [2.01, 1.09, 0.68]
     """
 
-    def __init__(self, omega, bin_width, window="hann", k_max=32):
+    def __init__(self, omega, bin_width, window="hann", k_max=32,
+                 detrend="constant"):
         w = np.asarray(omega, dtype=float)
         d = float(bin_width)
         if not d > 0:
             raise ValueError(f"bin_width must be positive, got {bin_width=!r}")
-        _window(window)
+        a0, a1 = _window(window)
+        if detrend not in ("constant", None, False):
+            raise ValueError("detrend must be 'constant' or None, got "
+                             f"{detrend=!r}")
         self.window = window
+        self.detrend = detrend or None
         self.bin_width = d
         self.index = np.flatnonzero(w <= k_max * d)
         u = np.unique(np.r_[0.0, np.geomspace(1e-3, 1.0, 40),
@@ -164,7 +181,17 @@ class LeakageOperator:
             k = w[self.index, None] / d
             K = (window_kernel(u[None, :] - k, window)
                  + window_kernel(u[None, :] + k, window)) * wq
-            self.K = K / K.sum(axis=1, keepdims=True)
+            mass = K.sum(axis=1, keepdims=True)
+            one = np.flatnonzero(np.abs(k[:, 0] - 1.0) < 0.5)
+            if self.detrend and one.size:
+                # the segment mean removed: bin 1 sees W(u) - W(1) D(nu)/L,
+                # whose amplitude is A(u) - (a1/2) sinc(nu) (zero beyond bin 1)
+                norm = a0 * a0 + 0.5 * a1 * a1
+                kd = k[one]
+                K[one] = ((_amplitude(u - kd, a0, a1) - 0.5 * a1 * np.sinc(u)) ** 2
+                          + (_amplitude(-u - kd, a0, a1)
+                             - 0.5 * a1 * np.sinc(-u)) ** 2) / norm * wq
+            self.K = K / mass  # the kernel's mass beyond the nodes
         else:
             self.K = np.zeros((0, u.size))
 

@@ -270,7 +270,7 @@ def _featured(n_poles, n_zeros, omega, peaks, notches):
 def refine_filter(zeros, poles, gain, omega, S, *, objective="lsq",
                   max_nfev=None, max_points=1024, starts="both",
                   features=None, leakage=None, bin_width=None,
-                  min_width=0.25):
+                  detrend="constant", min_width=0.25):
     """Lower the dB error of a stable, minimum-phase filter by local search.
 
     Parameters
@@ -310,6 +310,9 @@ def refine_filter(zeros, poles, gain, omega, S, *, objective="lsq",
     bin_width : float, optional
         The estimate's bin width in the units of `omega`; by default read
         off the samples, which must then lie on a DFT grid ``k d``.
+    detrend : {'constant', None}
+        The estimate's per-segment detrending ('constant', the default of
+        ``scipy.signal.welch``, changes bin 1).
     min_width : float or array_like
         Narrowest peak or notch, in local sample spacings: a section's
         half-power width ``2 zeta wn`` must span `min_width` times the
@@ -374,7 +377,7 @@ def refine_filter(zeros, poles, gain, omega, S, *, objective="lsq",
                 raise ValueError(
                     f"leakage={leakage!r} needs samples on a DFT grid "
                     "k*d (or bin_width=d); omega is not evenly spaced from 0")
-        leak = LeakageOperator(w, bin_width, leakage)
+        leak = LeakageOperator(w, bin_width, leakage, detrend=detrend)
         if not leak.index.size:
             leak = None
         else:

@@ -44,7 +44,8 @@ def test_dft_bin_width():
     assert gfs.dft_bin_width(np.logspace(-2, 1, 40)) is None
 
 
-def _ar2_welch(r=0.999, L=512, segments=600, realizations=8, seed=0):
+def _ar2_welch(r=0.999, L=512, segments=600, realizations=8, seed=0,
+               detrend="constant"):
     """Mean Welch estimate (fs = 1) of x_t = 2r x_{t-1} - r^2 x_{t-2} + e_t."""
     rng = np.random.default_rng(seed)
     a = [1.0, -2 * r, r * r]
@@ -52,7 +53,7 @@ def _ar2_welch(r=0.999, L=512, segments=600, realizations=8, seed=0):
     P = []
     for _ in range(realizations):
         x = sig.lfilter([1.0], a, rng.standard_normal(n + 20_000))[20_000:]
-        f, p = sig.welch(x, fs=1.0, nperseg=L)
+        f, p = sig.welch(x, fs=1.0, nperseg=L, detrend=detrend)
         P.append(p)
     return f, np.mean(P, axis=0), a
 
@@ -63,18 +64,24 @@ def _ar_psd(f, a):
     return 2.0 / np.abs(a[0] + a[1] * z + a[2] * z * z) ** 2
 
 
-def test_operator_reproduces_the_welch_expectation():
-    f, P, a = _ar2_welch()
-    k = np.arange(3, 40)
-    op = gfs.LeakageOperator(f[k], f[1])
+@pytest.mark.parametrize("detrend", ["constant", None])
+def test_operator_reproduces_the_welch_expectation(detrend):
+    f, P, a = _ar2_welch(detrend=detrend or False)
+    k = np.arange(1, 40)
+    op = gfs.LeakageOperator(f[k], f[1], detrend=detrend)
     E = op.apply(_ar_psd(op.nodes, a), _ar_psd(f[k], a))
     bias = 10 * np.log10(P[k] / _ar_psd(f[k], a))
     pred = 10 * np.log10(E / _ar_psd(f[k], a))
-    assert bias[0] > 1.0  # the first bins leak: the test has teeth
+    assert bias[2] > 1.0  # the first bins leak: the test has teeth
     # ~4800 averaged segments: Monte-Carlo error ~0.07 dB (1 sigma)
     np.testing.assert_allclose(pred, bias, atol=0.25)
-    # every row of the operator integrates the kernel to ~1
-    np.testing.assert_allclose(op.K.sum(axis=1), 1.0, atol=1e-3)
+    # every row but bin 1's (detrended) integrates the kernel to ~1
+    sums = op.K.sum(axis=1)
+    np.testing.assert_allclose(sums[1:], 1.0, atol=1e-3)
+    if detrend:  # removing the mean takes power out of bin 1 only
+        assert sums[0] < 0.9
+    else:
+        assert abs(sums[0] - 1) < 1e-3
 
 
 def test_refinement_fits_the_expected_estimate():
@@ -126,6 +133,8 @@ def test_refine_filter_option_errors():
     S = 1.0 / (1 + w ** 2)
     with pytest.raises(ValueError, match="leakage must be None or one of"):
         gfs.refine_filter([], [-1.0], 1.0, w, S, leakage="kaiser")
+    with pytest.raises(ValueError, match="detrend must be 'constant' or None"):
+        gfs.LeakageOperator(w, 0.1, detrend="linear")
     with pytest.raises(ValueError, match="min_width must be a positive"):
         gfs.refine_filter([], [-1.0], 1.0, w, S, min_width=0.0)
     with pytest.raises(ValueError, match="needs samples on a DFT grid"):
@@ -172,6 +181,24 @@ def test_welch_road_estimate_with_defaults():
     assert not any("window" in n for n in fit.notes)  # leakage=None
     assert np.max(np.abs(errs["auto"][:3])) < np.max(np.abs(errs[None][:3]))
     assert np.max(np.abs(errs["auto"])) < 2.0
+
+
+def test_welch_estimate_from_bin_1():
+    """All bins from the first (scipy's defaults, detrended segments): bins
+    1 and 2 read 3-9 dB high; the defaults model both the leakage and the
+    detrending of bin 1 and stay within 2 dB of the truth (without the
+    leakage model, and SB10YD, 3-10 dB)."""
+    z = gfs.road.fft_profile(gfs.road.split_power_law, 40_000, 0.05,
+                             np.random.default_rng(1))
+    f, P = sig.welch(z, fs=20.0, nperseg=4096)
+    keep = (f > 0) & (f <= 10)
+    omega, P, S_true = 2 * np.pi * f[keep], P[keep], gfs.road.split_power_law(f[keep])
+    assert np.max(10 * np.log10(P[:2] / S_true[:2])) > 3.0
+    for r in (4, 8):
+        e = max_db_error(gfs.fit_spectrum(omega, P, order=r).G, omega, S_true)
+        plain = gfs.fit_spectrum(omega, P, order=r, leakage=None)
+        assert e < 2.0 and max_db_error(plain.G, omega, S_true) > 3.0
+        assert e <= max_db_error(sb10yd_filter(omega, P, r), omega, S_true)
 
 
 def test_welch_road_estimate_against_sb10yd():
