@@ -19,7 +19,7 @@ import gfs_control as gfs
 from gfs_control.road import (dodds_robson, fft_profile, iso8608_psd,
                               road_example, split_power_law)
 
-__all__ = ["Case", "make_cases", "road_profile", "welch_road_case"]
+__all__ = ["Case", "make_cases", "welch_road_case"]
 
 
 class Case:
@@ -63,11 +63,6 @@ def _analytic(name, G0, omega, description):
                 description=description)
 
 
-def road_profile(n_points, dx, psd, rng):
-    """Gaussian road profile with one-sided PSD ``psd(n)`` (m^2 per cycle/m)."""
-    return fft_profile(psd, n_points, dx, rng)
-
-
 def welch_road_case(seed=0, length=4000.0, dx=0.05, nperseg=4096,
                     psd=None, name="road-welch"):
     """Welch estimate of a simulated road profile (scipy's defaults: Hann).
@@ -80,7 +75,7 @@ def welch_road_case(seed=0, length=4000.0, dx=0.05, nperseg=4096,
     """
     rng = np.random.default_rng(seed)
     true = split_power_law if psd is None else psd
-    z = road_profile(int(round(length / dx)), dx, true, rng)
+    z = fft_profile(true, int(round(length / dx)), dx, rng)
     n, P = sig.welch(z, fs=1.0 / dx, nperseg=nperseg)
     keep = (n >= 0.01) & (n <= 10.0)
     n, P = n[keep], P[keep]

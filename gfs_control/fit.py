@@ -7,6 +7,7 @@
 (:mod:`.factor`), and back to continuous time (:mod:`.bilinear`).
 """
 
+import functools
 import operator
 
 import numpy as np
@@ -685,12 +686,16 @@ def fit_spectrum(omega, S, *, order=None, lam=None, basis=None, method="auto",
             notes.append(f"refined against the expected {leakage!r}-window "
                          f"estimate at its lowest bins (bin width "
                          f"{bin_width:.4g})")
+        @functools.cache
+        def features():  # peaks and notches, found once
+            return (find_resonances(w[pos], target[pos]),
+                    find_resonances(w[pos], 1.0 / target[pos]))
+
         min_width = 0.25
         if noisy:
             # no narrow peak or notch on noise, except at the resonances
             # that stand ten noise levels out of the estimate
-            found = np.r_[find_resonances(w[pos], target[pos]),
-                          find_resonances(w[pos], 1.0 / target[pos])]
+            found = np.r_[features()[0], features()[1]]
             min_width = np.full(w.size, 16.0)
             for q in found:
                 near = np.abs(np.log(w / abs(q))) <= 0.2 * np.log(10.0)
@@ -700,10 +705,6 @@ def fit_spectrum(omega, S, *, order=None, lam=None, basis=None, method="auto",
                          (f", except within a fifth of a decade of the "
                           f"{found.size} resonance(s) found" if found.size
                           else ""))
-
-        def features():
-            return (find_resonances(w[pos], target[pos]),
-                    find_resonances(w[pos], 1.0 / target[pos]))
 
         refined = refine_filter(z, p, k, w, target, objective=refine,
                                 features=features, leakage=leakage,
