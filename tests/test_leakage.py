@@ -95,8 +95,8 @@ def test_refinement_fits_the_expected_estimate():
     def S0(x):
         return 1.0 / (a * a + np.asarray(x) ** 2) ** 2
 
-    E = gfs.LeakageOperator(w, d).apply(S0(gfs.LeakageOperator(w, d).nodes),
-                                        S0(w))
+    op = gfs.LeakageOperator(w, d)
+    E = op.apply(S0(op.nodes), S0(w))
     assert 10 * np.log10(E[0] / S0(w[0])) > 1.0  # the first bins leak
     start = ([], [-2 * a + 0j, -0.5 * a + 0j], 1.5)
     with_leak = gfs.refine_filter(*start, w, E, leakage="hann", bin_width=d,
@@ -113,19 +113,26 @@ def test_refinement_fits_the_expected_estimate():
 
 
 def test_noisy_refinement_keeps_peaks_wide():
-    """min_width: on noisy samples no peak or notch narrower than the
-    requested number of local sample spacings."""
+    """min_width: on noisy samples of a resonance narrower than the rule
+    (zeta = 0.02, half-power width 4 spacings), the refined pair sits on the
+    bound zeta_req = 8 local spacings; with a quarter spacing it is fitted
+    narrower than that, so the rule is what holds it."""
     rng = np.random.default_rng(3)
     w = 0.01 * np.arange(2, 2000)
-    S = gfs.filter_spectrum(ct.tf([1.0, 0.5], [1.0, 0.3, 0.09]), w)
+    S = gfs.filter_spectrum(ct.tf([1.0, 3.0], [1.0, 0.04, 1.0]), w)
     S = S * rng.chisquare(16, w.size) / 16
-    res = gfs.refine_filter([-0.6], [-0.2, -0.4], 1.0, w, S, min_width=8.0)
-    assert res.accepted
-    for root in np.r_[res.zeros, res.poles]:
-        wn, zeta = abs(root), -root.real / abs(root)
-        if root.imag > 0:
-            spacing = 0.01 / wn  # relative spacing of the grid at wn
-            assert 2 * zeta >= 8.0 * spacing * (1 - 1e-6) or zeta >= 0.5
+    start = ([-2.0], [-0.05 + 1j, -0.05 - 1j], 1.0)
+    zetas = {}
+    for mw in (16.0, 0.25):
+        res = gfs.refine_filter(*start, w, S, min_width=mw)
+        assert res.accepted
+        pair = [r for r in np.r_[res.zeros, res.poles] if r.imag > 0]
+        assert len(pair) == 1
+        wn = abs(pair[0])
+        zetas[mw] = (-pair[0].real / wn, 0.5 * mw * 0.01 / wn)  # (zeta, req)
+    zeta, req = zetas[16.0]
+    assert zeta >= req * (1 - 1e-3)
+    assert zetas[0.25][0] < 0.5 * req
 
 
 def test_refine_filter_option_errors():
@@ -156,14 +163,15 @@ def test_fit_spectrum_leakage_options():
     assert np.allclose(fit.G.poles(), -1.0, rtol=1e-4)
 
 
-def _welch_road(seed, length=4000.0, dx=0.05, nperseg=4096, psd=None):
+def _welch_road(seed, length=4000.0, dx=0.05, nperseg=4096, psd=None,
+                n_min=0.01):
     """The benchmark's Welch road case: scipy's defaults (Hann, half
-    overlap) on an FFT-synthesized profile, 0.01-10 cycles/m."""
+    overlap) on an FFT-synthesized profile, n_min-10 cycles/m (without DC)."""
     psd = gfs.road.split_power_law if psd is None else psd
     z = gfs.road.fft_profile(psd, int(round(length / dx)), dx,
                              np.random.default_rng(seed))
     f, P = sig.welch(z, fs=1 / dx, nperseg=nperseg)
-    keep = (f >= 0.01) & (f <= 10)
+    keep = (f >= n_min) & (f > 0) & (f <= 10)
     return 2 * np.pi * f[keep], P[keep], psd(f[keep])
 
 
@@ -188,11 +196,7 @@ def test_welch_estimate_from_bin_1():
     1 and 2 read 3-9 dB high; the defaults model both the leakage and the
     detrending of bin 1 and stay within 2 dB of the truth (without the
     leakage model, and SB10YD, 3-10 dB)."""
-    z = gfs.road.fft_profile(gfs.road.split_power_law, 40_000, 0.05,
-                             np.random.default_rng(1))
-    f, P = sig.welch(z, fs=20.0, nperseg=4096)
-    keep = (f > 0) & (f <= 10)
-    omega, P, S_true = 2 * np.pi * f[keep], P[keep], gfs.road.split_power_law(f[keep])
+    omega, P, S_true = _welch_road(1, length=2000.0, n_min=0.0)
     assert np.max(10 * np.log10(P[:2] / S_true[:2])) > 3.0
     for r in (4, 8):
         e = max_db_error(gfs.fit_spectrum(omega, P, order=r).G, omega, S_true)
