@@ -51,6 +51,7 @@ from .samples import *  # noqa: F401,F403
 from .score import *  # noqa: F401,F403
 from .stages import *  # noqa: F401,F403
 from .result import *  # noqa: F401,F403
+from .band import *  # noqa: F401,F403
 from .selection import *  # noqa: F401,F403
 from .fitting import *  # noqa: F401,F403
 

@@ -197,7 +197,7 @@ def main(argv=None):
     Examples
     --------
     >>> from gfs_control.cli import main
-    >>> main(["road", "--order", "1"])  # doctest: +ELLIPSIS
+    >>> main(["road", "--order", "2"])  # doctest: +ELLIPSIS
     Road spectrum ...
     0
     """

@@ -13,11 +13,12 @@ import warnings
 
 import numpy as np
 
+from .band import band_check
 from .basis import fir
 from .exceptions import FitWarning, NotPositiveRealError
 from .prior import prior_choices
 from .result import SpectrumFit  # noqa: F401 (documented here)
-from .samples import default_lam, prepare_samples
+from .samples import default_lam, extend_below, prepare_samples
 from .score import Scorer
 from .selection import OrderSearch, _leakage, finish
 from .stages import (
@@ -37,7 +38,8 @@ def fit_spectrum(omega, S, *, order=None, lam=None, basis=None, method="auto",
                  reduction="auto", refine="auto", tol_db=1.0, relocate=True,
                  leakage="auto", detrend="constant", n_grid=None,
                  interpolation="linear", s_pi=0.0, cycles=False,
-                 onesided=True, inputs=None, outputs=None, name=None):
+                 onesided=True, extrapolation="auto", inputs=None,
+                 outputs=None, name=None):
     """Fit a stable, minimum-phase shaping filter to power spectrum samples.
 
     Akcay & Turkay's Algorithm 3: ``theta = 2 arctan(omega/lam)`` (27); the
@@ -156,6 +158,26 @@ def fit_spectrum(omega, S, *, order=None, lam=None, basis=None, method="auto",
         per unit; the filter is fitted as ``|G(j 2 pi f)|^2 = S(f)`` and
         returned in rad per unit, as python-control expects (so
         ``fit.omega`` is ``2 pi`` times the frequencies given).
+    extrapolation : {'auto', 'flat', 'free'}
+        What the filter does below the lowest positive frequency
+        ``omega_min``.  'free': whatever fits the band (a spectrum rising
+        to the bottom of the band goes on rising, from a pole far below
+        it, and that extrapolation can hold most of the variance).
+        'flat': the spectrum is held level, within 3 dB of
+        ``S(omega_min)`` down to ``omega_min / 100``, the usual physical
+        assumption for road and wind spectra (:func:`extend_below`: the
+        samples get a level extension that every decision is scored on).
+        'auto' (default): 'flat' for samples of a spectrum that rises
+        towards the bottom of the band (slope below ``omega^-0.5``), 'free'
+        otherwise, for noisy estimates (whose lowest bins are their least
+        certain) and for ``method='dft'`` (the paper's recipe).  The
+        default is what a user of :func:`simulate_profile` expects: a
+        profile whose variance the band's level sets, not a drift from
+        below the band.  A :class:`FitWarning` says when more than half of
+        :meth:`SpectrumFit.variance` lies below the band where the filter
+        extrapolates freely and rises above the lowest samples' level
+        (:func:`band_check`), or when 'flat' misses its 3 dB;
+        ``fit.notes`` gives the split below, in and above the band.
     inputs, outputs, name : str, optional
         Names of the input signal, the output signal and the system, given
         to ``fit.G`` and ``fit.G_ss`` as python-control's ``ct.tf``/``ct.ss``
@@ -183,7 +205,9 @@ def fit_spectrum(omega, S, *, order=None, lam=None, basis=None, method="auto",
     -----
     FitWarning
         With ``order=None``, if no order is within `tol_db`; the message
-        and ``fit.notes`` give the measured error.
+        and ``fit.notes`` give the measured error.  Also if more than half
+        of the filter's variance lies below the band where it extrapolates
+        freely, or a flat extrapolation is missed (see `extrapolation`).
 
     Notes
     -----
@@ -223,9 +247,11 @@ def fit_spectrum(omega, S, *, order=None, lam=None, basis=None, method="auto",
                          refine=refine, tol_db=tol_db, relocate=relocate,
                          leakage=leakage, detrend=detrend, n_grid=n_grid,
                          interpolation=interpolation, s_pi=s_pi,
-                         cycles=cycles, onesided=onesided)
+                         cycles=cycles, onesided=onesided,
+                         extrapolation=extrapolation)
     smp = prepare_samples(_radians(omega, opts.cycles), S)
     lam_n = check_lam(opts.lam, smp)
+    smp, how = extend_below(smp, opts.extrapolation, lam_n)
     # one search per plausible prior (two if the top-of-band slope lies
     # between relative degrees), the better returned
     choices = prior_choices(smp, opts.prior, lam_n)
@@ -251,8 +277,14 @@ def fit_spectrum(omega, S, *, order=None, lam=None, basis=None, method="auto",
     fit = finish(smp, opts, lam_n, search,
                  _names(inputs=inputs, outputs=outputs, name=name))
     fit.cycles, fit.onesided = opts.cycles, opts.onesided
-    if search.missed:
-        warnings.warn(search.missed, FitWarning, stacklevel=2)
+    fit.extrapolation = how
+    notes, outside = band_check(fit, smp, how)
+    last = next(i for i, n in enumerate(fit.notes)
+                if n.startswith("max |error|"))
+    fit.notes[last:last] = notes
+    for text in (search.missed, outside):
+        if text:
+            warnings.warn(text, FitWarning, stacklevel=2)
     return fit
 
 
@@ -332,7 +364,7 @@ def paper_recipe():
 
     ``lam = 0.2``, FIR basis with ``M = 126``, 129/256-point DFT (34) after
     linear interpolation with ``S = 0`` at ``theta = pi``, balanced truncation
-    of the summand (Step 3), no prior, no refinement.  Positivity is left to
+    of the summand (Step 3), no prior, no refinement, no extrapolation.  Positivity is left to
     the caller (the default fixes it, ``positivity='raise'`` is the bare
     algorithm).
 
@@ -344,7 +376,7 @@ def paper_recipe():
     (8, 'dft', 'summand')
     """
     return dict(lam=0.2, basis=fir(126), method="dft", prior=None,
-                reduction="summand", refine=False)
+                reduction="summand", refine=False, extrapolation="free")
 
 
 def shaping_filter(omega, S, **kwargs):

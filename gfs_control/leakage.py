@@ -111,7 +111,7 @@ class LeakageOperator:
     """Expected FFT estimate of a spectrum at its lowest bins, by quadrature.
 
     ``E[P(omega_i)] = sum_j K_ij S(nu_j)`` for the samples ``omega_i`` at or
-    below `k_max` bins.  The nodes ``nu_j`` run from 0 to ``k_max + 16``
+    below `k_max` bins that lie on the grid ``k d``.  The nodes ``nu_j`` run from 0 to ``k_max + 16``
     bins, geometric from 1e-3 to 1 bin (a model pole far below the first
     bin is resolved) and every 1/8 bin above; the kernel's mirror image
     about 0 is included (a one-sided estimate sees ``S(|f|)``), and each row
@@ -138,7 +138,7 @@ class LeakageOperator:
     Attributes
     ----------
     index : ndarray of int
-        Samples corrected.
+        Samples corrected (those on the grid at or below `k_max` bins).
     nodes : ndarray
         Quadrature frequencies.
     K : ndarray
@@ -171,7 +171,10 @@ class LeakageOperator:
         self.window = window
         self.detrend = detrend or None
         self.bin_width = d
-        self.index = np.flatnonzero(w <= k_max * d)
+        # only samples on the grid k d are estimates of a bin (an
+        # extrapolation below bin 1 is a value of the spectrum)
+        on_grid = np.abs(w / d - np.round(w / d)) < 1e-6
+        self.index = np.flatnonzero((w <= k_max * d) & on_grid)
         u = np.unique(np.r_[0.0, np.geomspace(1e-3, 1.0, 40),
                             np.arange(1.0, k_max + 16.0 + 1e-9, 0.125)])
         self.nodes = u * d

@@ -31,10 +31,10 @@ import warnings
 import numpy as np
 import control as ct
 
-from .road import spatial_to_temporal_filter, white_noise_intensity, _positive
+from .road import spatial_to_temporal_filter, _positive
 from .simulate import (MAX_SAMPLES, stationary_covariance, white_noise_response,
-                       _check_max_samples, _check_stationary, _n_samples, _rng,
-                       _stable_ss)
+                       _check_max_samples, _check_stationary,
+                       _filter_and_intensity, _n_samples, _rng, _stable_ss)
 
 __all__ = ["GOLDEN_CAR", "quarter_car", "RideStudy", "ride_study"]
 
@@ -153,14 +153,15 @@ class RideStudy:
         return f"<RideStudy v={self.v:g} m/s, rms: {parts}>"
 
 
-def ride_study(G_road, v, car=None, *, psd="one-sided", duration=None, dt=None,
+def ride_study(G_road, v, car=None, *, psd=None, duration=None, dt=None,
                seed=None, max_samples=MAX_SAMPLES):
     """RMS ride responses of a quarter car on a road given by a shaping filter.
 
     The spatial filter `G_road` (s in rad/m, ``|G(j 2 pi n)|^2 = S(n)``) is
     turned into the temporal filter ``G_t(s) = G(s/v)/sqrt(v)``
     (:func:`gfs_control.road.spatial_to_temporal_filter`), whose output under
-    white noise of intensity ``q`` (1/2 for a one-sided S) has the temporal
+    white noise of intensity ``q`` (1/2 for a one-sided S per cycle/m, or
+    ``fit.noise_intensity`` when the fit itself is passed) has the temporal
     one-sided PSD ``S(f/v)/v``.  It is connected to `car` with
     ``control.interconnect``, and the output covariance is ``C P C^T`` with
     ``A P + P A^T + q B B^T = 0``.  An output with a direct feedthrough
@@ -173,14 +174,17 @@ def ride_study(G_road, v, car=None, *, psd="one-sided", duration=None, dt=None,
 
     Parameters
     ----------
-    G_road : control.StateSpace or control.TransferFunction
-        Stable continuous SISO spatial road filter, s in rad/m.
+    G_road : SpectrumFit, control.StateSpace or control.TransferFunction
+        A fit of the road spectrum (its ``noise_intensity`` is used), or a
+        stable continuous SISO spatial road filter, s in rad/m.
     v : float
         Speed, m/s.
     car : control.StateSpace, optional
         Single-input (road height) vehicle model; default :func:`quarter_car`.
-    psd : {"one-sided", "two-sided"}
-        Convention of the road spectrum `G_road` was fitted to.
+    psd : {None, "one-sided", "two-sided"}
+        Convention of the road spectrum (per cycle/m) a bare filter
+        `G_road` was fitted to, default one-sided; None for a fit, which
+        knows its own.
     duration : float, optional
         If given, also simulate this long (s) and estimate the RMS values.
     dt : float, optional
@@ -216,7 +220,7 @@ def ride_study(G_road, v, car=None, *, psd="one-sided", duration=None, dt=None,
     True
     """
     v = _positive("v", v)
-    sys_road = _stable_ss(G_road, "G_road", siso=True)
+    sys_road, q, psd = _filter_and_intensity(G_road, psd, "G_road")
     max_samples = _check_max_samples(max_samples)
     rng = _rng(seed)
     road_t = spatial_to_temporal_filter(sys_road, v)
@@ -240,7 +244,6 @@ def ride_study(G_road, v, car=None, *, psd="one-sided", duration=None, dt=None,
         inplist=["road.w"], inputs=["w"],
         outlist=[f"car.{y}" for y in outputs], outputs=outputs,
         name="ride")
-    q = white_noise_intensity(psd)
     P = stationary_covariance(sys, q)  # also checks stability
     C = np.atleast_2d(np.asarray(sys.C, dtype=float))
     D = np.atleast_2d(np.asarray(sys.D, dtype=float))

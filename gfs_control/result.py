@@ -2,11 +2,11 @@
 
 import numpy as np
 import scipy.linalg as sla
-from scipy import integrate
 
 from .bilinear import c2d_bilinear, omega_to_theta
 from .reduction import hankel_singular_values
-from .response import filter_spectrum, summand_spectrum
+from .response import band_power, filter_spectrum, summand_spectrum
+from .refine import filter_from_roots
 from .score import log_spectrum
 
 _DB = 10.0 / np.log(10.0)
@@ -68,6 +68,10 @@ class SpectrumFit:
     score : Score
         The returned filter measured against the samples
         (:class:`Scorer`): ``score.max_db``, ``score.rms_db``.
+    cycles, onesided : bool
+        The density conventions of the data (:func:`fit_spectrum`).
+    extrapolation : {'flat', 'free'}
+        What was done below the band (``'auto'`` resolved).
     w_scale, s_scale : float
         The powers of two the fit was normalized by (:mod:`.samples`): the
         fit itself ran on ``omega / w_scale`` and ``S / s_scale``.
@@ -146,6 +150,7 @@ class SpectrumFit:
 
     cycles = False
     onesided = True
+    extrapolation = "free"
 
     @property
     def noise_intensity(self):
@@ -208,22 +213,10 @@ class SpectrumFit:
                 f"band must be (lo, hi) with 0 <= lo <= hi, got {band=!r}")
         c = 2.0 * np.pi if self.cycles else 1.0
         ws = self.w_scale
-        lo_n, hi_n = c * lo / ws, c * hi / ws   # normalized rad/unit
-
-        def f(w):
-            return np.exp(log_spectrum(self._roots, np.atleast_1d(w)))[0]
-
-        # (q / pi) integral |G(j omega)|^2 d omega, piecewise over a log
-        # grid (the roots span decades), the tail beyond it to infinity
-        top = min(hi_n, 1e6 * max(np.max(np.abs(self._roots.poles),
-                                         initial=1.0), 1.0))
-        start = max(lo_n, 1e-9 * top)
-        edges = np.unique(np.r_[lo_n, np.geomspace(start, top, 49), top]) \
-            if top > lo_n else np.r_[lo_n, hi_n]
-        total = sum(integrate.quad(f, a, b, limit=200)[0]
-                    for a, b in zip(edges[:-1], edges[1:]))
-        if hi_n > edges[-1]:
-            total += integrate.quad(f, edges[-1], hi_n, limit=200)[0]
+        # exactly, on the normalized filter: (q / pi) integral |G|^2 d omega
+        _, Gn = filter_from_roots(self._roots.zeros, self._roots.poles,
+                                  self._roots.gain)
+        total = band_power(Gn.A, Gn.B, Gn.C, Gn.D, c * lo / ws, c * hi / ws)
         return float(q / np.pi * total * ws * self.s_scale)
 
     def __repr__(self):

@@ -303,17 +303,28 @@ def iso8608_psd(n, road_class, level="mean", waviness=2.0):
     return g0 * _power_law(n, _ISO_N0, waviness, waviness)
 
 
-def road_example():
+def road_example(cycles=False):
     """The paper's Section V data: 63 samples of the split power law.
 
-    ``n`` is 63 log-spaced points in [0.01, 10] cycles/m, ``omega = 2 pi n``
-    in rad/m and ``S = split_power_law(n)`` with the paper's constants, in
-    m^2/(cycle/m), ready for :func:`gfs_control.fit_spectrum`.
+    ``n`` is 63 log-spaced points in [0.01, 10] cycles/m and ``S =
+    split_power_law(n)`` with the paper's constants, in m^2/(cycle/m).  By
+    default the frequencies come as ``omega = 2 pi n`` in rad/m, as the
+    paper fits them (``|G(j 2 pi n)|^2 = S(n)``); the values are still per
+    cycle/m, so white noise of intensity 1/2 (not ``fit.noise_intensity``,
+    which assumes S per rad/m) reproduces them through ``fit.G``.  With
+    ``cycles=True`` the frequencies come in cycles/m, for
+    ``gfs.fit_spectrum(n, S, cycles=True)``: the same filter, and a fit
+    that knows its units (``fit.noise_intensity == 0.5``).
+
+    Parameters
+    ----------
+    cycles : bool
+        Return ``n`` in cycles/m instead of ``omega`` in rad/m.
 
     Returns
     -------
     omega : ndarray, shape (63,)
-        rad/m.
+        rad/m (cycles/m with ``cycles=True``).
     S : ndarray, shape (63,)
         One-sided PSD in m^2/(cycle/m).
 
@@ -322,9 +333,13 @@ def road_example():
     >>> omega, S = gfs.road.road_example()
     >>> omega.shape, bool(np.isclose(omega[0], 2 * np.pi * 0.01))
     ((63,), True)
+    >>> n, S = gfs.road.road_example(cycles=True)
+    >>> fit = gfs.fit_spectrum(n, S, cycles=True, order=4)
+    >>> fit.noise_intensity
+    0.5
     """
     n = np.logspace(-2, 1, 63)
-    return 2.0 * np.pi * n, split_power_law(n)
+    return (n if cycles else 2.0 * np.pi * n), split_power_law(n)
 
 
 def fft_profile(psd, n_points, spacing, rng=None):

@@ -10,7 +10,7 @@ the user's units once, at the end (``G(s) = sqrt(s_scale) G_n(s /
 w_scale)``).
 """
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from scipy.ndimage import median_filter
@@ -18,12 +18,21 @@ from scipy.ndimage import median_filter
 from .leakage import dft_bin_width
 from .placement import NOISY_DB, noise_level
 
-__all__ = ["Samples", "default_lam", "prepare_samples"]
+__all__ = ["Samples", "default_lam", "extend_below", "prepare_samples"]
 
 #: A sample this many dB below the median of the five around it is a zero of
 #: the spectrum to double precision (the DC bin of a detrended periodogram,
 #: a sample on a notch), not a level to fit: it is treated like ``S <= 0``.
 ZERO_DB = 150.0
+
+#: ``extrapolation='flat'``: the spectrum is held at its level at the bottom
+#: of the band from ``omega_min / FLAT_BELOW`` to ``omega_min / 2``
+#: (the octave below the band is left to the filter's own corner).
+FLAT_BELOW = 100.0
+_FLAT_POINTS = 25
+#: ``extrapolation='auto'`` is 'flat' when the samples rise towards the
+#: bottom of the band more steeply than ``omega^FLAT_SLOPE``.
+FLAT_SLOPE = -0.5
 
 
 def _pow2(x):
@@ -142,6 +151,12 @@ class Samples:
     bin_width : float or None
         Normalized bin width ``d`` if the samples lie on a DFT grid
         ``k d`` (:func:`dft_bin_width`), else None.
+    n_below : int
+        How many of `w`, `s` are not data but the flat extrapolation below
+        the band (:func:`extend_below`), placed before the lowest positive
+        frequency; `omega`, `S` are the data only.
+    below_level : float or None
+        The normalized level of that extrapolation.
 
     Examples
     --------
@@ -161,12 +176,24 @@ class Samples:
     noise_db: float
     bin_width: float | None
     n_zeroed: int = 0
+    n_below: int = 0
+    below_level: float | None = None
 
     @property
     def noisy(self):
         """True if the samples look like a noisy estimate
         (``noise_db > NOISY_DB``)."""
         return self.noise_db > NOISY_DB
+
+    @property
+    def data(self):
+        """Mask of `w`, `s` that holds the data (not the extrapolation
+        below the band)."""
+        mask = np.ones(self.w.size, dtype=bool)
+        if self.n_below:
+            i = int(np.flatnonzero(self.w > 0)[0])
+            mask[i:i + self.n_below] = False
+        return mask
 
     @property
     def positive(self):
@@ -216,3 +243,82 @@ def prepare_samples(omega, S):
     return Samples(omega=w, S=s, w_scale=w_scale, s_scale=s_scale, w=wn, s=sn,
                    noise_db=noise_level(wn[pos], sn[pos]),
                    bin_width=dft_bin_width(wn), n_zeroed=int(zero.sum()))
+
+
+def _bottom(samples):
+    """Level (normalized) and log-log slope of the samples at the bottom of
+    the band, from a straight line through the lowest of them (the lowest
+    twentieth, at least five): on clean samples the line passes through
+    the lowest ones, on a noisy estimate it averages their scatter."""
+    w, s = samples.w, samples.s
+    ok = np.flatnonzero((w > 0) & (s > 0))
+    k = ok[:max(5, ok.size // 20)]
+    if k.size < 2:
+        return float(s[ok[0]]), 0.0
+    x, y = np.log(w[k]), np.log(s[k])
+    slope, icpt = np.polyfit(x, y, 1)
+    level = s[k[0]] if not samples.noisy else np.exp(icpt + slope * x[0])
+    return float(level), float(slope)
+
+
+def extend_below(samples, extrapolation, lam=None):
+    """The samples with the spectrum held flat below the band, if asked.
+
+    Parameters
+    ----------
+    samples : Samples
+        From :func:`prepare_samples`.
+    extrapolation : {'flat', 'free', 'auto'}
+        'free': nothing is added, the filter extrapolates as it fits.
+        'flat': samples at the level ``S(omega_min)`` are added from
+        ``omega_min / 100`` to ``omega_min / 2`` (25, log-spaced; on a noisy
+        estimate the level is read from a line through its lowest samples),
+        so that the filter's spectrum levels off below the band instead of
+        rising on.  'auto': 'flat' if the samples rise towards the bottom of
+        the band (log-log slope below ``FLAT_SLOPE = -0.5`` over the lowest
+        twentieth of them) and are not a noisy estimate, else 'free' (the
+        lowest bins of a Welch estimate are its least certain, and biased
+        by leakage: a level read from them cost 0.2-0.7 dB in the band on
+        the benchmark's Welch road estimates).  Nothing is added when a positive
+        sample lies at ``omega = 0``: the data give the level there.
+    lam : float, optional
+        The (normalized) scaling of the bilinear map: the extension stops
+        six decades below it, as the band may (:func:`check_lam`).
+
+    Returns
+    -------
+    samples : Samples
+        With ``n_below`` extrapolated samples in `w` and `s`, below the
+        lowest positive frequency (``~samples.data``).
+    how : str
+        'flat' or 'free', what was done.
+
+    Examples
+    --------
+    >>> w = np.logspace(-1, 1, 30)
+    >>> smp, how = gfs.extend_below(gfs.prepare_samples(w, 1 / w**2), 'auto')
+    >>> how, smp.n_below, bool(np.all(smp.s[~smp.data] == smp.s[25]))
+    ('flat', 25, True)
+    >>> gfs.extend_below(gfs.prepare_samples(w, w**2), 'auto')[1]
+    'free'
+    """
+    if extrapolation not in ("flat", "free", "auto"):
+        raise ValueError("extrapolation must be 'auto', 'flat' or 'free', "
+                         f"got {extrapolation=!r}")
+    if samples.n_below or extrapolation == "free":
+        return samples, "free" if not samples.n_below else "flat"
+    if np.any((samples.w == 0) & (samples.s > 0)):
+        return samples, "free"
+    level, slope = _bottom(samples)
+    if extrapolation == "auto" and (samples.noisy or not slope < FLAT_SLOPE):
+        return samples, "free"
+    i = int(np.flatnonzero(samples.w > 0)[0])   # after a (zero) DC bin
+    w_min = samples.w[i]
+    bottom = max(w_min / FLAT_BELOW, 0.0 if lam is None else lam * 1e-6)
+    if bottom >= w_min / 2.0:
+        return samples, "free"
+    w_ext = np.geomspace(bottom, w_min / 2.0, _FLAT_POINTS)
+    w = np.r_[samples.w[:i], w_ext, samples.w[i:]]
+    s = np.r_[samples.s[:i], np.full(w_ext.size, level), samples.s[i:]]
+    return replace(samples, w=w, s=s, n_below=int(w_ext.size),
+                   below_level=level), "flat"

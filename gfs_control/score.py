@@ -194,6 +194,14 @@ class Scorer:
             self.leakage = op if op.index.size else None
         wt = log_weights(self.omega[self.ok]) if weights is None else weights
         self.weights = np.asarray(wt, dtype=float) ** 2
+        self._options = dict(noisy=noisy, leakage=leakage,
+                             bin_width=bin_width, detrend=detrend)
+
+    def restricted(self, mask):
+        """The same measure on the samples ``omega[mask]`` only (the data
+        without an extrapolation, say), with default weights."""
+        mask = np.asarray(mask, dtype=bool)
+        return Scorer(self.omega[mask], self.S[mask], **self._options)
 
     def model(self, roots):
         """``ln`` of what the samples estimate, for this filter."""

@@ -281,6 +281,8 @@ def finish(samples, opts, lam, search, names=None):
         raise RuntimeError(  # cannot happen by construction: never silent
             "internal error: the filter is not stable and minimum phase")
     final = search.scorer(cand.roots)
+    if samples.n_below:     # the data only, without the flat extrapolation
+        final = search.scorer.restricted(samples.data)(cand.roots)
     red = cand.reduced
     out = list(notes) + list(red.notes) + list(cand.notes)
     r_final = cand.roots.relative_degree
@@ -321,7 +323,7 @@ def finish(samples, opts, lam, search, names=None):
         out.append(f"{samples.n_zeroed} sample(s) more than {ZERO_DB:.0f} dB "
                    "below their neighbours treated as zeros of the spectrum "
                    "(no weight)")
-    n_pos = int(np.count_nonzero(samples.positive))
+    n_pos = int(np.count_nonzero(samples.positive & samples.data))
     out.append(f"max |error| {final.max_db:.3g} dB over the {n_pos} samples "
                f"with S > 0, rms {final.rms_db:.3g} dB"
                + (f" (noise level {samples.noise_db:.2g} dB)"

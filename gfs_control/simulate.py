@@ -76,6 +76,27 @@ def _check_stationary(p, name, hint=""):
             f"(ratio {slow / fast:.3g} < {_STIFFNESS:g}){hint}")
 
 
+def _filter_and_intensity(G, psd, name):
+    """``(state space, intensity q, psd)`` of a filter or a SpectrumFit.
+
+    A :class:`SpectrumFit` brings its own intensity
+    (:attr:`SpectrumFit.noise_intensity`, from the `cycles` and `onesided`
+    it was fitted with) and convention; a bare filter gets
+    :func:`gfs_control.road.white_noise_intensity` of `psd` (per cycle).
+    """
+    from .result import SpectrumFit
+
+    if isinstance(G, SpectrumFit):
+        own = "one-sided" if G.onesided else "two-sided"
+        if psd is not None and psd != own:
+            raise ValueError(
+                f"psd={psd!r} contradicts the fit, which was made with "
+                f"onesided={G.onesided}; leave psd=None for a SpectrumFit")
+        return _stable_ss(G.G_ss, name, siso=True), G.noise_intensity, own
+    psd = "one-sided" if psd is None else psd
+    return _stable_ss(G, name, siso=True), white_noise_intensity(psd), psd
+
+
 def _rng(seed):
     try:
         return np.random.default_rng(seed)
@@ -459,7 +480,10 @@ class RoadProfile:
                 f"psd={self.psd!r}, std={np.sqrt(self.variance):.4g} m>")
 
     def spectrum(self, n):
-        """Target PSD ``|G(j 2 pi n)|^2`` at n (cycles/m), in the `psd` convention.
+        """Target PSD at n (cycles/m), per cycle/m in the `psd` convention:
+        ``|G(j 2 pi n)|^2`` for a filter fitted per cycle/m (``q / q_c``
+        times that, with ``q_c`` the per-cycle intensity, for a fit per
+        rad/m).
 
         Examples
         --------
@@ -468,12 +492,14 @@ class RoadProfile:
         >>> round(float(prof.spectrum([0.0])[0]), 8)
         0.00111111
         """
-        return filter_spectrum(self.G, 2.0 * np.pi * np.asarray(n, dtype=float))
+        S = filter_spectrum(self.G, 2.0 * np.pi * np.asarray(n, dtype=float))
+        return self.intensity / white_noise_intensity(self.psd) * S
 
     def sampled_spectrum(self, n):
         """Exact PSD of the samples `z` at n (cycles/m), aliasing included.
 
-        ``(h / q) sum_i |H_i(e^{j 2 pi n h})|^2`` for the columns of `sysd`,
+        ``(h / q_c) sum_i |H_i(e^{j 2 pi n h})|^2`` for the columns of
+        `sysd` (``q_c`` 1/2 one-sided, 1 two-sided),
         in the `psd` convention; equal to ``sum_k S(|n + k/h|)`` (one-sided
         S), S folded about the Nyquist frequency ``1 / (2 h)``.  This is
         what ``scipy.signal.welch(z, fs=1/spacing)`` estimates.
@@ -493,20 +519,28 @@ class RoadProfile:
             col = ct.ss(self.sysd.A, self.sysd.B[:, [i]], self.sysd.C, 0.0,
                         dt=self.sysd.dt)
             out += np.abs(ss_response(col, z)) ** 2
-        return self.spacing / self.intensity * out
+        return self.spacing / white_noise_intensity(self.psd) * out
 
 
-def simulate_profile(G, length, spacing, *, psd="one-sided", seed=None,
+def simulate_profile(G, length, spacing, *, psd=None, seed=None,
                      max_samples=MAX_SAMPLES):
-    """Simulate a road profile from a spatial shaping filter.
+    """Simulate a road profile from a spatial shaping filter or a fit.
 
     The profile is the output of G driven by white noise in x of the
-    intensity that makes its PSD equal ``S(n) = |G(j 2 pi n)|^2`` in the
-    convention `psd` (n in cycles/m; q = 1/2 for one-sided, 1 for
-    two-sided, :func:`gfs_control.road.white_noise_intensity`), sampled
-    exactly at spacing h (:func:`white_noise_response`).  A filter from
-    ``gfs.fit_spectrum(2 * np.pi * n, S)`` on a one-sided PSD in
-    m^2/(cycle/m) is used with the default ``psd="one-sided"``.
+    intensity that reproduces the fitted spectrum, sampled exactly at
+    spacing h (:func:`white_noise_response`).  Pass the fit itself,
+    ``gfs.simulate_profile(fit, ...)``: the intensity is then
+    ``fit.noise_intensity``, right for the units the fit was given
+    (``cycles=``, ``onesided=``), and the profile's variance is
+    ``fit.variance()``.  A bare filter G is taken as fitted per cycle/m,
+    ``S(n) = |G(j 2 pi n)|^2`` in the convention `psd` (q = 1/2 for
+    one-sided, 1 for two-sided,
+    :func:`gfs_control.road.white_noise_intensity`).
+
+    With the default ``extrapolation='auto'`` a fit of a road spectrum is
+    held level below its band, so that the profile's variance is set by
+    the band's level and not by a slow drift the data never saw
+    (:func:`fit_spectrum`).
 
     The PSD of the *samples* (e.g. ``scipy.signal.welch(z, fs=1/spacing)``)
     is S folded about the Nyquist frequency ``1 / (2 h)`` (aliasing); it
@@ -514,18 +548,19 @@ def simulate_profile(G, length, spacing, *, psd="one-sided", seed=None,
 
     Parameters
     ----------
-    G : control.StateSpace or control.TransferFunction
-        Continuous, stable, strictly proper SISO filter, s in rad/m.
-        A default fit of a road spectrum (falling at the top of the band)
-        is strictly proper; a biproper one (``D != 0``, a spectrum flat at
-        the top) has no finite-variance profile: multiply it by
+    G : SpectrumFit, control.StateSpace or control.TransferFunction
+        A fit, or a continuous, stable, strictly proper SISO filter, s in
+        rad/m.  A default fit of a road spectrum (falling at the top of the
+        band) is strictly proper; a biproper one (``D != 0``, a spectrum
+        flat at the top) has no finite-variance profile: multiply it by
         ``road.convergence_factor()`` first, as the paper does.
     length : float
         Length of the profile, m; the samples cover ``[0, length]``.
     spacing : float
         Sample spacing h, m.
-    psd : {"one-sided", "two-sided"}
-        Convention of the spectrum G was fitted to (per cycle/m).
+    psd : {None, "one-sided", "two-sided"}
+        Convention of the spectrum a bare G was fitted to (per cycle/m);
+        default one-sided.  None for a fit, which knows its own.
     seed : None, int or numpy.random.Generator
     max_samples : int
         Refuse, before allocating anything, a profile of more samples than
@@ -555,14 +590,21 @@ def simulate_profile(G, length, spacing, *, psd="one-sided", seed=None,
     >>> x, z = gfs.simulate_profile(G, length=1000.0, spacing=0.25, seed=0)
     >>> x[:3], z.shape
     (array([0.  , 0.25, 0.5 ]), (4001,))
+
+    From a fit of a road PSD given per cycle/m:
+
+    >>> n = np.logspace(-2, 0.5, 40)                  # cycles/m
+    >>> fit = gfs.fit_spectrum(n, gfs.road.iso8608_psd(n, "C"), cycles=True)
+    >>> prof = gfs.simulate_profile(fit, length=500.0, spacing=0.1, seed=0)
+    >>> bool(np.isclose(prof.variance, fit.variance()))
+    True
     """
-    sys = _stable_ss(G, "G", siso=True)
+    sys, q, psd = _filter_and_intensity(G, psd, "G")
     _check_strictly_proper(sys, "G")
     length = _positive("length", length)
     spacing = _positive("spacing", spacing)
     n_pts = _n_samples(length, spacing, "length", "spacing",
                        _check_max_samples(max_samples))
-    q = white_noise_intensity(psd)
     rng = _rng(seed)
     x = spacing * np.arange(n_pts)
     resp = white_noise_response(sys, x, intensity=q, seed=rng)

@@ -108,6 +108,7 @@ class FitOptions:
     s_pi: float | None
     cycles: bool = False
     onesided: bool = True
+    extrapolation: str = "auto"
 
 
 def _one_of(name, val, allowed):
@@ -146,7 +147,7 @@ def check_options(*, order=None, lam=None, basis=None, method="auto",
                   reduction="auto", refine="auto", tol_db=1.0, relocate=True,
                   leakage="auto", detrend="constant", n_grid=None,
                   interpolation="linear", s_pi=0.0, cycles=False,
-                  onesided=True):
+                  onesided=True, extrapolation="auto"):
     """Validate the options of :func:`fit_spectrum` (no look at the data).
 
     Returns
@@ -174,7 +175,9 @@ def check_options(*, order=None, lam=None, basis=None, method="auto",
                                ("refine", refine, _REFINE),
                                ("leakage", leakage, _LEAKAGE),
                                ("interpolation", interpolation,
-                                _INTERPOLATION)):
+                                _INTERPOLATION),
+                               ("extrapolation", extrapolation,
+                                ("auto", "flat", "free"))):
         _one_of(name, val, allowed)
     if detrend not in ("constant", None, False):
         raise ValueError(
@@ -224,7 +227,9 @@ def check_options(*, order=None, lam=None, basis=None, method="auto",
         refine="lsq" if refine == "auto" else refine,
         tol_db=tol, relocate=bool(relocate), leakage=leakage,
         detrend=detrend or None, n_grid=n_grid, interpolation=interpolation,
-        s_pi=s_pi, cycles=bool(cycles), onesided=bool(onesided))
+        s_pi=s_pi, cycles=bool(cycles), onesided=bool(onesided),
+        extrapolation=("free" if extrapolation == "auto" and method == "dft"
+                       else extrapolation))
 
 
 def check_lam(lam, samples):

@@ -46,11 +46,18 @@ def test_defaults_at_least_as_close_as_sb10yd(name, order):
     assert ours <= peer, (ours, peer)
 
 
+# extrapolation="free": the filter rises below the band, and says so
+@pytest.mark.filterwarnings(
+    "ignore:[0-9]+% of fit.variance.. lies below the band:gfs_control.FitWarning")
 @pytest.mark.parametrize("refine", ["lsq", "minimax"])
 def test_road_order_8_within_a_tenth_of_a_db(refine):
     """The paper's road samples, order 8, with the refinement: < 0.1 dB
     (the published filter (35) is 2.9 dB off, SB10YD 0.86 dB)."""
     w, S = CASES["road-split"]
-    fit = gfs.fit_spectrum(w, S, order=8, refine=refine)
+    # the samples alone, as the paper and SB10YD fit them
+    fit = gfs.fit_spectrum(w, S, order=8, refine=refine, extrapolation="free")
     assert fit.order == 8 and fit.refined.accepted
     assert max_db_error(fit.G, w, S) < 0.1
+    # the default holds the spectrum level below the band, at a small cost
+    flat = gfs.fit_spectrum(w, S, order=8, refine=refine)
+    assert flat.extrapolation == "flat" and max_db_error(flat.G, w, S) < 0.25

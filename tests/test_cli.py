@@ -77,10 +77,10 @@ def test_json_round_trips(tmp_path, capsys):
 
 def test_road_example_in_process(tmp_path, capsys):
     out = tmp_path / "road.json"
-    assert main(["--order", "1", "--json", str(out)]) == 0
+    assert main(["--order", "2", "--json", str(out)]) == 0
     text = capsys.readouterr().out
     assert "Road spectrum" in text and "max |e|" in text and "RMS" in text
-    assert len(gfs.load_filter(out).poles()) == 1
+    assert len(gfs.load_filter(out).poles()) == 2
 
 
 def test_module_writes_png(tmp_path):
@@ -135,7 +135,7 @@ def test_fit_error_exit_1(tmp_path, capsys):
 
 
 def test_unwritable_output_exit_2(tmp_path, capsys):
-    assert main(["--order", "1", "--json",
+    assert main(["--order", "2", "--json",
                  str(tmp_path / "no" / "dir" / "G.json")]) == 2
     assert "cannot write" in _one_line_error(capsys.readouterr().err)
 

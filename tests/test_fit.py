@@ -98,12 +98,15 @@ def _road():
     return 2 * np.pi * n, S
 
 
+# the DFT recipe leaves the filter free below the band, where it may rise
+@pytest.mark.filterwarnings(
+    "ignore:[0-9]+% of fit.variance.. lies below the band:gfs_control.FitWarning")
 @pytest.mark.parametrize("order", [1, 8])
 def test_paper_road_recipe_never_fails_silently(order):
     w, S = _road()
     try:
-        fit = gfs.fit_spectrum(w, S, order=order, lam=0.2, basis=gfs.fir(126),
-                               method="dft")
+        fit = gfs.fit_spectrum(w, S, order=order, lam=0.2,
+                               basis=gfs.fir(126), method="dft")
     except gfs.NotPositiveRealError as err:
         assert err.min_value <= 0 and 0 <= err.theta <= np.pi
         return

@@ -191,6 +191,9 @@ def test_welch_road_estimate_with_defaults():
     assert np.max(np.abs(errs["auto"])) < 2.0
 
 
+# noisy estimates are left free below the band, where the filter rises
+@pytest.mark.filterwarnings(
+    "ignore:[0-9]+% of fit.variance.. lies below the band:gfs_control.FitWarning")
 def test_welch_estimate_from_bin_1():
     """All bins from the first (scipy's defaults, detrended segments): bins
     1 and 2 read 3-9 dB high; the defaults model both the leakage and the
@@ -205,6 +208,8 @@ def test_welch_estimate_from_bin_1():
         assert e <= max_db_error(sb10yd_filter(omega, P, r), omega, S_true)
 
 
+@pytest.mark.filterwarnings(
+    "ignore:[0-9]+% of fit.variance.. lies below the band:gfs_control.FitWarning")
 def test_welch_road_estimate_against_sb10yd():
     """Issue 6 on the benchmark's noisy case (seed 0, N = 2046 bins):
     against the true split power law, the defaults' max dB error is no

@@ -290,7 +290,7 @@ def test_siso_results_unchanged_by_the_generalizations():
     th = np.linspace(0, np.pi, 30)
     assert np.allclose(gfs.filter_spectrum(Gd, th), gfs.summand_spectrum(H, th))
     w, S = gfs.road.road_example()
-    fit = gfs.fit_spectrum(w, S, order=4)
+    fit = gfs.fit_spectrum(w, S, order=4, extrapolation="free")
     assert fit.G_ss.nstates == 4 and np.max(np.abs(fit.error_db())) < 0.6
 
 

@@ -21,12 +21,19 @@ def _assert_valid(fit):
 
 @pytest.mark.parametrize("order", [1, 2, 4, 8])
 def test_road_defaults(order):
-    fit = gfs.fit_spectrum(ROAD_W, ROAD_S, order=order)
+    if order == 1:   # one pole cannot hold the level and fit the band
+        with pytest.warns(gfs.FitWarning, match="flat extrapolation is"):
+            fit = gfs.fit_spectrum(ROAD_W, ROAD_S, order=order)
+    else:
+        fit = gfs.fit_spectrum(ROAD_W, ROAD_S, order=order)
     _assert_valid(fit)
     assert fit.G_ss.nstates == order
     assert fit.relative_degree == 1  # slope -2.2 at the top of the band
 
 
+# free below the band (the DFT recipe): the filter may rise there
+@pytest.mark.filterwarnings(
+    "ignore:[0-9]+% of fit.variance.. lies below the band:gfs_control.FitWarning")
 @pytest.mark.parametrize("order", [1, 2, 4, 8])
 def test_road_paper_recipe_arguments(order):
     fit = gfs.fit_spectrum(ROAD_W, ROAD_S, order=order, lam=0.2,
@@ -64,6 +71,9 @@ def test_constrained_fix_stays_close_to_the_unconstrained_fit():
     assert err.value.min_value < 0 and err.value.omega > 0
 
 
+# noisy estimates are left free below the band, where the filter may rise
+@pytest.mark.filterwarnings(
+    "ignore:[0-9]+% of fit.variance.. lies below the band:gfs_control.FitWarning")
 @pytest.mark.parametrize("seed", range(25))
 def test_welch_noisy_road(seed):
     # a Welch estimate with 8 averages: chi-square with 16 degrees of freedom

@@ -5,6 +5,7 @@ warning escapes.  The reproducers themselves are in ``test_trust.py``."""
 import warnings
 
 import numpy as np
+import pytest
 import control as ct
 from hypothesis import HealthCheck, given, settings, strategies as st
 
@@ -71,11 +72,15 @@ def test_auto_order_meets_tol_db(G0):
     assert np.all(ct.zeros(fit.G_ss).real < 0)
 
 
+# an order too low for G0 may leave a slow pole below the band, and say so
+# (any other warning is an error, by the test configuration)
+@pytest.mark.filterwarnings(
+    "ignore:[0-9]+% of fit.variance.. lies below the band:gfs_control.FitWarning")
 @settings(max_examples=15, **SETTINGS)
 @given(G0=rational(), r=st.integers(1, 6))
 def test_defaults_never_worse_than_refine_false(G0, r):
     S = gfs.filter_spectrum(G0, OMEGA)
     plain = gfs.fit_spectrum(OMEGA, S, order=r, refine=False)
-    fit = _quiet(gfs.fit_spectrum, OMEGA, S, order=r)
+    fit = gfs.fit_spectrum(OMEGA, S, order=r)
     assert max_db_error(fit.G_ss, OMEGA, S) <= (
         max_db_error(plain.G_ss, OMEGA, S) + 0.01)

@@ -1,0 +1,141 @@
+"""Band limits (issue 12 item 2): the extrapolation below the band, the
+variance outside it, and the exact band integral behind fit.variance(band)."""
+
+import warnings
+
+import numpy as np
+import pytest
+import control as ct
+from scipy import integrate
+
+import gfs_control as gfs
+
+s = ct.tf("s")
+
+
+def _fit(*args, **kwargs):
+    """fit_spectrum, returning the FitWarnings it raised."""
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        fit = gfs.fit_spectrum(*args, **kwargs)
+    return fit, [str(c.message) for c in caught
+                 if issubclass(c.category, gfs.FitWarning)]
+
+
+@pytest.mark.parametrize("G", [
+    1 / (s + 1), (s + 2) / ((s + 1) * (s + 5)), 1 / (s**2 + 0.1 * s + 1),
+    (s**2 + 0.3 * s + 4) / ((s**2 + 0.02 * s + 1) * (s + 2)), 1 / (s + 1)**3,
+    (2 * s + 1) / (s + 3),                                   # biproper
+], ids=["first", "lead", "resonance", "notch+peak", "triple", "biproper"])
+@pytest.mark.parametrize("band", [(0.0, 1.0), (0.5, 3.0), (0.9, 1.1),
+                                  (2.0, np.inf)])
+def test_band_power_is_the_integral(G, band):
+    A, B, C, D = (np.asarray(m, dtype=float) for m in ct.ssdata(ct.ss(G)))
+    lo, hi = band
+    got = gfs.band_power(A, B, C, D, lo, hi)
+    if np.isinf(hi) and D.item() != 0:
+        assert got == np.inf
+        return
+    def f(w):
+        return gfs.filter_spectrum(G, np.atleast_1d(w))[0]
+    pts = [p for p in (0.95, 1.0, 1.05) if lo < p < hi]
+    truth = integrate.quad(f, lo, hi, limit=500,
+                           points=pts if np.isfinite(hi) else None)[0]
+    assert got == pytest.approx(truth, rel=1e-7)
+
+
+def test_band_power_checks_its_band():
+    with pytest.raises(ValueError, match="lo <= hi"):
+        gfs.band_power([[-1.0]], [[1.0]], [[1.0]], [[0.0]], 2.0, 1.0)
+
+
+def test_flat_extrapolation_on_the_road_example():
+    # the paper's Section V road (split power law, one-sided per cycle/m)
+    n, S = gfs.road.road_example(cycles=True)
+    fit, warned = _fit(n, S, cycles=True, order=8)
+    assert fit.extrapolation == "flat" and not warned
+    # within 3 dB of S(n_min) from n_min/100 to n_min, and the band fitted
+    n_low = np.geomspace(n[0] / 100, n[0], 300)
+    low_db = 10 * np.log10(fit.spectrum(2 * np.pi * n_low) / S[0])
+    assert np.all(np.abs(low_db) <= 3.0)
+    assert np.abs(fit.error_db()).max() < 1.0
+    assert fit.score.error_db.size == n.size     # scored on the data
+    assert any("held level" in note for note in fit.notes)
+    # the variance: finite, and set by the band's level, not by a drift
+    band = fit.variance((n[0], n[-1]))
+    below = fit.variance((0.0, n[0]))
+    assert below < 2 * S[0] * n[0] * 1.01       # at most 3 dB over S(n_min)
+    assert fit.variance() < 4 * band
+    # a pole near the band, not far below it
+    assert np.min(np.abs(fit.G.poles())) > 2 * np.pi * n[0] / 10
+
+
+def test_free_extrapolation_warns_when_the_variance_lies_below():
+    n, S = gfs.road.road_example(cycles=True)
+    fit, warned = _fit(n, S, cycles=True, order=8, extrapolation="free")
+    assert fit.extrapolation == "free"
+    outside = 1 - fit.variance((n[0], n[-1])) / fit.variance()
+    assert outside > 0.5
+    assert len(warned) == 1 and "lies below the band" in warned[0]
+    assert "extrapolation='flat'" in warned[0]
+    assert any("lies outside the data band" in note for note in fit.notes)
+    # the paper's recipe is left free (its DFT grid is the paper's)
+    assert gfs.paper_recipe()["extrapolation"] == "free"
+
+
+def test_auto_leaves_flat_and_falling_spectra_free():
+    w = np.logspace(-1, 1, 60)
+    for G in (1 / (s + 1), s / (s**2 + 0.5 * s + 1)):   # flat, zero at 0
+        fit, warned = _fit(w, gfs.filter_spectrum(G, w), order=2)
+        assert fit.extrapolation == "free" and not warned
+    # a positive sample at omega = 0 gives the level there: nothing added
+    w0 = np.r_[0.0, w]
+    fit, _ = _fit(w0, 1 / w0.clip(0.05)**2, order=2)
+    assert fit.extrapolation == "free"
+
+
+def test_extrapolation_is_checked():
+    w = np.logspace(-1, 1, 20)
+    with pytest.raises(ValueError, match="extrapolation must be one of"):
+        gfs.fit_spectrum(w, 1 / w**2, extrapolation="const")
+
+
+def test_scale_invariance_with_the_flat_extrapolation():
+    n, S = gfs.road.road_example(cycles=True)
+    a = gfs.fit_spectrum(n, S, cycles=True, order=4)
+    b = gfs.fit_spectrum(n * 1e3, S * 1e-5, cycles=True, order=4)
+    assert b.extrapolation == a.extrapolation == "flat"
+    # the same fit, to the refinement's stopping tolerance
+    np.testing.assert_allclose(b.error_db(), a.error_db(), atol=1e-4)
+
+
+def test_simulate_profile_and_ride_study_take_the_fit():
+    n, S = gfs.road.road_example(cycles=True)
+    fit = gfs.fit_spectrum(n, S, cycles=True, order=4)
+    prof = gfs.simulate_profile(fit, length=100.0, spacing=0.5, seed=0)
+    assert prof.intensity == fit.noise_intensity == 0.5
+    assert prof.variance == pytest.approx(fit.variance(), rel=1e-9)
+    np.testing.assert_allclose(prof.spectrum(n), fit.spectrum(2 * np.pi * n),
+                               rtol=1e-9)
+    with pytest.raises(ValueError, match="psd='two-sided' contradicts"):
+        gfs.simulate_profile(fit, 100.0, 0.5, psd="two-sided")
+    # a fit per rad/m: its own intensity (pi), the same profile statistics
+    # as the bare filter of the per-cycle fit with q = 1/2
+    rad = gfs.fit_spectrum(2 * np.pi * n, S / (2 * np.pi), order=4)
+    assert rad.noise_intensity == np.pi
+    study_fit = gfs.ride_study(fit, 20.0)
+    study_rad = gfs.ride_study(rad, 20.0)
+    study_bare = gfs.ride_study(fit.G, 20.0)
+    np.testing.assert_allclose(study_fit.rms, study_bare.rms, rtol=1e-9)
+    np.testing.assert_allclose(study_rad.rms, study_fit.rms, rtol=1e-6)
+
+
+def test_hz_hint():
+    # a resonance at 10 "rad/s" that is really 10 Hz
+    f = np.logspace(0, 2, 120)
+    G = 1 / (s**2 + 0.05 * 10 * s + 100)
+    fit, _ = _fit(f, gfs.filter_spectrum(G, f), order=2)
+    assert any("cycles=True" in note and "round" in note for note in fit.notes)
+    # the same data in rad/s (peak at 2 pi 10) give no hint
+    fit2, _ = _fit(2 * np.pi * f, gfs.filter_spectrum(G, f), order=2)
+    assert not any("cycles=True" in note for note in fit2.notes)
