@@ -65,7 +65,7 @@ def band_check(fit, samples, how):
         with ``'free'``, and more than twice what a spectrum held at the
         level of the lowest samples would put there (a filter that levels
         off by itself is not news), or when the flat extrapolation is more
-        than :data:`FLAT_DB` off ``S(omega_min)``.  Above the band the
+        than ``FLAT_DB = 3`` dB off ``S(omega_min)``.  Above the band the
         relative degree read from the top samples sets the fall-off; its
         share is in the notes only.
 

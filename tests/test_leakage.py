@@ -175,6 +175,9 @@ def _welch_road(seed, length=4000.0, dx=0.05, nperseg=4096, psd=None,
     return 2 * np.pi * f[keep], P[keep], psd(f[keep])
 
 
+# noisy estimates are left free below the band, where the filter rises
+@pytest.mark.filterwarnings(
+    "ignore:[0-9]+% of fit.variance.. lies below the band:gfs_control.FitWarning")
 def test_welch_road_estimate_with_defaults():
     """A Welch estimate of a simulated road profile (shorter than the
     benchmark's): the defaults model the leakage, return a valid filter,
