@@ -11,6 +11,9 @@ fit_spectrum
 SpectrumFit
     The result: ``fit.G`` (the filter), ``fit.error_db()``, ``fit.plot()``,
     ``fit.notes`` (what the fit did beyond the plain algorithm).
+fit_spectra
+    Many spectra at once, serially or on an executor (a process pool, a
+    dask cluster); a list of fits in input order, failures in place.
 fit_matrix_spectrum
     The same for a p x p spectral density matrix; returns a
     ``MatrixSpectrumFit``.
@@ -53,6 +56,7 @@ from .stages import *  # noqa: F401,F403
 from .result import *  # noqa: F401,F403
 from .selection import *  # noqa: F401,F403
 from .fitting import *  # noqa: F401,F403
+from .batch import *  # noqa: F401,F403
 
 __version__ = "0.1.0"
 from .plotting import *  # noqa: F401,F403

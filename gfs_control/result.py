@@ -1,5 +1,8 @@
 """The result of a fit: :class:`SpectrumFit`."""
 
+import io
+import pickle
+
 import numpy as np
 import scipy.linalg as sla
 from scipy import integrate
@@ -85,6 +88,12 @@ class SpectrumFit:
 
     def __init__(self, **fields):
         self.__dict__.update(fields)
+
+    def __reduce__(self):
+        # python-control 0.10 StateSpace objects hold lambdas and do not
+        # pickle (python-control issue 1162); the fields go as one blob in
+        # which each StateSpace is its matrices and signal names.
+        return _restore, (type(self), _dumps(self.__dict__))
 
     @property
     def Gd(self):
@@ -304,3 +313,35 @@ class SpectrumFit:
         with np.errstate(divide="ignore", invalid="ignore"):
             ls = np.log(np.where(s > 0, s, np.nan)) - np.log(self.s_scale)
         return _DB * (log_spectrum(self._roots, w / self.w_scale) - ls)
+
+
+class _SystemPickler(pickle.Pickler):
+    """A pickler that stores ``control.StateSpace`` by its data."""
+
+    def reducer_override(self, obj):
+        import control as ct
+
+        if type(obj) is not ct.StateSpace:
+            return NotImplemented
+        labels = (obj.input_labels, obj.output_labels, obj.state_labels)
+        return _state_space, (obj.A, obj.B, obj.C, obj.D, obj.dt, obj.name,
+                              *labels)
+
+
+def _dumps(obj):
+    buf = io.BytesIO()
+    _SystemPickler(buf, protocol=pickle.HIGHEST_PROTOCOL).dump(obj)
+    return buf.getvalue()
+
+
+def _state_space(A, B, C, D, dt, name, inputs, outputs, states):
+    import control as ct
+
+    return ct.ss(A, B, C, D, dt, name=name, inputs=inputs, outputs=outputs,
+                 states=states)
+
+
+def _restore(cls, blob):
+    obj = cls.__new__(cls)
+    obj.__dict__.update(pickle.loads(blob))
+    return obj
