@@ -207,12 +207,12 @@ def _items(omega, S_rows):
             raise ValueError(
                 "with S_rows=None, omega must be a sequence of (omega, S) "
                 f"pairs, got {type(omega).__name__}") from None
-        if pairs and all(np.ndim(p) == 0 for p in pairs):
+        if pairs and not any(hasattr(p, "__len__") for p in pairs):
             raise ValueError(
                 "S_rows is missing: omega is a list of numbers; give "
                 "fit_spectra(omega, S_rows) for spectra on one grid")
         for i, pair in enumerate(pairs):
-            if isinstance(pair, (str, bytes)) or np.ndim(pair) == 0 \
+            if isinstance(pair, (str, bytes)) or not hasattr(pair, "__len__") \
                     or len(pair) != 2:
                 raise ValueError(
                     "with S_rows=None, omega must be a sequence of (omega, S) "
@@ -252,7 +252,10 @@ def _items(omega, S_rows):
 
 
 def _shape(x):
-    shape = np.shape(x) if not isinstance(x, (str, bytes)) else ()
+    try:
+        shape = np.shape(x) if not isinstance(x, (str, bytes)) else ()
+    except ValueError:      # ragged
+        return f" of length {len(x)}"
     return f" of shape {shape}" if shape else ""
 
 
