@@ -351,9 +351,14 @@ def _warnings(caught):
     return [(w.category, str(w.message)) for w in caught]
 
 
-def _fit_chunk(grid, items, kwargs):
+def _fit_chunk(grid, items, kwargs_blob):
     """Fits of a chunk, for a worker: a list of pickled outcomes (each on
-    its own, so that one that does not pickle spoils only itself)."""
+    its own, so that one that does not pickle spoils only itself).  The
+    options come pickled by :func:`_dumps`, as a basis or prior may hold a
+    ``StateSpace``."""
+    import pickle
+
+    kwargs = pickle.loads(kwargs_blob)
     out = []
     for item in items:
         omega, S = (grid, item) if grid is not None else item
@@ -382,11 +387,11 @@ def _parallel(executor, grid, items, kwargs, errors, chunksize, results,
               warned, bar):
     import pickle
 
-    futures = {}
+    futures, blob = {}, _dumps(kwargs)
     try:
         for start in range(0, len(items), chunksize):
             chunk = items[start:start + chunksize]
-            fut = executor.submit(_fit_chunk, grid, chunk, kwargs)
+            fut = executor.submit(_fit_chunk, grid, chunk, blob)
             futures[fut] = (start, len(chunk))
         for fut in cf.as_completed(futures):
             start, n = futures[fut]

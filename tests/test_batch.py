@@ -105,6 +105,17 @@ def test_chunks_keep_the_order(pool):
         np.testing.assert_allclose(fit.G.poles(), [-a], rtol=1e-6)
 
 
+def test_options_holding_systems_travel(pool):
+    basis = gfs.laguerre(0.5, 6)
+    ref = gfs.fit_spectrum(W, ROWS[1], order=1, basis=basis)   # caches its ss
+    prior = ct.ss(ct.tf([1.0], [1.0, 5.0]))
+    fits = gfs.fit_spectra(W, ROWS[1:3], executor=pool, order=1, basis=basis)
+    _same_filter(fits[0], ref)
+    fits = gfs.fit_spectra(W, ROWS[1:3], executor=pool, order=1, prior=prior,
+                           errors="raise")
+    assert fits[0].G_ss.nstates == 2
+
+
 def test_empty_batch():
     assert gfs.fit_spectra(W, np.empty((0, W.size))) == []
     assert gfs.fit_spectra([]) == []
