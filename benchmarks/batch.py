@@ -9,8 +9,10 @@ times seeds 0-4.  Every spectrum is fitted with ``fit_spectrum``'s defaults
 per worker), both with `--workers` workers.  Fits per second are for the
 batch alone: the pool and the cluster are started and warmed up first (their
 start-up is a column of its own), as a survey on an existing cluster would
-see it.  Each figure is the best and the median of `--repeat` runs; the ratio
-is to the serial figure of the same process.  Every filter is checked to be
+see it.  The runs take turns (serial, pool, dask, serial, ...) `--repeat`
+times; each time is the best and the median of its runs, fits per second are
+from the best, and the ratio to serial is the median over the rounds of the
+serial time over the time in the same round.  Every filter is checked to be
 identical (numerator and denominator coefficients, exactly) to the serial
 fit.
 
@@ -27,6 +29,7 @@ import _env  # noqa: F401  (sets BLAS threads before numpy is imported)
 
 import argparse
 import concurrent.futures as cf
+import contextlib
 import platform
 import statistics
 import time
@@ -58,15 +61,6 @@ def survey(n_spectra=40):
     return omega, np.array(rows), labels
 
 
-def _time(fn, repeat):
-    times, out = [], None
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        out = fn()
-        times.append(time.perf_counter() - t0)
-    return out, times
-
-
 def _identical(fits, ref):
     """Number of fits whose transfer function equals the serial one exactly."""
     same = 0
@@ -83,54 +77,61 @@ def measure(n_spectra=40, workers=2, repeat=3, order=None, dask=True,
             chunksize=None):
     """Rows ``{'where', 'startup_s', 'best_s', 'median_s', 'fits_per_s',
     'ratio', 'identical', 'n'}`` for serial, the pool and (if installed)
-    dask."""
+    dask.  The runs take turns (serial, pool, dask, serial, ...), so that a
+    machine that slows down slows all of them; `ratio` is the median over
+    the rounds of serial time / time in the same round."""
     omega, S_rows, _ = survey(n_spectra)
     kw = dict(order=order, progress=False)
-    ref, t_ser = _time(lambda: gfs.fit_spectra(omega, S_rows, **kw), repeat)
-    rows = [_row("serial", 0.0, t_ser, t_ser, ref, ref)]
-    kw["chunksize"] = chunksize
-
-    t0 = time.perf_counter()
-    with cf.ProcessPoolExecutor(workers) as pool:
-        gfs.fit_spectra(omega, S_rows[:workers], executor=pool, **kw)  # warm
-        start = time.perf_counter() - t0
-        fits, t = _time(lambda: gfs.fit_spectra(omega, S_rows, executor=pool,
-                                                **kw), repeat)
-    rows.append(_row(f"ProcessPoolExecutor({workers})", start, t, t_ser,
-                     fits, ref))
-
-    if dask:
-        try:
-            from dask.distributed import Client, LocalCluster
-        except ImportError:
-            rows.append(dict(where="dask LocalCluster: not installed "
-                                   "(pip install '.[distributed]')"))
-            return rows
+    par = dict(kw, chunksize=chunksize)
+    with contextlib.ExitStack() as stack:
+        where = {"serial": (None, 0.0)}
         t0 = time.perf_counter()
-        with LocalCluster(n_workers=workers, threads_per_worker=1,
-                          processes=True, dashboard_address=None) as cluster, \
-                Client(cluster) as client:
-            ex = client.get_executor()
-            gfs.fit_spectra(omega, S_rows[:workers], executor=ex, **kw)
-            start = time.perf_counter() - t0
-            fits, t = _time(lambda: gfs.fit_spectra(omega, S_rows, executor=ex,
-                                                    **kw), repeat)
-        rows.append(_row(f"dask LocalCluster({workers} processes)", start, t,
-                         t_ser, fits, ref))
+        pool = stack.enter_context(cf.ProcessPoolExecutor(workers))
+        gfs.fit_spectra(omega, S_rows[:workers], executor=pool, **par)  # warm
+        where[f"ProcessPoolExecutor({workers})"] = (pool, time.perf_counter() - t0)
+        missing = None
+        if dask:
+            try:
+                from dask.distributed import Client, LocalCluster
+            except ImportError:
+                missing = ("dask LocalCluster: not installed "
+                           "(pip install '.[distributed]')")
+            else:
+                t0 = time.perf_counter()
+                cluster = stack.enter_context(LocalCluster(
+                    n_workers=workers, threads_per_worker=1, processes=True,
+                    dashboard_address=None))
+                ex = stack.enter_context(Client(cluster)).get_executor()
+                gfs.fit_spectra(omega, S_rows[:workers], executor=ex, **par)
+                where[f"dask LocalCluster({workers} processes)"] = (
+                    ex, time.perf_counter() - t0)
+        times = {name: [] for name in where}
+        fits = {}
+        for _ in range(repeat):
+            for name, (ex, _s) in where.items():
+                t0 = time.perf_counter()
+                fits[name] = gfs.fit_spectra(omega, S_rows, executor=ex,
+                                             **(kw if ex is None else par))
+                times[name].append(time.perf_counter() - t0)
+    ref, t_ser = fits["serial"], times["serial"]
+    rows = []
+    for name, (_ex, startup) in where.items():
+        t = times[name]
+        best = min(t)
+        rows.append(dict(
+            where=name, startup_s=startup, best_s=best,
+            median_s=statistics.median(t), n=len(fits[name]),
+            fits_per_s=len(fits[name]) / best,
+            ratio=statistics.median(s / x for s, x in zip(t_ser, t)),
+            identical=_identical(fits[name], ref)))
+    if missing:
+        rows.append(dict(where=missing))
     return rows
 
 
-def _row(where, startup, times, t_serial, fits, ref):
-    best = min(times)
-    return dict(where=where, startup_s=startup, best_s=best,
-                median_s=statistics.median(times), n=len(fits),
-                fits_per_s=len(fits) / best, ratio=min(t_serial) / best,
-                identical=_identical(fits, ref))
-
-
 def format_table(rows, order=None):
-    head = ("| where | start-up s | batch s (best / median) | fits/s | "
-            "× serial | filters identical to serial |\n"
+    head = ("| where | start-up s | batch s (best / median) | fits/s (best) | "
+            "× serial (median of rounds) | filters identical to serial |\n"
             "|---|---|---|---|---|---|\n")
     lines = []
     for r in rows:

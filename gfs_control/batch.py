@@ -67,10 +67,12 @@ def fit_spectra(omega, S_rows=None, *, executor=None, errors="return",
         (ImportError without tqdm), False hides it.
     chunksize : int, optional
         Spectra per task sent to `executor`.  Default: ``ceil(K / 1000)``,
-        so that a batch is at most about 1000 tasks (100 000 road segments:
-        tasks of 100 fits, seconds each, which a dask scheduler handles
-        with negligible overhead) and a short batch is one spectrum a task
-        (the best load balance).  Ignored when serial.
+        so that a batch is at most about 1000 tasks and a short batch is one
+        spectrum a task (the best load balance).  A task costs about 0.7 ms
+        on a ``ProcessPoolExecutor`` and 5-15 ms on a dask cluster (measured
+        on two cores): 100 000 road segments one a task would spend minutes
+        on that, in tasks of 100 fits (seconds each) it is negligible.
+        Ignored when serial.
     **fit_kwargs
         Options of :func:`fit_spectrum` (``order=``, ``lam=``, ``basis=``,
         ``cycles=``, ...), the same for every spectrum.
