@@ -13,6 +13,7 @@ import warnings
 
 import numpy as np
 
+from ._blas import single_blas_thread
 from .basis import fir
 from .exceptions import FitWarning, NotPositiveRealError
 from .prior import prior_choices
@@ -209,51 +210,53 @@ def fit_spectrum(omega, S, *, order=None, lam=None, basis=None, method="auto",
     >>> bool(np.allclose(fit.G.poles(), -1.0, rtol=1e-6))
     True
     """
-    if np.ndim(S) >= 2 and not np.ma.isMaskedArray(S):
-        return _matrix(omega, S, order=order, lam=lam, basis=basis,
-                       method=method, weighting=weighting, prior=prior,
-                       positivity=positivity, tol_db=tol_db, n_grid=n_grid,
-                       interpolation=interpolation,
-                       siso_only=dict(reduction=reduction, refine=refine,
-                                      leakage=leakage, detrend=detrend,
-                                      s_pi=s_pi, relocate=relocate))
-    opts = check_options(order=order, lam=lam, basis=basis, method=method,
-                         weighting=weighting, prior=prior,
-                         positivity=positivity, reduction=reduction,
-                         refine=refine, tol_db=tol_db, relocate=relocate,
-                         leakage=leakage, detrend=detrend, n_grid=n_grid,
-                         interpolation=interpolation, s_pi=s_pi,
-                         cycles=cycles, onesided=onesided)
-    smp = prepare_samples(_radians(omega, opts.cycles), S)
-    lam_n = check_lam(opts.lam, smp)
-    # one search per plausible prior (two if the top-of-band slope lies
-    # between relative degrees), the better returned
-    choices = prior_choices(smp, opts.prior, lam_n)
-    searches, errors = [], []
-    for pri in choices:
-        try:
-            searches.append(_search(smp, opts, lam_n, pri))
-        except (NotPositiveRealError, np.linalg.LinAlgError) as err:
-            if len(choices) == 1:   # no other prior to fall back on
-                raise
-            errors.append(err)
-    if not searches:
-        raise errors[0]
-    search = min(searches, key=OrderSearch.rank)
-    if len(choices) > 1:
-        what = ("both fitted, {} kept (the better score)" if not errors else
-                "{} kept: the other could not be factored (" +
-                " ".join(str(errors[0]).split()) + ")")
-        search.notes.append(
-            f"the slope ω^{choices[0].slope:.2f} at the top of the band lies "
-            f"between relative degrees {choices[0].r} and {choices[1].r}: "
-            + what.format(search.prior.r))
-    fit = finish(smp, opts, lam_n, search,
-                 _names(inputs=inputs, outputs=outputs, name=name))
-    fit.cycles, fit.onesided = opts.cycles, opts.onesided
-    if search.missed:
-        warnings.warn(search.missed, FitWarning, stacklevel=2)
-    return fit
+    # small dense problems: one BLAS thread is faster (see _blas)
+    with single_blas_thread():
+        if np.ndim(S) >= 2 and not np.ma.isMaskedArray(S):
+            return _matrix(omega, S, order=order, lam=lam, basis=basis,
+                           method=method, weighting=weighting, prior=prior,
+                           positivity=positivity, tol_db=tol_db, n_grid=n_grid,
+                           interpolation=interpolation,
+                           siso_only=dict(reduction=reduction, refine=refine,
+                                          leakage=leakage, detrend=detrend,
+                                          s_pi=s_pi, relocate=relocate))
+        opts = check_options(order=order, lam=lam, basis=basis, method=method,
+                             weighting=weighting, prior=prior,
+                             positivity=positivity, reduction=reduction,
+                             refine=refine, tol_db=tol_db, relocate=relocate,
+                             leakage=leakage, detrend=detrend, n_grid=n_grid,
+                             interpolation=interpolation, s_pi=s_pi,
+                             cycles=cycles, onesided=onesided)
+        smp = prepare_samples(_radians(omega, opts.cycles), S)
+        lam_n = check_lam(opts.lam, smp)
+        # one search per plausible prior (two if the top-of-band slope lies
+        # between relative degrees), the better returned
+        choices = prior_choices(smp, opts.prior, lam_n)
+        searches, errors = [], []
+        for pri in choices:
+            try:
+                searches.append(_search(smp, opts, lam_n, pri))
+            except (NotPositiveRealError, np.linalg.LinAlgError) as err:
+                if len(choices) == 1:   # no other prior to fall back on
+                    raise
+                errors.append(err)
+        if not searches:
+            raise errors[0]
+        search = min(searches, key=OrderSearch.rank)
+        if len(choices) > 1:
+            what = ("both fitted, {} kept (the better score)" if not errors else
+                    "{} kept: the other could not be factored (" +
+                    " ".join(str(errors[0]).split()) + ")")
+            search.notes.append(
+                f"the slope ω^{choices[0].slope:.2f} at the top of the band lies "
+                f"between relative degrees {choices[0].r} and {choices[1].r}: "
+                + what.format(search.prior.r))
+        fit = finish(smp, opts, lam_n, search,
+                     _names(inputs=inputs, outputs=outputs, name=name))
+        fit.cycles, fit.onesided = opts.cycles, opts.onesided
+        if search.missed:
+            warnings.warn(search.missed, FitWarning, stacklevel=2)
+        return fit
 
 
 def _names(**names):
