@@ -1,16 +1,38 @@
-"""Pin BLAS/OpenMP to one thread unless the caller chose otherwise.
+"""BLAS threads of a benchmark run: as the user has them, unless asked.
 
-Import this before numpy.  The fits are dominated by small dense problems
-(M <= a few hundred); on a shared 2-core machine a multithreaded OpenBLAS
-makes them 3-10x slower and the timings erratic (measured: the N=63, FIR
-M=30 fit takes 5.8 ms single-threaded and 75 ms median with the default
-threads).  Set OPENBLAS_NUM_THREADS (or OMP_NUM_THREADS) yourself to
-benchmark another configuration; the value used is printed with the results.
+Import this before numpy.  The benchmarks measure the package in the
+environment users have: no thread variable is set here (``fit_spectrum``
+itself limits BLAS to one thread while it runs, see ``gfs_control._blas``;
+SB10YD and the other references run with whatever the environment gives).
+``BENCH_BLAS_THREADS=1`` (or any count) pins OpenBLAS/OpenMP/MKL to that
+many threads for the whole run, as every run before issue 13 did; a thread
+variable set by the caller is left alone.  :func:`describe` says what was in
+force, for the tables.
 """
 
 import os
 
-for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
-    os.environ.setdefault(_var, "1")
+_VARS = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
 
-THREADS = os.environ["OPENBLAS_NUM_THREADS"]
+if os.environ.get("BENCH_BLAS_THREADS"):
+    for _var in _VARS:
+        os.environ.setdefault(_var, os.environ["BENCH_BLAS_THREADS"])
+
+
+def describe():
+    """The thread setting of this run, e.g. ``'BLAS threads 2 (no thread
+    variable set)'``: the BLAS libraries' own count (threadpoolctl) and the
+    variables that were set."""
+    set_vars = [f"{v}={os.environ[v]}" for v in _VARS if v in os.environ]
+    try:
+        from threadpoolctl import threadpool_info
+
+        counts = sorted({lib["num_threads"] for lib in threadpool_info()
+                         if lib["user_api"] == "blas"})
+        n = "/".join(str(c) for c in counts) or "?"
+    except ImportError:
+        n = "?"
+    return (f"BLAS threads {n} outside fits ("
+            + (", ".join(set_vars) if set_vars else "no thread variable set")
+            + ")")
+

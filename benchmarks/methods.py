@@ -18,6 +18,7 @@ import gfs_control as gfs
 
 
 __all__ = ["Method", "all_methods", "methods_for", "score", "median_time",
+           "paired_time",
            "sb10yd_fit", "paper_filter_35", "paper_filter_36",
            "integrated_white_noise_filter", "convergence_factor",
            "paper_kwargs", "plain_lstsq_kwargs", "supported"]
@@ -229,3 +230,23 @@ def median_time(fn, repeats, min_total=0.0):
         if len(ts) >= 10000:
             break
     return float(np.median(ts))
+
+
+def paired_time(fn, ref, repeats, min_total=0.0):
+    """Median wall times of ``fn()`` and ``ref()`` called alternately.
+
+    Interleaving puts the same machine load on both (on a shared machine
+    the load drifts within seconds), so ``t_fn / t_ref`` is a fair ratio.
+    Returns ``(t_fn, t_ref)``; `repeats` and `min_total` as in
+    :func:`median_time` (for the pair).
+    """
+    tf, tr, spent = [], [], 0.0
+    while len(tf) < max(1, repeats) or spent < min_total:
+        for f, ts in ((ref, tr), (fn, tf)):
+            t = time.perf_counter()
+            f()
+            ts.append(time.perf_counter() - t)
+        spent += tf[-1] + tr[-1]
+        if len(tf) >= 10000:
+            break
+    return float(np.median(tf)), float(np.median(tr))

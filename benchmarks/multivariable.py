@@ -61,7 +61,7 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=3)
     args = ap.parse_args()
-    print(f"BLAS threads: {_env.THREADS}")
+    print(_env.describe())
     print("| case | order asked | McMillan degree | max autos dB | "
           "max coherence err | max rel. Frobenius | stable & min. phase | "
           "time (s) |")

@@ -38,7 +38,7 @@ import gfs_control as gfs
 
 from baseline import plain_composition
 from cases import make_cases
-from methods import (all_methods, median_time, methods_for,
+from methods import (all_methods, median_time, methods_for, paired_time,
                      plain_lstsq_kwargs, score, sb10yd_fit)
 
 ORDERS = (1, 2, 4, 8)
@@ -71,15 +71,22 @@ def _timed(fn, repeats, min_total):
         return median_time(fn, repeats, min_total)
 
 
+def _paired(fn, ref, repeats, min_total):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return paired_time(fn, ref, repeats, min_total)
+
+
 def run_case(case, orders, repeats, min_total):
     """Rows of the main table for one case."""
     rows, sb_time = [], {}
     orders = tuple(sorted(set(orders) | set(getattr(case, "extra_orders", ()))))
     mask = getattr(case, "mask", None)
+    sb_fit = {}
     for r in orders:  # SB10YD first: every ratio needs its time
-        f = lambda: sb10yd_fit(case.omega, case.S, r)  # noqa: E731
+        f = lambda r=r: sb10yd_fit(case.omega, case.S, r)  # noqa: E731
         if _try(f)[1] is None:
-            sb_time[r] = _timed(f, repeats, min_total)
+            sb_time[r], sb_fit[r] = _timed(f, repeats, min_total), f
     for m in methods_for(case):
         for r in (orders[:1] if m.fixed else orders):
             fit = lambda: m(case, r)  # noqa: E731
@@ -94,13 +101,21 @@ def run_case(case, orders, repeats, min_total):
                     row["note"] = f"scored {case.scored}"
                 if m.timed:
                     # A fit slower than SLOW_S is timed once (its first
-                    # call): repeats would only cost minutes.
-                    t = (sb_time[r] if m.name == "sb10yd" and r in sb_time
-                         else t_first if t_first > SLOW_S
-                         else _timed(fit, repeats, min_total))
+                    # call): repeats would only cost minutes.  Otherwise
+                    # it is timed alternately with SB10YD, and the ratio
+                    # is that of the two medians.
+                    t_ref = sb_time.get(r)
+                    if m.name == "sb10yd" and r in sb_time:
+                        t = sb_time[r]
+                    elif t_first > SLOW_S:
+                        t = t_first
+                    elif r in sb_fit:
+                        t, t_ref = _paired(fit, sb_fit[r], repeats, min_total)
+                    else:
+                        t = _timed(fit, repeats, min_total)
                     row["time_ms"] = 1e3 * t
-                    if r in sb_time:
-                        row["x_sb10yd"] = t / sb_time[r]
+                    if t_ref:
+                        row["x_sb10yd"] = t / t_ref
             rows.append(row)
     return rows
 
@@ -189,7 +204,7 @@ def machine():
             f"numpy {np.__version__}, scipy {scipy.__version__}, "
             f"control {ct.__version__}, slycot {slycot.__version__}, "
             f"gfs_control {gfs.__version__}, "
-            f"OPENBLAS_NUM_THREADS={_env.THREADS}")
+            f"{_env.describe()}")
 
 
 def summary(rows, base_rows, command, elapsed, targets=None, scored=None):
@@ -252,6 +267,7 @@ def summary(rows, base_rows, command, elapsed, targets=None, scored=None):
     lines += ["", f"Median fit time over all cases and orders: gfs "
               f"{med('gfs')}, paper recipe {med('paper')}, SB10YD "
               f"{med('sb10yd')}."]
+    lines += ratio_lines(rows)
     ref = [r for r in rows if r["case"] == "road-split"
            and r["method"] in ("eq35", "eq36", "iwn(33)") and "max_db" in r]
     if ref:
@@ -271,6 +287,25 @@ def summary(rows, base_rows, command, elapsed, targets=None, scored=None):
         lines += ["", "Speed targets (`python benchmarks/scaling.py "
                   "--targets`):", "", targets.strip()]
     return "\n".join(lines) + "\n"
+
+
+def ratio_lines(rows, orders=(2, 4, 8)):
+    """Time against SB10YD (same process, interleaved) over all cases at
+    `orders`: the median and the largest per-fit ratio, per method."""
+    out = []
+    for method, what in (("gfs", "defaults"), ("gfs-norefine", "refine=False"),
+                         ("paper", "paper recipe")):
+        x = [(r["x_sb10yd"], r["case"], r["order"]) for r in rows
+             if r["method"] == method and r["order"] in orders
+             and "x_sb10yd" in r]
+        if not x:
+            continue
+        top = max(x)
+        out.append(f"Time / SB10YD's, {what}, over {len(x)} fits at orders "
+                   f"{', '.join(map(str, orders))}: median "
+                   f"{np.median([v[0] for v in x]):.3g}x, max {top[0]:.3g}x "
+                   f"({top[1]} r={top[2]}).")
+    return out
 
 
 def main(argv=None):

@@ -316,7 +316,7 @@ def main(argv=None):
     echo = lambda s: print(s, flush=True)  # noqa: E731
     args.out.mkdir(parents=True, exist_ok=True)
     stamp = (f"{datetime.date.today().isoformat()}, {os.cpu_count()} CPUs, "
-             f"OPENBLAS_NUM_THREADS={_env.THREADS}, `python "
+             f"{_env.describe()}, `python "
              f"benchmarks/scaling.py {' '.join(argv or sys.argv[1:])}`")
     if not args.targets:
         echo("scaling (one subprocess per point):")
