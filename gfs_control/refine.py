@@ -24,6 +24,8 @@ the lowest bins of a Welch or periodogram estimate (:mod:`.leakage`), and
 sample spacings, so that noise is not fitted.
 """
 
+import functools
+
 import numpy as np
 import scipy.linalg as sla
 import control as ct
@@ -86,31 +88,35 @@ def _unpack(x, shape):
     return _roots(a(zs), zf), _roots(a(ps), pf), e[-1]
 
 
+@functools.lru_cache(maxsize=64)
+def _slots(shape):
+    """Indices of the (log wn, log zeta) pairs and of the first-order
+    sections in the parameters, and their signs (+1 zeros, -1 poles)."""
+    nzs, nzf, nps, npf = shape
+    iw = np.r_[2 * np.arange(nzs), 2 * nzs + nzf + 2 * np.arange(nps)]
+    i1 = np.r_[2 * nzs + np.arange(nzf), 2 * (nzs + nps) + nzf + np.arange(npf)]
+    return (iw.astype(int), i1.astype(int), np.r_[np.ones(nzs), -np.ones(nps)],
+            np.r_[np.ones(nzf), -np.ones(npf)])
+
+
 def _log_spectrum(x, shape, w2):
     """``ln |G(j omega)|^2`` and its Jacobian in the log parameters."""
     e = np.exp(np.clip(x, -300, 300))
-    val = np.full(w2.size, 2.0 * x[-1])
+    iw, i1, s2, s1 = _slots(shape)
+    w2c = w2[:, None]
     J = np.zeros((w2.size, x.size))
     J[:, -1] = 2.0
-    nzs, nzf, nps, npf = shape
-    i = 0
-    for sign, ns, nf in ((1.0, nzs, nzf), (-1.0, nps, npf)):
-        for _ in range(ns):
-            wn, z = e[i], e[i + 1]
-            a1, a0 = 2.0 * z * wn, wn * wn
-            d = (a0 - w2) ** 2 + a1 * a1 * w2
-            val += sign * np.log(d)
-            j1 = 2.0 * a1 * a1 * w2 / d           # d/d log a1
-            j0 = 2.0 * (a0 - w2) * a0 / d         # d/d log a0
-            J[:, i] = sign * (j1 + 2.0 * j0)      # d/d log wn
-            J[:, i + 1] = sign * j1               # d/d log zeta
-            i += 2
-        for _ in range(nf):
-            c2 = e[i] ** 2
-            d = w2 + c2
-            val += sign * np.log(d)
-            J[:, i] = sign * 2.0 * c2 / d
-            i += 1
+    wn, z = e[iw], e[iw + 1]
+    a1, a0 = 2.0 * z * wn, wn * wn
+    d = (a0 - w2c) ** 2 + a1 * a1 * w2c
+    j1 = s2 * (2.0 * a1 * a1 * w2c / d)           # d/d log a1 (= d/d log zeta)
+    j0 = s2 * (2.0 * (a0 - w2c) * a0 / d)         # d/d log a0
+    J[:, iw] = j1 + 2.0 * j0                      # d/d log wn
+    J[:, iw + 1] = j1
+    c2 = e[i1] ** 2
+    d1 = w2c + c2
+    J[:, i1] = s1 * (2.0 * c2 / d1)
+    val = (2.0 * x[-1] + np.log(d) @ s2 + np.log(d1) @ s1)
     return val, J
 
 
@@ -194,11 +200,25 @@ def filter_from_roots(zeros, poles, gain):
     >>> G.poles().size, Gs.nstates, bool(np.isclose(G.dcgain(), Gs.dcgain()))
     (3, 3, True)
     """
+    num, den = _polynomials(zeros, poles, gain)
+    return ct.tf(num, den), ct.ss(*_section_arrays(zeros, poles, gain))
+
+
+def _polynomials(zeros, poles, gain):
+    """Numerator and denominator coefficients of ``gain * prod(s - z) /
+    prod(s - p)``."""
     zeros = np.asarray(zeros, dtype=complex)
     poles = np.asarray(poles, dtype=complex)
     num = np.real(np.poly(zeros)) * gain if zeros.size else np.array([gain])
     den = np.real(np.poly(poles)) if poles.size else np.array([1.0])
-    G = ct.tf(num, den)
+    return num, den
+
+
+def _section_arrays(zeros, poles, gain):
+    """``(A, B, C, D)`` of the series of sections of :func:`filter_from_roots`
+    (bare arrays: no python-control object is built)."""
+    zeros = np.asarray(zeros, dtype=complex)
+    poles = np.asarray(poles, dtype=complex)
     zs, zf = _sections(zeros)
     ps, pf = _sections(poles)
     nums = [[1.0, a1, a0] for a1, a0 in zs] + [[1.0, c] for c in zf]
@@ -232,8 +252,15 @@ def filter_from_roots(zeros, poles, gain):
     if n:  # diagonal scaling: same system, better conditioned eigenproblems
         _, (sc, _) = sla.matrix_balance(A, permute=False, separate=True)
         A, B, Cy = A / sc[:, None] * sc[None, :], B / sc[:, None], Cy * sc
-    Gs = ct.ss(A, B, Cy, [[Dy]])
-    return G, Gs
+    return A, B, Cy, np.array([[Dy]])
+
+
+class _Reached(Exception):
+    """Raised inside a search whose iterate `y` is good enough."""
+
+    def __init__(self, y):
+        super().__init__()
+        self.y = np.array(y, dtype=float, copy=True)
 
 
 class RefinedFilter:
@@ -307,7 +334,8 @@ def _featured(n_poles, n_zeros, omega, peaks, notches):
 def refine_filter(zeros, poles, gain, omega, S, *, objective="lsq",
                   max_nfev=None, max_points=1024, starts="both",
                   features=None, leakage=None, bin_width=None,
-                  detrend="constant", min_width=0.25, restart=True):
+                  detrend="constant", min_width=0.25, restart=True,
+                  target_db=None):
     """Lower the dB error of a stable, minimum-phase filter by local search.
 
     Parameters
@@ -327,12 +355,17 @@ def refine_filter(zeros, poles, gain, omega, S, *, objective="lsq",
         ``30 * (parameters + 1)``.
     max_points : int
         Bin the data to at most this many points.
-    starts : {'both', 'given'}
+    starts : {'both', 'given', 'generic'}
         'both' also starts from poles and zeros interlaced log-spaced over
         the band (same numbers as given; real, then with the poles paired
         into complex pairs of damping 0.5, then with pole pairs at `peaks`
         and zero pairs at `notches`), as long as the best result so far is
         above 1e-3 dB, and keeps the best; all starts are deterministic.
+        'given' refines the given filter only (from where it is, and
+        projected into the bounds of the generic starts if it lies outside
+        them); 'generic' tries the generic
+        starts only (they depend on the numbers of poles and zeros, not on
+        their values), the given filter being what they must improve on.
     features : callable, optional
         Returns ``(peaks, notches)``, upper-half-plane roots for the last
         start (e.g. :func:`find_resonances` of ``S`` and of ``1/S``); called
@@ -361,6 +394,10 @@ def refine_filter(zeros, poles, gain, omega, S, *, objective="lsq",
     restart : bool
         Restart the trust region once where it stopped, unless the fit is
         already within 1e-3 dB (a fresh radius leaves a shallow basin).
+    target_db : float, optional
+        Good enough: a search stops as soon as the largest error is at most
+        `target_db` (dB), and no further start is tried.  Default: every
+        search runs until it converges.
 
     Returns
     -------
@@ -394,6 +431,9 @@ def refine_filter(zeros, poles, gain, omega, S, *, objective="lsq",
         raise ValueError("refine_filter needs a stable, minimum-phase start")
     if zeros.size > poles.size:
         raise ValueError("refine_filter needs no more zeros than poles")
+    if starts not in ("both", "given", "generic"):
+        raise ValueError(
+            f"starts must be 'both', 'given' or 'generic', got {starts=!r}")
     if objective not in ("lsq", "minimax"):
         raise ValueError(
             f"objective must be 'lsq' or 'minimax', got {objective=!r}")
@@ -476,7 +516,7 @@ def refine_filter(zeros, poles, gain, omega, S, *, objective="lsq",
         iw = np.r_[2 * np.arange(nzs), 2 * nzs + nzf + 2 * np.arange(nps)]
         return iw.astype(int), iw.astype(int) + 1
 
-    def solve(x_init, shape, box=box):
+    def solve(x_init, shape, box=box, search=True):
         lo, hi = bounds(shape, box)
         iw, iz = slots(shape)
         y_init = np.clip(x_init, lo + 1e-9, hi - 1e-9)
@@ -511,6 +551,10 @@ def refine_filter(zeros, poles, gain, omega, S, *, objective="lsq",
                 cache[key] = (wt * _DB * (v - ls), (wt * _DB)[:, None] * J)
             return cache[key]
 
+        def reached(y):
+            return target_db is not None and bool(
+                np.max(np.abs(ev(y)[0] / wt)) <= target_db)
+
         def score(y):
             e = ev(y)[0] / wt
             if objective == "lsq":
@@ -521,21 +565,33 @@ def refine_filter(zeros, poles, gain, omega, S, *, objective="lsq",
         # is then the same in any units of omega and S (it is the norm of
         # the scaled starting point), and so is the path
         def lsq(y0):
-            return least_squares(lambda y: ev(y)[0], y0,
-                                 jac=lambda y: ev(y)[1], bounds=(lo, hi),
-                                 method="trf", x_scale="jac",
-                                 max_nfev=nfev_max)
+            calls = [0]
 
-        sol = lsq(y_init)
-        y, nfev = sol.x, sol.nfev
-        if restart and sol.status in (2, 3) and score(y) > 1e-3:
+            def fun(y):
+                calls[0] += 1
+                if reached(y):  # good enough: stop the search here
+                    raise _Reached(y)
+                return ev(y)[0]
+
+            try:
+                sol = least_squares(fun, y0, jac=lambda y: ev(y)[1],
+                                    bounds=(lo, hi), method="trf",
+                                    x_scale="jac", max_nfev=nfev_max)
+            except _Reached as hit:
+                return hit.y, calls[0], True, None
+            return sol.x, sol.nfev, False, sol.status
+
+        if not search or reached(y_init):
+            return x_init, score(y_init), score(y_init), 0, reached(y_init)
+        y, nfev, done, status = lsq(y_init)
+        if restart and status in (2, 3) and score(y) > 1e-3:
             # one restart where it stopped: a fresh trust region (its first
             # radius is set by the point) leaves a shallow basin
-            again = lsq(y)
-            nfev += again.nfev
-            if score(again.x) < score(y):
-                y = again.x
-        if objective == "minimax":
+            y2, nf2, done, _ = lsq(y)
+            nfev += nf2
+            if done or score(y2) < score(y):
+                y = y2
+        if objective == "minimax" and not done:
             J1 = np.ones((w.size, 1))
             cons = [{"type": "ineq",
                      "fun": lambda u: u[-1] - ev(u[:-1])[0] / wt,
@@ -555,20 +611,23 @@ def refine_filter(zeros, poles, gain, omega, S, *, objective="lsq",
             nfev += mm.nfev
             if np.all(np.isfinite(mm.x)) and score(mm.x[:-1]) < score(y):
                 y = mm.x[:-1]
-        return to_x(y)[0], score(y), score(y_init), nfev
+        return to_x(y)[0], score(y), score(y_init), nfev, done
 
-    x, after, before, nfev = solve(x0, shape, box0)
-    if box0 != box and starts == "both" and after > 1e-3:
+    if starts == "generic":  # the given filter is the one to improve on
+        x, after, before, nfev, done = solve(x0, shape, box0, search=False)
+    else:
+        x, after, before, nfev, done = solve(x0, shape, box0)
+    if box0 != box and starts != "generic" and after > 1e-3 and not done:
         # the start projected into the default box is one more start
-        y, after2, _, nf2 = solve(x0, shape, box)
+        y, after2, _, nf2, done2 = solve(x0, shape, box)
         nfev += nf2
         if after2 < after:
-            x, after = y, after2
+            x, after, done = y, after2, done2
     generic = [(_interlaced, lambda: (None,)), (_interlaced, lambda: (0.5,))]
     if features is not None:
         generic.append((_featured, features))
     for make, extra in generic:  # while not already exact
-        if starts != "both" or after <= 1e-3:
+        if starts == "given" or after <= 1e-3 or done:
             break
         args = extra()
         if make is _featured and not (len(args[0]) or len(args[1])):
@@ -576,10 +635,10 @@ def refine_filter(zeros, poles, gain, omega, S, *, objective="lsq",
         z2, p2 = make(poles.size, zeros.size, w, *args)
         x2, sh2 = _pack(z2, p2, 1.0)
         x2[-1] = 0.5 * np.mean(ls - _log_spectrum(x2, sh2, w2)[0])
-        y, after2, _, nf2 = solve(x2, sh2)
+        y, after2, _, nf2, done2 = solve(x2, sh2)
         nfev += nf2
         if after2 < after:
-            x, after, shape = y, after2, sh2
+            x, after, shape, done = y, after2, sh2, done2
     accepted = bool(np.all(np.isfinite(x)) and after < before)
     if not accepted:
         x, after, shape = x0, before, _pack(zeros, poles, abs(gain))[1]

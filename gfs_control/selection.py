@@ -14,7 +14,7 @@ import numpy as np
 
 import control as ct
 
-from .refine import filter_from_roots
+from .refine import _polynomials, _section_arrays
 from .result import SpectrumFit
 from .samples import ZERO_DB
 from .score import Roots
@@ -161,34 +161,60 @@ class OrderSearch:
         """The kept candidate of order n (built once): n states, or with an
         explicit prior n states besides the prior's.
 
-        The plain start is refined.  On samples of a spectrum, unless that
-        comes within ``1e-3 tol_db`` of them, the best other start is
-        refined too (the refinement is local: a better start does not
-        always lead to a better optimum).  Whatever scores best is kept, so
-        a refinement is kept only if it improves on every start.
+        Nothing is refined on samples of a spectrum that a start already
+        meets within ``1e-3 tol_db`` (the refinement could not change a
+        table of dB errors).  Otherwise the plain start is refined and, on
+        samples of a spectrum, the best other start too (the refinement is
+        local: a better start does not always lead to a better optimum),
+        each search stopping once within ``1e-9 tol_db``; then, unless one
+        got there, the generic starts of :func:`refine_filter`, once for
+        each number of poles and zeros among them.  Whatever scores best is
+        kept, so a refinement is kept only if it improves on every start.
         """
         if n in self.tried:
             return self.tried[n]
         starts = self.starts(n)
         best = self.unrefined(n)
-        if self.opts.refine and best.roots.order:
-            first = None
+        target = None if self.samples.noisy else 1e-3 * self.opts.tol_db
+        exact = target is not None and best.score.max_db <= target
+        # a search itself stops only where the filter is exact to rounding
+        # (exactly rational spectra are recovered exactly)
+        stop = None if target is None else 1e-6 * target
+        if self.opts.refine and best.roots.order and not exact:
+            first, generic = None, {}
             tries = starts[:1] if self.samples.noisy else starts[:2]
             for c in tries:
-                r3, res, notes = refine_stage(c.roots, self.samples,
-                                              self.prior, self.opts,
-                                              self.leakage, self.features)
-                c3 = replace(c, roots=r3, score=self.scorer(r3), refined=res,
-                             kept_refinement=True, notes=notes)
-                first = first or res
+                c3 = self._refined(c, "given", stop)
+                first = first or c3.refined
                 if c3.roots.is_stable_minimum_phase() and c3.score < best.score:
                     best = c3
-                if c3.score.max_db <= 1e-3 * self.opts.tol_db:
+                if target is not None and c3.score.max_db <= target:
                     break
+                shape = (c.roots.poles.size, c.roots.zeros.size)
+                if c3.refined.after > 1e-3:  # refine_filter's own threshold
+                    generic.setdefault(shape, c)
+                else:
+                    generic[shape] = None
+            else:
+                for c in filter(None, generic.values()):
+                    c3 = self._refined(c, "generic", stop)
+                    if (c3.roots.is_stable_minimum_phase()
+                            and c3.score < best.score):
+                        best = c3
+                    if target is not None and c3.score.max_db <= target:
+                        break
             if not best.kept_refinement:
                 best = replace(best, refined=first)
         self.tried[n] = best
         return best
+
+    def _refined(self, cand, starts, target):
+        """`cand` refined (:func:`refine_stage`) from `starts`."""
+        r3, res, notes = refine_stage(cand.roots, self.samples, self.prior,
+                                      self.opts, self.leakage, self.features,
+                                      starts=starts, target_db=target)
+        return replace(cand, roots=r3, score=self.scorer(r3), refined=res,
+                       kept_refinement=True, notes=notes)
 
     def run(self):
         """The candidate to return.
@@ -259,15 +285,13 @@ def finish(samples, opts, lam, search, names=None):
     names = {k: v for k, v in (names or {}).items() if v is not None}
     user = cand.roots.scaled(ws, ss)
     with np.errstate(all="ignore"):
-        G = filter_from_roots(user.zeros, user.poles, user.gain)[0]
+        G = ct.tf(*_polynomials(user.zeros, user.poles, user.gain), **names)
         # the normalized realization, scaled by powers of two (exactly):
         # G(s) = sqrt(s_scale) G_n(s / w_scale)
-        Gn = filter_from_roots(cand.roots.zeros, cand.roots.poles,
-                               cand.roots.gain)[1]
-        G_ss = ct.ss(Gn.A * ws, Gn.B * ws, Gn.C * np.sqrt(ss),
-                     Gn.D * np.sqrt(ss), **names)
-    if names:
-        G = ct.tf(G.num, G.den, **names)
+        A, B, C, D = _section_arrays(cand.roots.zeros, cand.roots.poles,
+                                     cand.roots.gain)
+        G_ss = ct.ss(A * ws, B * ws, C * np.sqrt(ss), D * np.sqrt(ss),
+                     **names)
     if not _representable(G, G_ss, user):
         raise ValueError(
             "the fitted filter cannot be represented in double precision in "
@@ -276,7 +300,7 @@ def finish(samples, opts, lam, search, names=None):
             f"{np.max(np.abs(user.poles), initial=0):.3g}): its polynomial "
             "coefficients over- or underflow; express omega in other units")
     if not (cand.roots.is_stable_minimum_phase()
-            and np.all(np.linalg.eigvals(G_ss.A).real < 0)
+            and np.all(np.linalg.eigvals(A).real < 0)
             if G_ss.nstates else True):
         raise RuntimeError(  # cannot happen by construction: never silent
             "internal error: the filter is not stable and minimum phase")

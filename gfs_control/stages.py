@@ -629,12 +629,14 @@ def assemble(g_hat, prior, n, scorer):
     return [plain] + [r for r in best.values() if r is not plain]
 
 
-def refine_stage(start, samples, prior, opts, leakage, features):
+def refine_stage(start, samples, prior, opts, leakage, features, *,
+                 starts="both", target_db=None):
     """The refinement stage: :func:`refine_filter` of one candidate.
 
     With an explicit prior, ``G_hat`` is refined against ``S / |W|^2`` and
-    the prior put back; otherwise the whole filter against S.  Returns the
-    refined Roots (normalized) and the :class:`RefinedFilter`.
+    the prior put back; otherwise the whole filter against S.  `starts` and
+    `target_db` are :func:`refine_filter`'s.  Returns the refined Roots
+    (normalized), the :class:`RefinedFilter` and notes.
     """
     w = samples.w
     if prior.explicit:
@@ -668,7 +670,8 @@ def refine_stage(start, samples, prior, opts, leakage, features):
                         leakage=window, bin_width=bin_width, detrend=detrend,
                         min_width=(min_width if np.ndim(min_width) == 0
                                    else min_width[pos]),
-                        restart=not samples.noisy)
+                        restart=not samples.noisy, starts=starts,
+                        target_db=target_db)
     z, p, k = res.zeros, res.poles, res.gain
     if prior.explicit:
         z, p = np.r_[z, prior.roots.zeros], np.r_[p, prior.roots.poles]
