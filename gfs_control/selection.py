@@ -164,11 +164,13 @@ class OrderSearch:
         Nothing is refined on samples of a spectrum that a start already
         meets within ``1e-3 tol_db`` (the refinement could not change a
         table of dB errors).  Otherwise the plain start is refined and, on
-        samples of a spectrum, the best other start too (the refinement is
-        local: a better start does not always lead to a better optimum),
-        each search stopping once within ``1e-9 tol_db``; then, unless one
-        got there, the generic starts of :func:`refine_filter`, once for
-        each number of poles and zeros among them.  Whatever scores best is
+        samples of a spectrum where that still misses ``tol_db``, the best
+        other start too (the refinement is local: a better start does not
+        always lead to a better optimum; measured on the benchmark cases,
+        it pays only on fits that miss), each search stopping once within
+        ``1e-9 tol_db``; then, unless one got within ``1e-3 tol_db``, the
+        generic starts of :func:`refine_filter`, once for each number of
+        poles and zeros among the refined starts.  Whatever scores best is
         kept, so a refinement is kept only if it improves on every start.
         """
         if n in self.tried:
@@ -181,21 +183,24 @@ class OrderSearch:
         # (exactly rational spectra are recovered exactly)
         stop = None if target is None else 1e-6 * target
         if self.opts.refine and best.roots.order and not exact:
-            first, generic = None, {}
+            first, generic, done = None, {}, False
             tries = starts[:1] if self.samples.noisy else starts[:2]
-            for c in tries:
+            for i, c in enumerate(tries):
+                if i and best.score.max_db <= self.opts.tol_db:
+                    break   # the second start only where the first misses
                 c3 = self._refined(c, "given", stop)
                 first = first or c3.refined
                 if c3.roots.is_stable_minimum_phase() and c3.score < best.score:
                     best = c3
                 if target is not None and c3.score.max_db <= target:
+                    done = True
                     break
                 shape = (c.roots.poles.size, c.roots.zeros.size)
                 if c3.refined.after > 1e-3:  # refine_filter's own threshold
                     generic.setdefault(shape, c)
                 else:
                     generic[shape] = None
-            else:
+            if not done:
                 for c in filter(None, generic.values()):
                     c3 = self._refined(c, "generic", stop)
                     if (c3.roots.is_stable_minimum_phase()
