@@ -170,7 +170,8 @@ class OrderSearch:
         it pays only on fits that miss), each search stopping once within
         ``1e-9 tol_db``; then, unless one got within ``1e-3 tol_db``, the
         generic starts of :func:`refine_filter`, once for each number of
-        poles and zeros among the refined starts.  Whatever scores best is
+        poles and zeros among the refined starts, against the first of them
+        refined.  Whatever scores best is
         kept, so a refinement is kept only if it improves on every start.
         """
         if n in self.tried:
@@ -183,34 +184,44 @@ class OrderSearch:
         # (exactly rational spectra are recovered exactly)
         stop = None if target is None else 1e-6 * target
         if self.opts.refine and best.roots.order and not exact:
-            first, generic, done = None, {}, False
+            refined, generic, done = [], {}, False
             tries = starts[:1] if self.samples.noisy else starts[:2]
             for i, c in enumerate(tries):
-                if i and best.score.max_db <= self.opts.tol_db:
+                if i and self._best(best, refined).score.max_db <= \
+                        self.opts.tol_db:
                     break   # the second start only where the first misses
                 c3 = self._refined(c, "given", stop)
-                first = first or c3.refined
-                if c3.roots.is_stable_minimum_phase() and c3.score < best.score:
-                    best = c3
+                refined.append(c3)
                 if target is not None and c3.score.max_db <= target:
                     done = True
                     break
                 shape = (c.roots.poles.size, c.roots.zeros.size)
                 if c3.refined.after > 1e-3:  # refine_filter's own threshold
-                    generic.setdefault(shape, c)
+                    generic.setdefault(shape, len(refined) - 1)
                 else:
                     generic[shape] = None
-            if not done:
-                for c in filter(None, generic.values()):
-                    c3 = self._refined(c, "generic", stop)
-                    if (c3.roots.is_stable_minimum_phase()
-                            and c3.score < best.score):
-                        best = c3
-                    if target is not None and c3.score.max_db <= target:
-                        break
+            first = refined[0].refined if refined else None
+            for k in ([] if done else
+                      [k for k in generic.values() if k is not None]):
+                # the generic starts replace a refinement they improve on
+                # by the refinement's own objective, as within one call
+                g = self._refined(refined[k], "generic", stop)
+                if g.refined.accepted:
+                    refined[k] = g
+                if target is not None and g.score.max_db <= target:
+                    break
+            best = self._best(best, refined)
             if not best.kept_refinement:
                 best = replace(best, refined=first)
         self.tried[n] = best
+        return best
+
+    @staticmethod
+    def _best(best, refined):
+        """The best of `best` and the stable, minimum-phase `refined`."""
+        for c in refined:
+            if c.roots.is_stable_minimum_phase() and c.score < best.score:
+                best = c
         return best
 
     def _refined(self, cand, starts, target):
