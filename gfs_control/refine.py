@@ -363,9 +363,9 @@ def refine_filter(zeros, poles, gain, omega, S, *, objective="lsq",
         above 1e-3 dB, and keeps the best; all starts are deterministic.
         'given' refines the given filter only (from where it is, and
         projected into the bounds of the generic starts if it lies outside
-        them); 'generic' tries the generic
-        starts only (they depend on the numbers of poles and zeros, not on
-        their values), the given filter being what they must improve on.
+        them); 'generic' tries the generic starts only (they depend on the
+        numbers of poles and zeros, not on their values), the given filter
+        being what they must improve on.
     features : callable, optional
         Returns ``(peaks, notches)``, upper-half-plane roots for the last
         start (e.g. :func:`find_resonances` of ``S`` and of ``1/S``); called
