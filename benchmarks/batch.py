@@ -33,6 +33,7 @@ import contextlib
 import platform
 import statistics
 import time
+import warnings
 
 import numpy as np
 
@@ -166,13 +167,17 @@ def main(argv=None):
                     help="spectra per task (default: fit_spectra's)")
     ap.add_argument("--no-dask", action="store_true")
     args = ap.parse_args(argv)
+    # Welch estimates are left free below their band, and each fit says so
+    # in a FitWarning (kept in its notes); the table is about throughput
+    warnings.filterwarnings("ignore", category=gfs.FitWarning)
+    threads = _env.describe()   # before dask, whose nanny sets thread variables
     rows = measure(args.spectra, args.workers, args.repeat, args.order,
                    not args.no_dask, args.chunksize)
     print(format_table(rows, args.order))
     print(f"{platform.system()} {platform.machine()}, "
           f"{__import__('os').cpu_count()} CPUs, Python "
           f"{platform.python_version()}, numpy {np.__version__}, "
-          f"OPENBLAS_NUM_THREADS={_env.THREADS}")
+          f"{threads}")
     ok = all(r.get("identical", r.get("n", 0)) == r.get("n", 0) for r in rows)
     return 0 if ok else 1
 
