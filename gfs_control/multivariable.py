@@ -169,6 +169,13 @@ class MatrixSpectrumFit:
     def __init__(self, **fields):
         self.__dict__.update(fields)
 
+    def __reduce__(self):
+        # as SpectrumFit: python-control 0.10 StateSpace objects do not
+        # pickle (python-control issue 1162), so they go as their matrices
+        from .result import _dumps, _restore
+
+        return _restore, (type(self), _dumps(self.__dict__))
+
     def __repr__(self):
         return (f"<MatrixSpectrumFit p={self.S.shape[1]} order={self.order} "
                 f"lam={self.lam:.4g} max|autos err|="

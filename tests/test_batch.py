@@ -200,6 +200,19 @@ def test_fit_pickles():
     assert ct.feedback(back.G_ss, 1).nstates == 1
 
 
+def test_matrix_fit_pickles():
+    w = np.logspace(-1, 1, 40)
+    G0 = ct.ss(-1.0, [[1.0, 0.0]], [[1.0], [0.5]], np.eye(2))
+    fit = gfs.fit_spectrum(w, gfs.matrix_filter_spectrum(G0, w))
+    back = pickle.loads(pickle.dumps(fit))
+    assert isinstance(back, gfs.MatrixSpectrumFit)
+    for m in "ABCD":
+        np.testing.assert_array_equal(getattr(back.G_ss, m),
+                                      getattr(fit.G_ss, m))
+    np.testing.assert_array_equal(back.spectrum(), fit.spectrum())
+    assert repr(back) == repr(fit)
+
+
 @pytest.mark.parametrize("args, kwargs, match", [
     ((W, ROWS[:, :-1]), {}, r"S_rows\[0\] must have 30 samples, one per omega, "
                              r"got shape \(29,\)"),
