@@ -9,7 +9,7 @@ import scipy.linalg as sla
 from .bilinear import c2d_bilinear, omega_to_theta
 from .reduction import hankel_singular_values
 from .response import band_power, filter_spectrum, summand_spectrum
-from .refine import filter_from_roots
+from .refine import _section_arrays
 from .score import log_spectrum
 
 _DB = 10.0 / np.log(10.0)
@@ -223,9 +223,11 @@ class SpectrumFit:
         c = 2.0 * np.pi if self.cycles else 1.0
         ws = self.w_scale
         # exactly, on the normalized filter: (q / pi) integral |G|^2 d omega
-        _, Gn = filter_from_roots(self._roots.zeros, self._roots.poles,
-                                  self._roots.gain)
-        total = band_power(Gn.A, Gn.B, Gn.C, Gn.D, c * lo / ws, c * hi / ws)
+        if self.__dict__.get("_sections") is None:   # bare arrays, once
+            self._sections = _section_arrays(self._roots.zeros,
+                                             self._roots.poles,
+                                             self._roots.gain)
+        total = band_power(*self._sections, c * lo / ws, c * hi / ws)
         return float(q / np.pi * total * ws * self.s_scale)
 
     def __repr__(self):
