@@ -265,52 +265,55 @@ def filter_spectrum(G, omega):
     return np.abs(ss_response(G, pts)) ** 2
 
 
-def band_power(A, B, C, D, lo, hi):
-    """``integral_lo^hi |G(j omega)|^2 d omega`` of a stable SISO G, exactly.
+def band_power(A, B, C, D, edges):
+    """``integral |G(j omega)|^2 d omega`` of a stable SISO G between
+    consecutive `edges`, exactly.
 
     With ``G(s) = C (sI - A)^-1 B + D``, the controllability Gramian ``P``
     (``A P + P A^T + B B^T = 0``) and ``L = integral_lo^hi (j w I - A)^-1 dw
     = -j (log(j hi I - A) - log(j lo I - A))`` (principal matrix logarithms,
-    continuous on the path since ``Re(j w - lambda) > 0``), the integral is
-    ``2 Re(C L (P C^T + B D)) + D^2 (hi - lo)``: the frequency-limited
-    Gramian of Gawronski and Juang, ``L P + P L^H``, with the cross term of
-    `D`.  ``hi = inf`` takes the limit (finite only for ``D = 0``).  The
-    logarithms are taken on the eigenvalues (scipy's ``logm`` where the
-    eigenvectors are ill-conditioned, as for repeated poles).
+    continuous on the path since ``Re(j w - lambda) > 0``), the integral
+    over ``[lo, hi]`` is ``2 Re(C L (P C^T + B D)) + D^2 (hi - lo)``: the
+    frequency-limited Gramian of Gawronski and Juang, ``L P + P L^H``,
+    with the cross term of `D`.  An edge ``inf`` takes the limit (finite
+    only for ``D = 0``).  The Gramian, the eigenvectors and one logarithm
+    per edge serve every band; the logarithms are taken on the eigenvalues
+    (scipy's ``logm`` where the eigenvectors are ill-conditioned, as for
+    repeated poles).
 
     Parameters
     ----------
     A, B, C, D : array_like
         A stable SISO realization (A Hurwitz).
-    lo, hi : float
-        ``0 <= lo <= hi <= inf``, rad per unit.
+    edges : array_like
+        ``0 <= e_0 <= e_1 <= ... <= inf``, rad per unit.
 
     Returns
     -------
-    float
+    ndarray, shape (len(edges) - 1,)
+        The integral over each ``[e_k, e_k+1]``.
 
     Examples
     --------
     >>> A, B, C, D = [[-1.0]], [[1.0]], [[1.0]], [[0.0]]   # 1/(s + 1)
-    >>> round(gfs.band_power(A, B, C, D, 0.0, 1.0), 12)     # arctan(1)
-    0.785398163397
-    >>> round(gfs.band_power(A, B, C, D, 0.0, np.inf), 12)  # pi/2
-    1.570796326795
+    >>> [round(float(p), 12) for p in   # arctan(1), pi/2 - arctan(1)
+    ...  gfs.band_power(A, B, C, D, [0.0, 1.0, np.inf])]
+    [0.785398163397, 0.785398163397]
     """
     A = np.atleast_2d(np.asarray(A, dtype=float))
     B = np.asarray(B, dtype=float).reshape(-1, 1)
     C = np.asarray(C, dtype=float).reshape(1, -1)
     d = float(np.asarray(D, dtype=float).reshape(-1)[0]) if np.size(D) else 0.0
-    lo, hi = float(lo), float(hi)
-    if not 0.0 <= lo <= hi:
-        raise ValueError(f"band_power needs 0 <= lo <= hi, got {lo=}, {hi=}")
-    if lo == hi:
-        return 0.0
-    if np.isinf(hi) and d != 0.0:
-        return float("inf")
+    e = np.asarray(edges, dtype=float).reshape(-1)
+    if e.size < 2 or not (e[0] >= 0 and np.all(np.diff(e) >= 0)):
+        raise ValueError("band_power needs edges 0 <= e_0 <= e_1 <= ..., "
+                         f"got {edges=!r}")
     n = A.shape[0]
+    width = np.diff(e)
+    with np.errstate(invalid="ignore"):   # inf - inf, 0 * inf: no power
+        square = np.where((width > 0) & (d != 0.0), d * d * width, 0.0)
     if n == 0:
-        return d * d * (hi - lo)
+        return square
     eye = np.eye(n)
     P = sla.solve_continuous_lyapunov(A, -B @ B.T)
     lam, V = np.linalg.eig(A)
@@ -322,10 +325,10 @@ def band_power(A, B, C, D, lo, hi):
     else:                           # (nearly) repeated poles: Pade-Schur
         def log_at(w):
             return sla.logm(1j * w * eye - A)
-    log_lo = log_at(lo)
-    # log(j hi I - A) = (log hi + j pi/2) I + log(I - A/(j hi)): the
-    # log hi term is imaginary and drops out of the real part below
-    log_hi = 1j * np.pi / 2.0 * eye if np.isinf(hi) else log_at(hi)
-    L = -1j * (log_hi - log_lo)
-    val = 2.0 * np.real(C @ L @ (P @ C.T + B * d)).item()
-    return float(val + (0.0 if np.isinf(hi) else d * d * (hi - lo)))
+    # log(j hi I - A) = (log hi + j pi/2) I + log(I - A/(j hi)): as hi goes
+    # to inf the log hi term is imaginary and drops out of the real part
+    logs = [1j * np.pi / 2.0 * eye if np.isinf(w) else log_at(w) for w in e]
+    right = P @ C.T + B * d
+    out = np.array([2.0 * np.real(C @ (-1j * (hi - lo)) @ right).item()
+                    for lo, hi in zip(logs[:-1], logs[1:])])
+    return np.where(width > 0, out + square, 0.0)

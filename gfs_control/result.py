@@ -157,9 +157,6 @@ class SpectrumFit:
             self._hsv = hankel_singular_values(self.H, input_normal=True)
         return self._hsv
 
-    cycles = False
-    onesided = True
-    extrapolation = "free"
 
     @property
     def noise_intensity(self):
@@ -220,15 +217,20 @@ class SpectrumFit:
         if not (0 <= lo <= hi and np.isfinite(lo)):
             raise ValueError(
                 f"band must be (lo, hi) with 0 <= lo <= hi, got {band=!r}")
+        return float(self._powers([lo, hi])[0])
+
+    def _powers(self, edges):
+        """:meth:`variance` in each band between consecutive `edges` (the
+        data's frequency unit), from one Gramian (:func:`band_power`)."""
         c = 2.0 * np.pi if self.cycles else 1.0
         ws = self.w_scale
-        # exactly, on the normalized filter: (q / pi) integral |G|^2 d omega
         if self.__dict__.get("_sections") is None:   # bare arrays, once
             self._sections = _section_arrays(self._roots.zeros,
                                              self._roots.poles,
                                              self._roots.gain)
-        total = band_power(*self._sections, c * lo / ws, c * hi / ws)
-        return float(q / np.pi * total * ws * self.s_scale)
+        # exactly, on the normalized filter: (q / pi) integral |G|^2 d omega
+        p = band_power(*self._sections, c * np.asarray(edges, float) / ws)
+        return self.noise_intensity / np.pi * p * ws * self.s_scale
 
     def __repr__(self):
         err = self.error_db()
