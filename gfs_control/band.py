@@ -45,17 +45,16 @@ def _hz_hint(fit):
     return None
 
 
-def band_check(fit, samples, how):
+def band_check(fit, samples):
     """Notes, and a warning text, on the filter outside the data band.
 
     Parameters
     ----------
     fit : SpectrumFit
-        The returned fit (its `cycles` and `onesided` set).
+        The returned fit.
     samples : Samples
-        The samples it was fitted to (with the extrapolation, if any).
-    how : {'flat', 'free'}
-        What was done below the band (:func:`extend_below`).
+        The samples it was fitted to, with the flat extrapolation of
+        :func:`extend_below` if there is one (``samples.n_below``).
 
     Returns
     -------
@@ -74,7 +73,7 @@ def band_check(fit, samples, how):
     >>> w = np.logspace(-1, 1, 40)
     >>> S = 1 / (1 + w**2)            # integral_0.1^10 S = 87 % of pi/2
     >>> fit = gfs.fit_spectrum(w, S, order=1)
-    >>> notes, warning = gfs.band_check(fit, gfs.prepare_samples(w, S), 'free')
+    >>> notes, warning = gfs.band_check(fit, gfs.prepare_samples(w, S))
     >>> notes[0][:43], warning is None
     ('13% of fit.variance() lies outside the data', True)
     """
@@ -83,7 +82,8 @@ def band_check(fit, samples, how):
     c = 2 * np.pi if fit.cycles else 1.0
     w = fit.omega[fit.omega > 0]
     lo, hi = w[0] / c, w[-1] / c
-    if how == "flat":
+    free = not samples.n_below
+    if not free:
         ws, ss = samples.w_scale, samples.s_scale
         grid = np.geomspace(w[0] / 100.0, w[0], 200) / ws
         dev = np.abs(10.0 / np.log(10.0) * (
@@ -100,15 +100,15 @@ def band_check(fit, samples, how):
     hint = _hz_hint(fit)
     if hint:
         notes.append(hint)
-    total = fit.variance()
+    parts = fit._powers([0.0, lo, hi, np.inf])   # below, in, above
+    total = float(parts.sum())
     if not np.isfinite(total) or total <= 0:
         if not np.isfinite(total):
             notes.append("the filter is biproper: white noise through it has "
                          "no finite variance; fit.variance(band) gives the "
                          "power in a band")
         return notes, (" ".join(warn) or None)
-    below = fit.variance((0.0, lo)) / total
-    above = max(1.0 - fit.variance((0.0, hi)) / total, 0.0)
+    below, above = parts[0] / total, parts[2] / total
     if below + above > 0.1:
         notes.append(
             f"{below + above:.0%} of fit.variance() lies outside the data "
@@ -118,7 +118,7 @@ def band_check(fit, samples, how):
     # would have below it: the free extrapolation is only news beyond it
     level = _bottom(samples)[0] * samples.s_scale
     level_var = fit.noise_intensity / np.pi * level * w[0]
-    if how == "free" and below > 0.5 and below * total > 2.0 * level_var:
+    if free and below > 0.5 and below * total > 2.0 * level_var:
         warn.append(
             f"{below:.0%} of fit.variance() lies below the band, where the "
             "filter extrapolates freely and rises above the level of the "

@@ -14,7 +14,6 @@ import warnings
 import numpy as np
 
 from ._blas import single_blas_thread
-from .band import band_check
 from .basis import fir
 from .exceptions import FitWarning, NotPositiveRealError
 from .prior import prior_choices
@@ -254,7 +253,7 @@ def fit_spectrum(omega, S, *, order=None, lam=None, basis=None, method="auto",
                              extrapolation=extrapolation)
         smp = prepare_samples(_radians(omega, opts.cycles), S)
         lam_n = check_lam(opts.lam, smp)
-        smp, how = extend_below(smp, opts.extrapolation, lam_n)
+        smp = extend_below(smp, opts.extrapolation, lam_n)
         # one search per plausible prior (two if the top-of-band slope lies
         # between relative degrees), the better returned
         choices = prior_choices(smp, opts.prior, lam_n)
@@ -277,17 +276,10 @@ def fit_spectrum(omega, S, *, order=None, lam=None, basis=None, method="auto",
                 f"the slope ω^{choices[0].slope:.2f} at the top of the band lies "
                 f"between relative degrees {choices[0].r} and {choices[1].r}: "
                 + what.format(search.prior.r))
-        fit = finish(smp, opts, lam_n, search,
-                     _names(inputs=inputs, outputs=outputs, name=name))
-        fit.cycles, fit.onesided = opts.cycles, opts.onesided
-        fit.extrapolation = how
-        notes, outside = band_check(fit, smp, how)
-        last = next(i for i, n in enumerate(fit.notes)
-                    if n.startswith("max |error|"))
-        fit.notes[last:last] = notes
-        for text in (search.missed, outside):
-            if text:
-                warnings.warn(text, FitWarning, stacklevel=2)
+        fit, warned = finish(smp, opts, lam_n, search,
+                             _names(inputs=inputs, outputs=outputs, name=name))
+        for text in warned:
+            warnings.warn(text, FitWarning, stacklevel=2)
         return fit
 
 

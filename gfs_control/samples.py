@@ -278,8 +278,9 @@ def extend_below(samples, extrapolation, lam=None):
         the band (log-log slope below ``FLAT_SLOPE = -0.5`` over the lowest
         twentieth of them) and are not a noisy estimate, else 'free' (the
         lowest bins of a Welch estimate are its least certain, and biased
-        by leakage: a level read from them cost 0.2-0.7 dB in the band on
-        the benchmark's Welch road estimates).  Nothing is added when a positive
+        by leakage: a level read from them cost up to 1 dB in the band on
+        the benchmark's Welch road estimates, 1.25/1.05/0.98 to
+        2.26/1.71/1.67 dB at orders 2/4/8).  Nothing is added when a positive
         sample lies at ``omega = 0``: the data give the level there.
     lam : float, optional
         The (normalized) scaling of the bilinear map: the extension stops
@@ -287,38 +288,35 @@ def extend_below(samples, extrapolation, lam=None):
 
     Returns
     -------
-    samples : Samples
+    Samples
         With ``n_below`` extrapolated samples in `w` and `s`, below the
-        lowest positive frequency (``~samples.data``).
-    how : str
-        'flat' or 'free', what was done.
+        lowest positive frequency (``~samples.data``); ``n_below == 0`` if
+        nothing was added.
 
     Examples
     --------
     >>> w = np.logspace(-1, 1, 30)
-    >>> smp, how = gfs.extend_below(gfs.prepare_samples(w, 1 / w**2), 'auto')
-    >>> how, smp.n_below, bool(np.all(smp.s[~smp.data] == smp.s[25]))
-    ('flat', 25, True)
-    >>> gfs.extend_below(gfs.prepare_samples(w, w**2), 'auto')[1]
-    'free'
+    >>> smp = gfs.extend_below(gfs.prepare_samples(w, 1 / w**2), 'auto')
+    >>> smp.n_below, bool(np.all(smp.s[~smp.data] == smp.s[25]))
+    (25, True)
+    >>> gfs.extend_below(gfs.prepare_samples(w, w**2), 'auto').n_below
+    0
     """
     if extrapolation not in ("flat", "free", "auto"):
         raise ValueError("extrapolation must be 'auto', 'flat' or 'free', "
                          f"got {extrapolation=!r}")
-    if samples.n_below or extrapolation == "free":
-        return samples, "free" if not samples.n_below else "flat"
-    if np.any((samples.w == 0) & (samples.s > 0)):
-        return samples, "free"
+    if extrapolation == "free" or np.any((samples.w == 0) & (samples.s > 0)):
+        return samples
     level, slope = _bottom(samples)
     if extrapolation == "auto" and (samples.noisy or not slope < FLAT_SLOPE):
-        return samples, "free"
+        return samples
     i = int(np.flatnonzero(samples.w > 0)[0])   # after a (zero) DC bin
     w_min = samples.w[i]
     bottom = max(w_min / FLAT_BELOW, 0.0 if lam is None else lam * 1e-6)
     if bottom >= w_min / 2.0:
-        return samples, "free"
+        return samples
     w_ext = np.geomspace(bottom, w_min / 2.0, _FLAT_POINTS)
     w = np.r_[samples.w[:i], w_ext, samples.w[i:]]
     s = np.r_[samples.s[:i], np.full(w_ext.size, level), samples.s[i:]]
     return replace(samples, w=w, s=s, n_below=int(w_ext.size),
-                   below_level=level), "flat"
+                   below_level=level)

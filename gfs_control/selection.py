@@ -14,6 +14,7 @@ import numpy as np
 
 import control as ct
 
+from .band import band_check
 from .refine import _polynomials, _section_arrays
 from .result import SpectrumFit
 from .samples import ZERO_DB
@@ -293,6 +294,10 @@ def _scaled_summand(H, s_scale):
 def finish(samples, opts, lam, search, names=None):
     """The filter in the user's units, measured once more, as a SpectrumFit.
 
+    Returns the fit and the texts of the :class:`FitWarning` s it calls for
+    (a missed ``tol_db``, the variance outside the band,
+    :func:`band_check`), which ``fit.notes`` state too.
+
     Raises ValueError if the filter cannot be represented in double
     precision in the user's units (poles or gain beyond 1e308).
     """
@@ -320,9 +325,9 @@ def finish(samples, opts, lam, search, names=None):
             if G_ss.nstates else True):
         raise RuntimeError(  # cannot happen by construction: never silent
             "internal error: the filter is not stable and minimum phase")
-    final = search.scorer(cand.roots)
-    if samples.n_below:     # the data only, without the flat extrapolation
-        final = search.scorer.restricted(samples.data)(cand.roots)
+    # measured on the data only, without a flat extrapolation
+    final = (search.scorer.restricted(samples.data) if samples.n_below
+             else search.scorer)(cand.roots)
     red = cand.reduced
     out = list(notes) + list(red.notes) + list(cand.notes)
     r_final = cand.roots.relative_degree
@@ -363,6 +368,7 @@ def finish(samples, opts, lam, search, names=None):
         out.append(f"{samples.n_zeroed} sample(s) more than {ZERO_DB:.0f} dB "
                    "below their neighbours treated as zeros of the spectrum "
                    "(no weight)")
+    measured = len(out)     # the band notes go before this measurement
     n_pos = int(np.count_nonzero(samples.positive & samples.data))
     out.append(f"max |error| {final.max_db:.3g} dB over the {n_pos} samples "
                f"with S > 0, rms {final.rms_db:.3g} dB"
@@ -377,7 +383,7 @@ def finish(samples, opts, lam, search, names=None):
                    "units")
     H = _scaled_summand(red.pr.H, ss)
     H_raw_n = _summand_of(red.estimate)
-    return SpectrumFit(
+    fit = SpectrumFit(
         G=G, G_ss=G_ss, _roots=cand.roots, w_scale=ws, s_scale=ss,
         H=H, H_raw=_scaled_summand(H_raw_n, ss),
         H_reduced=_scaled_summand(cand.summand, ss), _hsv=None,
@@ -387,7 +393,12 @@ def finish(samples, opts, lam, search, names=None):
         method=opts.method, weighting=opts.weighting,
         reduction=opts.reduction, positivity=red.pr, refined=cand.refined,
         prior=prior.W, relative_degree=prior.r, omega=samples.omega,
-        S=samples.S, theta=red.estimate.theta, score=final, notes=out)
+        S=samples.S, theta=red.estimate.theta, score=final, notes=out,
+        cycles=opts.cycles, onesided=opts.onesided,
+        extrapolation="flat" if samples.n_below else "free")
+    band_notes, outside = band_check(fit, samples)
+    out[measured:measured] = band_notes
+    return fit, [text for text in (search.missed, outside) if text]
 
 
 def _hints(samples, prior):
