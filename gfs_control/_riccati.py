@@ -46,8 +46,13 @@ def dare(A, B, Q, R, S):
         K = np.linalg.solve(B.T @ X @ B + R, B.T @ X @ A + S.T)
         if _residual_ok(A.T @ X @ A - X - (A.T @ X @ B + S) @ K + Q, X, A):
             return X
+    if not all(np.all(np.isfinite(M)) for M in (A, B, Q, R, S)):
+        return None
     try:
-        X = sla.solve_discrete_are(A, B, Q, R, s=S)
+        # a summand at the edge of conditioning may overflow in the Schur
+        # solver's balancing; that is a failure, reported as None
+        with np.errstate(all="ignore"):
+            X = sla.solve_discrete_are(A, B, Q, R, s=S)
     except (np.linalg.LinAlgError, ValueError):
         return None
     return X if np.all(np.isfinite(X)) else None

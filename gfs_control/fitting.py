@@ -18,7 +18,7 @@ from .basis import fir
 from .exceptions import FitWarning, NotPositiveRealError
 from .prior import prior_choices
 from .result import SpectrumFit  # noqa: F401 (documented here)
-from .samples import default_lam, extend_below, prepare_samples
+from .samples import apply_floor, default_lam, extend_below, prepare_samples
 from .score import Scorer
 from .selection import OrderSearch, _leakage, finish
 from .stages import (
@@ -38,8 +38,8 @@ def fit_spectrum(omega, S, *, order=None, lam=None, basis=None, method="auto",
                  reduction="auto", refine="auto", tol_db=1.0, relocate=True,
                  leakage="auto", detrend="constant", n_grid=None,
                  interpolation="linear", s_pi=0.0, cycles=False,
-                 onesided=True, extrapolation="auto", inputs=None,
-                 outputs=None, name=None):
+                 onesided=True, extrapolation="auto", floor="auto",
+                 inputs=None, outputs=None, name=None):
     """Fit a stable, minimum-phase shaping filter to power spectrum samples.
 
     Akcay & Turkay's Algorithm 3: ``theta = 2 arctan(omega/lam)`` (27); the
@@ -178,6 +178,18 @@ def fit_spectrum(omega, S, *, order=None, lam=None, basis=None, method="auto",
         extrapolates freely and rises above the lowest samples' level
         (:func:`band_check`), or when 'flat' misses its 3 dB;
         ``fit.notes`` gives the split below, in and above the band.
+    floor : 'auto', None or float
+        Samples below ``floor`` times the largest one are raised to that
+        level, and the filter is fitted, decided and measured above it
+        (:func:`apply_floor`): for spectra with exponential cuts
+        (Pierson-Moskowitz, JONSWAP) sampled far below their peak, which
+        span more dynamic range than a rational filter and its Riccati
+        factor can follow.  'auto' (default): ``1e-6`` (60 dB below the
+        peak) for samples spanning more than 120 dB, else no floor (the
+        default and its threshold were measured on those spectra; see
+        :func:`apply_floor`).  None: no floor.  ``fit.floor`` gives the
+        level used and a note says how many samples it raised;
+        ``fit.score`` is measured above it.
     inputs, outputs, name : str, optional
         Names of the input signal, the output signal and the system, given
         to ``fit.G`` and ``fit.G_ss`` as python-control's ``ct.tf``/``ct.ss``
@@ -250,8 +262,9 @@ def fit_spectrum(omega, S, *, order=None, lam=None, basis=None, method="auto",
                              leakage=leakage, detrend=detrend, n_grid=n_grid,
                              interpolation=interpolation, s_pi=s_pi,
                              cycles=cycles, onesided=onesided,
-                             extrapolation=extrapolation)
-        smp = prepare_samples(_radians(omega, opts.cycles), S)
+                             extrapolation=extrapolation, floor=floor)
+        smp = apply_floor(prepare_samples(_radians(omega, opts.cycles), S),
+                          opts.floor)
         lam_n = check_lam(opts.lam, smp)
         smp = extend_below(smp, opts.extrapolation, lam_n)
         # one search per plausible prior (two if the top-of-band slope lies

@@ -96,7 +96,10 @@ def plot_fit(fit, *, ax=None, omega=None, cycles=None, label=None,
     Returns
     -------
     axes : ndarray of 2 Axes
-        ``[spectrum axes, error axes]``.
+        ``[spectrum axes, error axes]``.  A fit with a floor
+        (``fit.floor``) draws it as a dashed line, shows the error above it
+        only, and its spectrum axis runs from two decades below the floor to one
+        above the largest sample.
 
     See Also
     --------
@@ -130,6 +133,11 @@ def plot_fit(fit, *, ax=None, omega=None, cycles=None, label=None,
                     color="0.4", label="data")
     (line,) = ax_s.loglog(w * scale, fit.spectrum(w), label=label)
     err = fit.error_db()
+    floor = getattr(fit, "floor", None)
+    if floor is not None:       # fitted and measured above it only
+        err = np.where(fit.S > floor, err, np.nan)
+        ax_s.axhline(floor, color="0.6", ls="--", lw=0.8, label="floor")
+        ax_s.set_ylim(floor / 100.0, 10.0 * np.max(fit.S))
     x = fit.omega * scale
     if np.count_nonzero(np.isfinite(err)) > max_points:
         xb, lo, med, hi = _error_band(x, err)

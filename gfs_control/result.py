@@ -75,6 +75,10 @@ class SpectrumFit:
         The density conventions of the data (:func:`fit_spectrum`).
     extrapolation : {'flat', 'free'}
         What was done below the band (``'auto'`` resolved).
+    floor : float or None
+        The level, in the units of `S`, to which samples below it were
+        raised (``floor=`` of :func:`fit_spectrum`); `score` and the final
+        note are measured above it.  None: no floor.
     w_scale, s_scale : float
         The powers of two the fit was normalized by (:mod:`.samples`): the
         fit itself ran on ``omega / w_scale`` and ``S / s_scale``.
@@ -234,10 +238,14 @@ class SpectrumFit:
 
     def __repr__(self):
         err = self.error_db()
+        floor = self.__dict__.get("floor")
+        if floor is not None:
+            err = err[self.S > floor]
         return (f"<SpectrumFit order={self.order} lam={self.lam:.4g} "
                 f"basis={self.basis!r} method={self.method!r} "
-                f"max|err|={np.max(np.abs(err)):.3g} dB over "
-                f"{len(self.omega)} samples>")
+                f"max|err|={np.nanmax(np.abs(err)):.3g} dB over "
+                f"{err.size} samples"
+                + (" above the floor>" if floor is not None else ">"))
 
     def spectrum(self, omega=None):
         """Fitted spectrum ``|G(j omega)|^2`` (default: at the samples).

@@ -18,7 +18,8 @@ from scipy.ndimage import median_filter
 from .leakage import dft_bin_width
 from .placement import NOISY_DB, noise_level
 
-__all__ = ["Samples", "default_lam", "extend_below", "prepare_samples"]
+__all__ = ["Samples", "apply_floor", "default_lam", "extend_below",
+           "prepare_samples"]
 
 #: A sample this many dB below the median of the five around it is a zero of
 #: the spectrum to double precision (the DC bin of a detrended periodogram,
@@ -33,6 +34,15 @@ _FLAT_POINTS = 25
 #: ``extrapolation='auto'`` is 'flat' when the samples rise towards the
 #: bottom of the band more steeply than ``omega^FLAT_SLOPE``.
 FLAT_SLOPE = -0.5
+#: ``floor='auto'``: samples spanning more than ``FLOOR_SPAN_DB`` are fitted
+#: above ``FLOOR_AUTO`` times their peak (see :func:`apply_floor`).
+FLOOR_SPAN_DB = 120.0
+FLOOR_AUTO = 1e-6
+#: ... and fall, somewhere below that floor, more steeply than
+#: ``omega^(+-FLOOR_STEEP)`` over a fifth of a decade: an exponential cut, not
+#: a rational spectrum (a power spectrum of degree n falls at most like
+#: ``omega^-2n`` away from its resonances).
+FLOOR_STEEP = 40.0
 
 
 def _pow2(x):
@@ -157,6 +167,11 @@ class Samples:
         frequency; `omega`, `S` are the data only.
     below_level : float or None
         The normalized level of that extrapolation.
+    floor_level : float or None
+        The normalized level the samples below it were raised to
+        (:func:`apply_floor`); None: no floor.
+    n_floored : int
+        How many samples were raised to it.
 
     Examples
     --------
@@ -178,6 +193,8 @@ class Samples:
     n_zeroed: int = 0
     n_below: int = 0
     below_level: float | None = None
+    floor_level: float | None = None
+    n_floored: int = 0
 
     @property
     def noisy(self):
@@ -193,6 +210,15 @@ class Samples:
         if self.n_below:
             i = int(np.flatnonzero(self.w > 0)[0])
             mask[i:i + self.n_below] = False
+        return mask
+
+    @property
+    def scored(self):
+        """Mask of `w`, `s` on which the returned filter is measured: the
+        data above the floor."""
+        mask = self.data
+        if self.floor_level is not None:
+            mask &= self.s > self.floor_level
         return mask
 
     @property
@@ -320,3 +346,101 @@ def extend_below(samples, extrapolation, lam=None):
     s = np.r_[samples.s[:i], np.full(w_ext.size, level), samples.s[i:]]
     return replace(samples, w=w, s=s, n_below=int(w_ext.size),
                    below_level=level)
+
+
+def _steepest(samples, level):
+    """Largest ``|d ln S / d ln omega|`` over a fifth of a decade (the whole
+    band if narrower) among the stretches that reach below `level`."""
+    ok = (samples.w > 0) & (samples.s > 0)
+    lw, ls = np.log(samples.w[ok]), np.log(samples.s[ok])
+    if lw.size < 2:
+        return 0.0
+    span = min(0.2 * np.log(10.0), lw[-1] - lw[0])
+    j = np.minimum(np.searchsorted(lw, lw + span), lw.size - 1)
+    i = np.flatnonzero(j > np.arange(lw.size))
+    j = j[i]
+    low = (ls[i] < np.log(level)) | (ls[j] < np.log(level))
+    if not np.any(low):
+        return 0.0
+    i, j = i[low], j[low]
+    return float(np.max(np.abs(ls[j] - ls[i]) / (lw[j] - lw[i])))
+
+
+def apply_floor(samples, floor):
+    """The samples raised to a floor relative to their peak, if asked.
+
+    A spectrum with an exponential cut (Pierson-Moskowitz, JONSWAP below
+    their peak; a Gaussian) has no rational form, and over a wide band it
+    spans more dynamic range than a rational fit can follow: sampled from
+    0.2 rad/s, the DNV-RP-C205 spectra with ``Hs = 4 m, Tp = 8 s`` span
+    1256 dB, and the Riccati factor (30) of their summand does not exist.
+    Samples below ``floor`` times the peak are raised to that level and the
+    fit follows the spectrum above it; the returned filter is measured
+    above the floor only (:attr:`Samples.scored`).
+
+    Parameters
+    ----------
+    samples : Samples
+        From :func:`prepare_samples`.
+    floor : 'auto', None or float
+        None: nothing is done.  A number in (0, 1): the floor relative to
+        the largest sample.  'auto': ``FLOOR_AUTO = 1e-6`` (60 dB below the
+        peak) when the samples span more than ``FLOOR_SPAN_DB = 120`` dB
+        and, below that floor, fall more steeply than ``omega^(+-40)``
+        over a fifth of a decade (``FLOOR_STEEP``: an exponential cut; a
+        rational spectrum of degree n falls at most like ``omega^-2n``
+        away from its resonances, so ``1/(s+1)^3`` over four decades, 120
+        dB, is left alone), else none.  Measured on the DNV-RP-C205 Pierson-Moskowitz and
+        JONSWAP spectra (``Hs = 4 m, Tp = 8 s``, ``omega = 0.2 ... 3``) at
+        order 8, scored where S exceeds 1e-4 times its peak: floors of
+        1e-4, 1e-6, 1e-8, 1e-10 and 1e-12 give 0.26, 0.35, 3.2, 9.0 and
+        12.6 dB (PM) and 0.85, 0.64, 2.2, 7.7 and 11.0 dB (JONSWAP); and
+        without a floor, the same spectra from 0.36 and 0.33 rad/s (101 and
+        150 dB of range) are 2.5 and 9.8 dB off.  No spectrum of the
+        benchmark other than these spans more than 100 dB.
+
+    Returns
+    -------
+    Samples
+        Renormalized, with ``floor_level`` and ``n_floored`` set if any
+        sample was raised (samples ``<= 0`` stay without weight).
+
+    Examples
+    --------
+    >>> w = np.linspace(0.2, 3.0, 50)
+    >>> S = gfs.waves.pierson_moskowitz(w, Hs=4.0, Tp=8.0)
+    >>> smp = gfs.apply_floor(gfs.prepare_samples(w, S), 'auto')
+    >>> smp.n_floored, bool(np.isclose(smp.s.min(), 1e-6 * smp.s.max()))
+    (4, True)
+    >>> gfs.apply_floor(gfs.prepare_samples(w, S), None).n_floored
+    0
+    """
+    if floor is None:
+        return samples
+    pos = samples.s > 0
+    peak = float(samples.s[pos].max())
+    if isinstance(floor, str):
+        if floor != "auto":
+            raise ValueError(
+                f"floor must be 'auto', None or a number, got {floor=!r}")
+        span = 10.0 * np.log10(peak / samples.s[pos].min())
+        if span <= FLOOR_SPAN_DB or _steepest(
+                samples, FLOOR_AUTO * peak) <= FLOOR_STEEP:
+            return samples
+        floor = FLOOR_AUTO
+    level = floor * peak
+    # samples below the floor, also those set to zero for lying far below
+    # their neighbours (on an exponential cut they are values, not zeros)
+    low = (samples.S > 0) & (samples.S / samples.s_scale < level)
+    if not np.any(low):
+        return samples
+    t = np.where(low, level, samples.s)
+    pos = t > 0
+    k = _pow2(t[pos])              # renormalize: exact, a power of two
+    s = t / k
+    q = (samples.w > 0) & pos
+    return replace(samples, s=s, s_scale=samples.s_scale * k,
+                   floor_level=level / k, n_floored=int(low.sum()),
+                   n_zeroed=int(np.count_nonzero(samples.s[~low] == 0)
+                                - np.count_nonzero(samples.S[~low] <= 0)),
+                   noise_db=noise_level(samples.w[q], s[q]))

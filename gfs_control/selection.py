@@ -325,9 +325,10 @@ def finish(samples, opts, lam, search, names=None):
             if G_ss.nstates else True):
         raise RuntimeError(  # cannot happen by construction: never silent
             "internal error: the filter is not stable and minimum phase")
-    # measured on the data only, without a flat extrapolation
-    final = (search.scorer.restricted(samples.data) if samples.n_below
-             else search.scorer)(cand.roots)
+    # measured on the data only, without a flat extrapolation, above a floor
+    scored = samples.scored
+    final = (search.scorer if np.all(scored)
+             else search.scorer.restricted(scored))(cand.roots)
     red = cand.reduced
     out = list(notes) + list(red.notes) + list(cand.notes)
     r_final = cand.roots.relative_degree
@@ -368,10 +369,19 @@ def finish(samples, opts, lam, search, names=None):
         out.append(f"{samples.n_zeroed} sample(s) more than {ZERO_DB:.0f} dB "
                    "below their neighbours treated as zeros of the spectrum "
                    "(no weight)")
+    floor = (None if samples.floor_level is None
+             else samples.floor_level * ss)
+    if floor is not None:
+        peak = float(np.max(samples.S))
+        out.append(f"S spans {10 * np.log10(peak / np.min(samples.S[samples.S > 0])):.0f}"
+                   f" dB: its {samples.n_floored} samples below {floor / peak:.3g}"
+                   f" × its peak (S < {floor:.4g}) were raised to that floor "
+                   "and the filter is fitted and measured above it (floor=)")
     measured = len(out)     # the band notes go before this measurement
-    n_pos = int(np.count_nonzero(samples.positive & samples.data))
+    n_pos = int(np.count_nonzero(samples.positive & scored))
     out.append(f"max |error| {final.max_db:.3g} dB over the {n_pos} samples "
-               f"with S > 0, rms {final.rms_db:.3g} dB"
+               f"with S > 0" + (" above the floor" if floor is not None else "")
+               + f", rms {final.rms_db:.3g} dB"
                + (f" (noise level {samples.noise_db:.2g} dB)"
                   if samples.noisy else ""))
     num = np.asarray(G.num[0][0], dtype=float)
@@ -395,7 +405,7 @@ def finish(samples, opts, lam, search, names=None):
         prior=prior.W, relative_degree=prior.r, omega=samples.omega,
         S=samples.S, theta=red.estimate.theta, score=final, notes=out,
         cycles=opts.cycles, onesided=opts.onesided,
-        extrapolation="flat" if samples.n_below else "free")
+        extrapolation="flat" if samples.n_below else "free", floor=floor)
     band_notes, outside = band_check(fit, samples)
     out[measured:measured] = band_notes
     return fit, [text for text in (search.missed, outside) if text]

@@ -109,6 +109,7 @@ class FitOptions:
     cycles: bool = False
     onesided: bool = True
     extrapolation: str = "auto"
+    floor: object = "auto"
 
 
 def _one_of(name, val, allowed):
@@ -147,7 +148,7 @@ def check_options(*, order=None, lam=None, basis=None, method="auto",
                   reduction="auto", refine="auto", tol_db=1.0, relocate=True,
                   leakage="auto", detrend="constant", n_grid=None,
                   interpolation="linear", s_pi=0.0, cycles=False,
-                  onesided=True, extrapolation="auto"):
+                  onesided=True, extrapolation="auto", floor="auto"):
     """Validate the options of :func:`fit_spectrum` (no look at the data).
 
     Returns
@@ -217,6 +218,13 @@ def check_options(*, order=None, lam=None, basis=None, method="auto",
             raise ValueError(
                 f"s_pi must be a finite number >= 0 (a spectrum value) or "
                 f"None, got {s_pi=!r}")
+    if not (floor is None or (isinstance(floor, str) and floor == "auto")):
+        value = _real("floor", floor) if not isinstance(floor, str) else None
+        if value is None or not 0 < value < 1:
+            raise ValueError(
+                "floor must be 'auto', None or a number in (0, 1) (relative "
+                f"to the peak of S), got {floor=!r}")
+        floor = value
     return FitOptions(
         order=order, lam=lam, basis=basis,
         method="lstsq" if method == "auto" else method,
@@ -229,7 +237,8 @@ def check_options(*, order=None, lam=None, basis=None, method="auto",
         detrend=detrend or None, n_grid=n_grid, interpolation=interpolation,
         s_pi=s_pi, cycles=bool(cycles), onesided=bool(onesided),
         extrapolation=("free" if extrapolation == "auto" and method == "dft"
-                       else extrapolation))
+                       else extrapolation),
+        floor=floor)
 
 
 def check_lam(lam, samples):
@@ -486,7 +495,8 @@ class Reduced:
                 "Riccati equation (30) has no stabilizing solution for the "
                 "summand, even lifted 1e5 times the margin (its coefficients "
                 f"reach {np.max(np.abs(self.pr.coefficients)):.3g} × the data "
-                "scale: an ill-conditioned fit)")
+                "scale: an ill-conditioned fit); if S spans a very wide range, "
+                "fit it above a floor relative to its peak, e.g. floor=1e-6")
         if pr is not self.pr:
             self.pr = pr
             self.notes.append("Riccati (30) failed on the positive-real "

@@ -74,13 +74,10 @@ ORDERS = (2, 4, 8)
 
 @pytest.mark.parametrize("name,order", [
     _param(n, r) for n in FAMILIES for r in ORDERS + FAMILIES[n].extra_orders])
-def test_defaults_give_a_valid_filter_or_a_value_error(name, order):
+def test_defaults_give_a_stable_minimum_phase_filter(name, order):
     G = _fit(name, order)
     if isinstance(G, Exception):
-        # A refusal today (the basis-size limit names `order`; the positive
-        # real failure is a NotPositiveRealError).  Both are ValueErrors.
-        assert isinstance(G, gfs.NotPositiveRealError) or "order" in str(G)
-        return
+        raise AssertionError(f"the defaults raised {type(G).__name__}: {G}")
     assert G.poles().size <= order + 4   # order, plus at most a prior
     assert np.all(G.poles().real < 0), "not stable"
     assert np.all(G.zeros().real < 0), "not minimum phase"
@@ -88,18 +85,9 @@ def test_defaults_give_a_valid_filter_or_a_value_error(name, order):
 
 # --- per family and order: the defaults at least as close as SB10YD ---
 
-_REFUSE_PR = ("raises NotPositiveRealError under the default positivity: "
-              "{range} dB of dynamic range below the peak, more than a "
-              "Riccati factor carries (the floor of issue 11 is not built)")
 _LOSES = "defaults {ours} dB vs SB10YD {peer} dB"
 
 _VS_SB10YD_XFAIL = {
-    ("pm-0.2-3", 2): _REFUSE_PR.format(range=1256),
-    ("pm-0.2-3", 4): _REFUSE_PR.format(range=1256),
-    ("pm-0.2-3", 8): _REFUSE_PR.format(range=1256),
-    ("jonswap-0.2-3", 2): _REFUSE_PR.format(range=1261),
-    ("jonswap-0.2-3", 4): _REFUSE_PR.format(range=1261),
-    ("jonswap-0.2-3", 8): _REFUSE_PR.format(range=1261),
     ("ar2-welch", 2): _LOSES.format(ours=3.25, peer=1.39)
     + " at the peak bin; find_resonances finds no peak",
     ("ar2-welch", 4): _LOSES.format(ours=0.98, peer=0.41)
@@ -131,8 +119,9 @@ def test_zeros_at_the_origin_within_0p05_db(name, order):
     assert _ours(name, order) <= 0.05
 
 
-@_xfail(_REFUSE_PR.format(range=1261))
 def test_jonswap_from_0p2_within_2_db_above_the_floor_at_order_8():
+    """1261 dB of range: the default floor (1e-6 x the peak) takes it; 0.63
+    dB measured."""
     c = FAMILIES["jonswap-0.2-3"]
     assert np.array_equal(c.mask, c.S_true > cases.FLOOR * c.S_true.max())
     assert _ours("jonswap-0.2-3", 8) <= 2.0
