@@ -118,10 +118,12 @@ def fit_spectrum(omega, S, *, order=None, lam=None, basis=None, method="auto",
         the RMS error, 'minimax' also the largest error; False: none.  On
         noisy samples (:func:`noise_level` above :data:`NOISY_DB` dB) every
         peak or notch of the refined filter spans at least sixteen sample
-        spacings (``min_width=16``; a quarter otherwise), so that it fits
-        the spectrum and not the bumps of the estimate (16 measured best of
-        8, 16 and 32 on Welch estimates of split power-law and ISO 8608
-        road profiles), except within a fifth of a decade of a peak or
+        spacings, or an eighth of the samples if fewer
+        (:func:`~gfs_control.stages.noisy_min_width`; a quarter of a
+        spacing otherwise), so that it fits the spectrum and not the bumps
+        of the estimate (16 measured best of 8, 16 and 32 on Welch
+        estimates of split power-law and ISO 8608 road profiles, an eighth
+        on short Welch estimates of an AR(2) model), except within a fifth of a decade of a peak or
         notch that stands ten noise levels out of the samples
         (:func:`find_resonances`), where a quarter is kept.
     tol_db : float
@@ -285,10 +287,12 @@ def fit_spectrum(omega, S, *, order=None, lam=None, basis=None, method="auto",
             what = ("both fitted, {} kept (the better score)" if not errors else
                     "{} kept: the other could not be factored (" +
                     " ".join(str(errors[0]).split()) + ")")
+            where = ("is noisy: within two standard errors it fits"
+                     if smp.noisy else "lies between")
             search.notes.append(
-                f"the slope ω^{choices[0].slope:.2f} at the top of the band lies "
-                f"between relative degrees {choices[0].r} and {choices[1].r}: "
-                + what.format(search.prior.r))
+                f"the slope ω^{choices[0].slope:.2f} at the top of the band "
+                f"{where} relative degrees {choices[0].r} and "
+                f"{choices[1].r}: " + what.format(search.prior.r))
         fit, warned = finish(smp, opts, lam_n, search,
                              _names(inputs=inputs, outputs=outputs, name=name))
         for text in warned:

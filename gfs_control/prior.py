@@ -21,8 +21,8 @@ import control as ct
 from .response import _siso
 
 
-__all__ = ["relative_degree", "decay_prior", "check_prior", "choose_prior",
-           "prior_choices", "PriorChoice"]
+__all__ = ["relative_degree", "top_slope", "decay_prior", "check_prior",
+           "choose_prior", "prior_choices", "PriorChoice"]
 
 
 def relative_degree(omega, S, *, top=0.15, max_degree=4):
@@ -56,19 +56,51 @@ def relative_degree(omega, S, *, top=0.15, max_degree=4):
     >>> gfs.relative_degree(w, (4 + w**2) / (1 + w**2))[0]
     0
     """
+    slope = top_slope(omega, S, top=top)[0]
+    return _degree(slope, max_degree), slope
+
+
+def _degree(slope, max_degree=4):
+    return int(np.clip(np.floor((0.5 - slope) / 2.0), 0, max_degree))
+
+
+def top_slope(omega, S, *, top=0.15):
+    """Log-log slope of the samples at the top of the band, and its
+    standard error.
+
+    The least-squares line through ``log S`` against ``log omega`` over the
+    top `top` fraction of the band (in decades, at least 4 samples), as
+    :func:`relative_degree` reads it; the standard error is that of the
+    slope of a regression with independent residuals.
+
+    Returns
+    -------
+    slope, stderr : float
+
+    Examples
+    --------
+    >>> w = np.logspace(-1, 2, 40)
+    >>> slope, se = gfs.top_slope(w, 1 / w**4)
+    >>> round(slope, 6), bool(se < 1e-9)
+    (-4.0, True)
+    """
     w = np.asarray(omega, dtype=float)
     s = np.asarray(S, dtype=float)
     ok = (w > 0) & (s > 0)
     w, s = np.log10(w[ok]), np.log10(s[ok])
     if w.size < 4:
-        return 0, 0.0
+        return 0.0, 0.0
     sel = w >= w.max() - top * (w.max() - w.min())
     if sel.sum() < 4:
         sel = np.zeros_like(sel)
         sel[-4:] = True
-    slope = float(np.polyfit(w[sel], s[sel], 1)[0])
-    r = int(np.clip(np.floor((0.5 - slope) / 2.0), 0, max_degree))
-    return r, slope
+    x, y = w[sel], s[sel]
+    coef = np.polyfit(x, y, 1)
+    res = y - np.polyval(coef, x)
+    sxx = float(np.sum((x - x.mean()) ** 2))
+    se = float(np.sqrt(np.sum(res**2) / max(x.size - 2, 1) / sxx)) \
+        if sxx > 0 else 0.0
+    return float(coef[0]), se
 
 
 def decay_prior(r, a):
@@ -287,10 +319,25 @@ def choose_prior(samples, prior, lam, *, degree=None, slope=None):
     return PriorChoice(W, roots, r, slope, s_fit)
 
 
+#: On a noisy estimate, the relative degrees within this many standard
+#: errors of the top-of-band slope (:func:`top_slope`) are both fitted.
+NOISY_SLOPE_SE = 2.0
+
+
 def prior_choices(samples, prior, lam):
-    """The priors a fit tries: one, or with ``prior='auto'`` and a slope
-    between two relative degrees (:attr:`PriorChoice.ambiguous`) on
-    samples of a spectrum (not a noisy estimate), both.
+    """The priors a fit tries: one, or with ``prior='auto'`` two: on samples
+    of a spectrum when the slope lies between two relative degrees
+    (:attr:`PriorChoice.ambiguous`), on a noisy estimate when
+    ``NOISY_SLOPE_SE = 2`` standard errors of the slope reach another
+    degree (the shallower one if both do).  The fit keeps the better
+    score.
+
+    On ten 64-bin Welch estimates of Yule's sunspot AR(2) model
+    (``benchmarks/cases.py``, whose top-of-band slope is ``omega^-2.04``)
+    the slopes read from the estimates ranged from -0.8 to -4.5, and a
+    degree of 1 for all of them instead of the one read gave a lower RMS
+    error against the data and 0.92 instead of 1.41 dB mean error at the
+    peak at order 2.
 
     Examples
     --------
@@ -300,11 +347,22 @@ def prior_choices(samples, prior, lam):
     [0, 1]
     """
     first = choose_prior(samples, prior, lam)
-    if not first.ambiguous or samples.noisy:  # a noisy slope is no evidence
+    if first.slope is None or first.explicit:
         return [first]
-    x = -first.slope / 2.0
-    other = int(np.ceil(x)) if first.r == int(np.floor(x)) else int(np.floor(x))
-    other = int(np.clip(other, 0, 4))
+    if samples.noisy:
+        # a noisy slope is evidence only to within its error: where two
+        # standard errors reach another relative degree, fit that one too
+        se = top_slope(samples.w, samples.s)[1]
+        near = [_degree(first.slope + NOISY_SLOPE_SE * se),
+                _degree(first.slope - NOISY_SLOPE_SE * se)]
+        other = next((d for d in near if d != first.r), first.r)
+    elif not first.ambiguous:
+        return [first]
+    else:
+        x = -first.slope / 2.0
+        other = (int(np.ceil(x)) if first.r == int(np.floor(x))
+                 else int(np.floor(x)))
+        other = int(np.clip(other, 0, 4))
     if other == first.r:
         return [first]
     return [first, choose_prior(samples, prior, lam, degree=other,

@@ -70,6 +70,7 @@ __all__ = [
     "estimate",
     "factor_and_reduce",
     "format_omega",
+    "noisy_min_width",
     "positive_summand",
     "refine_stage",
 ]
@@ -669,13 +670,14 @@ def refine_stage(start, samples, prior, opts, leakage, features, *,
         # no narrow peak or notch on noise, except at the resonances
         # that stand ten noise levels out of the estimate
         found = np.r_[features()[0], features()[1]]
-        min_width = np.full(w.size, 16.0)
+        width = noisy_min_width(int(np.count_nonzero(pos & (w > 0))))
+        min_width = np.full(w.size, width)
         for q in found:
             near = np.abs(np.log(np.where(w > 0, w, 1.0) / abs(q))) \
                 <= 0.2 * np.log(10.0)
             min_width[near & (w > 0)] = 0.25
         notes.append("noisy samples: peaks and notches of the refined "
-                     "filter span at least 16 sample spacings" +
+                     f"filter span at least {width:g} sample spacings" +
                      (f", except within a fifth of a decade of the "
                       f"{found.size} resonance(s) found" if found.size
                       else ""))
@@ -692,6 +694,31 @@ def refine_stage(start, samples, prior, opts, leakage, features, *,
         z, p = np.r_[z, prior.roots.zeros], np.r_[p, prior.roots.poles]
         k = k * prior.roots.gain
     return Roots(z, p, k), res, notes
+
+
+#: On noisy samples no peak or notch of the refined filter is narrower than
+#: this many sample spacings, or an eighth of the samples if fewer.
+NOISY_MIN_WIDTH = 16.0
+
+
+def noisy_min_width(n):
+    """Sample spacings a peak or notch must span on `n` noisy samples:
+    ``min(16, n / 8)``.
+
+    Sixteen was measured best (of 8, 16 and 32) on Welch estimates of
+    road profiles with about 2000 bins; on a short estimate it would forbid
+    the spectrum's own peaks (on 64 bins, anything narrower than a quarter
+    of the band).  Over ten 64-bin Welch estimates of Yule's sunspot AR(2)
+    model (``benchmarks/cases.py``, seeds 0-9), the mean error at the peak
+    at orders 2/4/8 was 2.87/1.73/1.10 dB with 16 spacings, 1.39/1.08/0.98
+    with 8 (``n / 8``), 1.43/1.13/1.05 with 4 and 1.43/1.08/1.52 with 2.
+
+    Examples
+    --------
+    >>> gfs.stages.noisy_min_width(2046), gfs.stages.noisy_min_width(64)
+    (16.0, 8.0)
+    """
+    return float(min(NOISY_MIN_WIDTH, n / 8.0))
 
 
 def resonance_finder(w, target):

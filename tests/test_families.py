@@ -85,19 +85,8 @@ def test_defaults_give_a_stable_minimum_phase_filter(name, order):
 
 # --- per family and order: the defaults at least as close as SB10YD ---
 
-_LOSES = "defaults {ours} dB vs SB10YD {peer} dB"
-
-_VS_SB10YD_XFAIL = {
-    ("ar2-welch", 2): _LOSES.format(ours=3.25, peer=1.39)
-    + " at the peak bin; find_resonances finds no peak",
-    ("ar2-welch", 4): _LOSES.format(ours=0.98, peer=0.41)
-    + " at the peak bin; find_resonances finds no peak",
-}
-
-
 @pytest.mark.parametrize("name,order", [
-    _param(n, r, _VS_SB10YD_XFAIL.get((n, r)))
-    for n in FAMILIES for r in ORDERS + FAMILIES[n].extra_orders])
+    _param(n, r) for n in FAMILIES for r in ORDERS + FAMILIES[n].extra_orders])
 def test_defaults_at_least_as_close_as_sb10yd(name, order):
     c = FAMILIES[name]
     peer = _error(sb10yd_filter(c.omega, c.S, order), c)
@@ -128,13 +117,12 @@ def test_jonswap_from_0p2_within_2_db_above_the_floor_at_order_8():
 
 
 def test_ar2_welch_within_2_db_at_the_peak_at_order_4():
-    """The benchmark's draw (seed 0): 0.98 dB today."""
+    """The benchmark's draw (seed 0): 0.21 dB measured."""
     assert _ours("ar2-welch", 4) <= 2.0
 
 
-@_xfail("over 10 draws the defaults miss 2 dB at the peak on seeds 6 and 8 "
-        "(3.66, 2.74 dB; SB10YD is within 1.83 dB on all ten); "
-        "find_resonances finds no peak on any")
+@_xfail("over 10 draws the defaults miss 2 dB at the peak on seed 6 (2.06 "
+        "dB; mean 1.03 dB; SB10YD is within 1.83 dB on all ten, mean 0.87)")
 def test_ar2_welch_within_2_db_at_the_peak_at_order_4_on_ten_draws():
     errors = []
     for seed in range(10):
@@ -155,3 +143,32 @@ def test_ar2_case_is_what_it_says():
     k = int(np.argmax(c.S_true))
     assert np.flatnonzero(c.mask).tolist() == [k]
     assert 10.5 < 1 / f[k] < 12.5
+
+
+def test_noisy_top_slope_tries_the_degree_within_two_standard_errors():
+    """The 64-bin AR(2) estimate reads w^-4.0 at the top, the truth falls
+    like w^-2.04 there: degrees 2 and 1 are both fitted, the better kept
+    (degree 1, whose RMS error against the data is lower)."""
+    c = FAMILIES["ar2-welch"]
+    smp = gfs.prepare_samples(c.omega, c.S)
+    slope, se = gfs.top_slope(smp.w, smp.s)
+    assert smp.noisy and slope < -3.5 and se > 0.25
+    lam = gfs.check_lam(None, smp)
+    assert [pc.r for pc in gfs.prior_choices(smp, "auto", lam)] == [2, 1]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", gfs.FitWarning)
+        fit = gfs.fit_spectrum(c.omega, c.S, order=2)
+    assert fit.relative_degree == 1
+    assert any("within two standard errors" in n for n in fit.notes)
+    # the kept filter is closer to the truth at the peak than SB10YD
+    assert _error(fit.G, c) <= _error(sb10yd_filter(c.omega, c.S, 2), c)
+
+
+def test_long_noisy_estimate_keeps_one_prior():
+    """2046 bins: the slope's standard error is small, one degree."""
+    c = cases.welch_road_case()
+    smp = gfs.prepare_samples(c.omega, c.S)
+    slope, se = gfs.top_slope(smp.w, smp.s)
+    assert smp.noisy and se < 0.05
+    lam = gfs.check_lam(None, smp)
+    assert len(gfs.prior_choices(smp, "auto", lam)) == 1
