@@ -82,7 +82,7 @@ for f in sorted(_sources):
         shutil.copyfile(src, dst)
 
 nb_execution_mode = "force"          # outputs of the package as installed
-nb_execution_timeout = 600           # per cell; all notebooks take about 1 min
+nb_execution_timeout = 600           # per cell; all notebooks take about 2-3 min
 nb_execution_raise_on_error = True   # a failing notebook fails the build
 nb_execution_show_tb = True
 nb_merge_streams = True

@@ -22,7 +22,7 @@ __all__ = ["band_check"]
 FLAT_DB = 3.0
 
 
-def _round(x, rtol=0.02):
+def _round(x, rtol=0.01):
     """True if `x` is within `rtol` of a number with one significant digit."""
     r = 10.0 ** np.floor(np.log10(x))
     return bool(abs(x / r - np.round(x / r)) < rtol * x / r)
@@ -37,7 +37,12 @@ def _hz_hint(fit):
     if not peaks.size:
         return None
     w0 = float(abs(peaks[0]))
-    if _round(w0) and not _round(w0 / (2 * np.pi)):
+    # as round as one sample spacing there can tell: 2 pi / 8 s = 0.785 rad/s
+    # on a 0.01 rad/s grid is not 0.8
+    k = int(np.clip(np.searchsorted(fit.omega, w0), 1, fit.omega.size - 1))
+    step = (fit.omega[k] - fit.omega[k - 1]) / w0
+    rtol = max(0.01, step)
+    if _round(w0, rtol) and not _round(w0 / (2 * np.pi), rtol):
         return (f"the strongest peak lies at ω = {w0:.3g} rad/unit, near a "
                 f"round number, and at {w0 / (2 * np.pi):.3g} cycles/unit: "
                 "if omega is in Hz or cycles per unit, pass cycles=True (the "
