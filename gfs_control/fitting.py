@@ -61,9 +61,14 @@ def fit_spectrum(omega, S, *, order=None, lam=None, basis=None, method="auto",
         Angular frequencies (rad per unit), non-negative, distinct.
     S : array_like, shape (N,), (N, p, p) or (N, p)
         Spectrum samples ``S(j omega) = |G(j omega)|^2``.  A density matrix
-        of p channels (auto- and cross-spectra, Hermitian), or its diagonal,
-        is fitted by :func:`fit_matrix_spectrum` with the options that
-        apply to it, and gives a :class:`MatrixSpectrumFit`.  Complex samples
+        of p > 1 channels (auto- and cross-spectra, Hermitian), or its
+        diagonal, is fitted by :func:`fit_matrix_spectrum` with the options
+        that apply to it (`cycles` and `onesided` included; the others must
+        keep their defaults or name what the p x p fit does:
+        ``reduction='stochastic'``, ``refine=False``,
+        ``extrapolation='free'``, ``relocate=False``) and gives a
+        :class:`MatrixSpectrumFit`, a :class:`SpectrumFit` whose `G` is
+        p x p.  Complex samples
         are allowed (eq. 7): the imaginary part is treated as noise and only
         the real part is fitted; negative values from noise are allowed.
     order : int, optional
@@ -235,14 +240,17 @@ def fit_spectrum(omega, S, *, order=None, lam=None, basis=None, method="auto",
     """
     # small dense problems: one BLAS thread is faster (see _blas)
     with single_blas_thread():
-        if np.ndim(S) >= 2 and not np.ma.isMaskedArray(S):
+        if _is_density_matrix(S):
             return _matrix(omega, S, order=order, lam=lam, basis=basis,
                            method=method, weighting=weighting, prior=prior,
                            positivity=positivity, tol_db=tol_db, n_grid=n_grid,
-                           interpolation=interpolation,
+                           interpolation=interpolation, cycles=cycles,
+                           onesided=onesided, inputs=inputs, outputs=outputs,
+                           name=name,
                            siso_only=dict(reduction=reduction, refine=refine,
                                           leakage=leakage, detrend=detrend,
-                                          s_pi=s_pi, relocate=relocate))
+                                          s_pi=s_pi, relocate=relocate,
+                                          extrapolation=extrapolation))
         opts = check_options(order=order, lam=lam, basis=basis, method=method,
                              weighting=weighting, prior=prior,
                              positivity=positivity, reduction=reduction,
@@ -309,7 +317,20 @@ def _radians(omega, cycles):
 
 
 _SISO_DEFAULTS = dict(reduction="auto", refine="auto", leakage="auto",
-                     detrend="constant", s_pi=0.0, relocate=True)
+                     detrend="constant", s_pi=0.0, relocate=True,
+                     extrapolation="auto")
+# what a p x p fit also accepts besides the default (its own behaviour)
+_MATRIX_ALSO = dict(reduction=("stochastic",), refine=(False,),
+                    extrapolation=("free",), relocate=(False,))
+
+
+def _is_density_matrix(S):
+    """S of shape (N, p, p), or (N, p) with p > 1 (a diagonal density
+    matrix); (N, 1) and masked samples stay SISO."""
+    if np.ma.isMaskedArray(S):
+        return False
+    shape = np.shape(S)
+    return len(shape) >= 3 or (len(shape) == 2 and shape[1] > 1)
 
 
 def _matrix(omega, S, *, siso_only, **kwargs):
@@ -324,11 +345,17 @@ def _matrix(omega, S, *, siso_only, **kwargs):
             f"matrix per frequency) or (N, p) (its diagonal), got shape {shape}")
     for name, value in siso_only.items():
         default = _SISO_DEFAULTS[name]
+        also = _MATRIX_ALSO.get(name, ())
         if not (value is default or (isinstance(value, str) and value == default)
-                or (name == "s_pi" and value == default)):
+                or (name == "s_pi" and value == default)
+                or any(value is a or (isinstance(value, str) and value == a)
+                       for a in also)):
+            allowed = ", ".join(repr(a) for a in (default,) + also)
             raise ValueError(
                 f"{name}={value!r} is not available for p x p spectra (S of "
-                f"shape {np.shape(S)}); leave it at its default")
+                f"shape {np.shape(S)}): expected {allowed}")
+    if siso_only["relocate"] is False:
+        kwargs["relocate"] = 0
     return fit_matrix_spectrum(omega, S, **kwargs)
 
 

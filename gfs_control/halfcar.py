@@ -28,8 +28,9 @@ import numpy as np
 import control as ct
 
 from .quartercar import GOLDEN_CAR
-from .road import spatial_to_temporal_filter, white_noise_intensity, _positive
-from .simulate import stationary_covariance, white_noise_response
+from .road import spatial_to_temporal_filter, _positive
+from .simulate import (_filter_and_intensity, simulate_profile,
+                       stationary_covariance, white_noise_response)
 
 __all__ = ["half_car", "HalfCarStudy", "half_car_study", "TrackProfiles",
            "simulate_tracks"]
@@ -136,37 +137,50 @@ class HalfCarStudy:
         return f"<HalfCarStudy v={self.v:g} m/s, rms: {parts}>"
 
 
-def _two_track_filter(G, name):
-    G = ct.ss(G)
-    if G.noutputs != 2 or not ct.isctime(G, strict=True):
+def _two_track_filter(G, psd, name):
+    """``(state space, intensity, psd)`` of a two-track fit or filter."""
+    from .result import SpectrumFit
+
+    sys = G.G_ss if isinstance(G, SpectrumFit) else G
+    try:
+        sys = ct.ss(sys)
+    except (TypeError, ValueError):
+        raise ValueError(
+            f"{name} must be a fit of a two-track spectrum or a python-control "
+            f"system, got {type(G).__name__}") from None
+    if sys.noutputs != 2 or not ct.isctime(sys, strict=True):
         raise ValueError(
             f"{name} must be a continuous-time filter with 2 outputs (left, "
-            f"right track), got {G.noutputs} outputs and dt={G.dt}")
-    if G.nstates and np.any(np.linalg.eigvals(G.A).real >= 0):
-        raise ValueError(f"{name} must be stable")
-    return G
+            f"right track), got {sys.noutputs} outputs and dt={sys.dt}")
+    return _filter_and_intensity(G, psd, name, siso=False)
 
 
-def half_car_study(G_road, v, car=None, *, psd="one-sided", duration=None,
+def half_car_study(G_road, v, car=None, *, psd=None, duration=None,
                    dt=None, seed=None):
     """RMS responses of a half car on a two-track road given by a 2 x m filter.
 
     The spatial filter (s in rad/m, ``G G^H = Phi`` of
     :func:`gfs_control.road.two_track_spectrum`) becomes the temporal one
     ``G(s/v)/sqrt(v)`` and is connected to the car with
-    ``control.interconnect``; its m white-noise inputs have intensity 1/2
-    for a one-sided PSD.  Two independent tracks are the filter
-    ``diag(G_1, G_1)`` of one track's SISO fit.
+    ``control.interconnect``.  Pass the fit itself, as to
+    :func:`gfs_control.ride_study`: its m white-noise inputs then have the
+    intensity ``fit.noise_intensity`` (1/2 for a one-sided density per
+    cycle/m, ``gfs.fit_spectrum(n, Phi, cycles=True)``); a bare filter is
+    taken as fitted per cycle/m in the convention `psd`.  Two independent
+    tracks are the filter ``diag(G_1, G_1)`` of one track's SISO fit.
 
     Parameters
     ----------
-    G_road : control.StateSpace or control.TransferFunction
-        Stable, 2 outputs (left, right).
+    G_road : SpectrumFit, control.StateSpace or control.TransferFunction
+        A p = 2 fit of the two tracks, or a stable filter with 2 outputs
+        (left, right).
     v : float
         Speed, m/s.
     car : control.StateSpace, optional
         Default :func:`half_car`.
-    psd : {'one-sided', 'two-sided'}
+    psd : {None, 'one-sided', 'two-sided'}
+        Convention of the spectrum a bare filter was fitted to (per
+        cycle/m); default one-sided.  None for a fit, which knows its own.
     duration, dt, seed
         Optional exact sampled simulation (as :func:`gfs_control.ride_study`).
 
@@ -182,7 +196,7 @@ def half_car_study(G_road, v, car=None, *, psd="one-sided", duration=None,
     True
     """
     v = _positive("v", v)
-    G = _two_track_filter(G_road, "G_road")
+    G, q, psd = _two_track_filter(G_road, psd, "G_road")
     Gt = spatial_to_temporal_filter(G, v)
     m = Gt.ninputs
     road = ct.ss(Gt.A, Gt.B, Gt.C, Gt.D, inputs=[f"w[{i}]" for i in range(m)],
@@ -198,7 +212,6 @@ def half_car_study(G_road, v, car=None, *, psd="one-sided", duration=None,
         inplist=[f"road.w[{i}]" for i in range(m)],
         inputs=[f"w[{i}]" for i in range(m)],
         outlist=[f"car.{y}" for y in outputs], outputs=outputs, name="ride")
-    q = white_noise_intensity(psd)
     P = stationary_covariance(sys, q)
     C = np.atleast_2d(np.asarray(sys.C, dtype=float))
     D = np.atleast_2d(np.asarray(sys.D, dtype=float))
@@ -254,23 +267,25 @@ class TrackProfiles:
                 f"{self.spacing:g} m>")
 
 
-def simulate_tracks(G, length, spacing, *, psd="one-sided", seed=None):
+def simulate_tracks(G, length, spacing, *, psd=None, seed=None):
     """Left and right profiles of a two-track road from one filter.
 
-    The 2 x m spatial filter G (``G G^H = Phi`` per cycle/m, e.g.
-    ``fit.G_ss`` of :func:`gfs_control.fit_matrix_spectrum` on
-    :func:`gfs_control.road.two_track_spectrum`) is driven by m
-    independent white noises of intensity 1/2 (one-sided PSD) and sampled
-    exactly (:func:`gfs_control.white_noise_response`); the two profiles
-    have the auto-spectra and the coherence of Phi.
+    :func:`gfs_control.simulate_profile` of a two-track fit (the fit of
+    :func:`gfs_control.road.two_track_spectrum`, driven with
+    ``fit.noise_intensity``) or of a 2 x m spatial filter (``G G^H = Phi``
+    per cycle/m, driven by m independent white noises of intensity 1/2 for
+    a one-sided PSD), sampled exactly; the two profiles have the
+    auto-spectra and the coherence of Phi.
 
     Parameters
     ----------
-    G : control.StateSpace
-        Stable, strictly proper, 2 outputs.
+    G : SpectrumFit or control.StateSpace
+        A p = 2 fit, or a stable, strictly proper filter with 2 outputs.
     length, spacing : float
         m.
-    psd : {'one-sided', 'two-sided'}
+    psd : {None, 'one-sided', 'two-sided'}
+        As :func:`simulate_profile`: for a bare filter (default one-sided);
+        None for a fit.
     seed : None, int or numpy.random.Generator
 
     Returns
@@ -286,16 +301,7 @@ def simulate_tracks(G, length, spacing, *, psd="one-sided", seed=None):
     >>> bool(abs(r - 0.9 / np.sqrt(0.97)) < 0.05)
     True
     """
-    G = _two_track_filter(G, "G")
-    length = _positive("length", length)
-    spacing = _positive("spacing", spacing)
-    if length < spacing:
-        raise ValueError(
-            f"length must be at least one spacing, got {length=} and {spacing=}")
-    q = white_noise_intensity(psd)
-    x = spacing * np.arange(int(np.floor(length / spacing * (1 + 1e-12))) + 1)
-    z = white_noise_response(G, x, intensity=q, seed=seed).outputs
-    C = np.atleast_2d(np.asarray(G.C, dtype=float))
-    cov = C @ stationary_covariance(G, q) @ C.T
-    return TrackProfiles(x=x, z=np.asarray(z), spacing=spacing, G=G,
-                         intensity=q, covariance=cov)
+    _two_track_filter(G, psd, "G")
+    prof = simulate_profile(G, length, spacing, psd=psd, seed=seed)
+    return TrackProfiles(x=prof.x, z=prof.z, spacing=prof.spacing, G=prof.G,
+                         intensity=prof.intensity, covariance=prof.covariance)

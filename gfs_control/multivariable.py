@@ -51,6 +51,7 @@ from .factor import spectral_factor
 from .placement import default_basis, find_resonances
 from .prior import check_prior, decay_prior, relative_degree
 from .reduction import _ct_balance, _project, _stochastic_balance
+from .result import SpectrumFit
 from .summand import spectral_summand
 from .mv_coefficients import *  # noqa: F401,F403
 from .mv_coefficients import MatrixLstsq
@@ -58,7 +59,7 @@ from .mv_positivity import *  # noqa: F401,F403
 from .mv_positivity import (MatrixPositiveRealFit,
                             enforce_matrix_positive_real,
                             is_matrix_positive_real, matrix_response,
-                            matrix_spectrum_minimum)
+                            matrix_spectrum_minimum, matrix_summand_spectrum)
 from .halfcar import *  # noqa: F401,F403
 from . import mv_coefficients as _mvc, mv_positivity as _mvp, halfcar as _hc
 
@@ -115,8 +116,15 @@ def _coherency(Phi):
         return Phi / (d[:, :, None] * d[:, None, :])
 
 
-class MatrixSpectrumFit:
-    """Result of :func:`fit_matrix_spectrum`.
+class MatrixSpectrumFit(SpectrumFit):
+    """Result of :func:`fit_matrix_spectrum`: a :class:`SpectrumFit` whose
+    filter is p x p.
+
+    What applies to a p x p filter is as in SISO (`G`, `G_ss`, `Gd`, `H`,
+    `coefficients`, `noise_intensity`, `cycles`, `onesided`, `notes`,
+    :meth:`spectrum`, :meth:`error_db`, :meth:`variance`, :meth:`sample`);
+    `S` is the (N, p, p) density matrix, :meth:`variance` gives the output
+    covariance matrix, and the coherence has its own methods.
 
     Attributes
     ----------
@@ -152,6 +160,20 @@ class MatrixSpectrumFit:
         Relative degree of each channel detected with ``prior='auto'``.
     scale : ndarray, shape (p,)
         The constant channel scaling ``K`` (``G = K diag(W) G_hat``).
+    cycles, onesided : bool
+        The density conventions of the data (as :func:`fit_spectrum`): with
+        ``cycles=True`` the frequencies were given in cycles per unit and
+        `omega` is ``2 pi`` times them; they set :attr:`noise_intensity`.
+    method, weighting : str
+        The options used.
+    reduction : str
+        ``'stochastic'`` (balanced stochastic truncation of the factor).
+    H_reduced : control.StateSpace
+        The summand factored, `H` itself (``reduction='stochastic'``).
+    refined : None
+        No refinement is made for p x p filters.
+    extrapolation : str
+        ``'free'``: nothing is imposed below the band.
     notes : list of str
         What the fit did beyond the plain algorithm, and its final errors.
 
@@ -164,17 +186,69 @@ class MatrixSpectrumFit:
     ...                               order=2)
     >>> fit.order, fit.G_ss.ninputs, bool(fit.relative_error() < 1e-4)
     (2, 2, True)
+    >>> isinstance(fit, gfs.SpectrumFit), fit.noise_intensity == np.pi
+    (True, True)
     """
 
-    def __init__(self, **fields):
-        self.__dict__.update(fields)
+    def variance(self, band=None):
+        """Output covariance matrix of the filter driven by
+        :attr:`noise_intensity`, (p, p): ``q C P C^T``.
 
-    def __reduce__(self):
-        # as SpectrumFit: python-control 0.10 StateSpace objects do not
-        # pickle (python-control issue 1162), so they go as their matrices
-        from .result import _dumps, _restore
+        Infinite in the rows and columns of channels with a direct
+        feedthrough (biproper rows), as :meth:`SpectrumFit.variance`.
+        `band` is not available for p x p fits (ValueError).
 
-        return _restore, (type(self), _dumps(self.__dict__))
+        Examples
+        --------
+        >>> w = np.logspace(-3, 3, 80)
+        >>> G0 = ct.ss(-np.eye(2), [[1.0, 0.0], [0.5, 1.0]], np.eye(2),
+        ...            np.zeros((2, 2)))
+        >>> fit = gfs.fit_spectrum(w, gfs.matrix_filter_spectrum(G0, w), order=2)
+        >>> np.round(fit.variance() / np.pi, 4)    # P = B B^T / 2
+        array([[0.5  , 0.25 ],
+               [0.25 , 0.625]])
+        """
+        if band is not None:
+            raise ValueError(
+                f"band is not available for p x p fits, got {band=!r}; "
+                "leave band=None for the covariance matrix")
+        from .simulate import stationary_covariance
+
+        G = self.G_ss
+        p = G.noutputs
+        if G.nstates == 0:
+            cov = np.zeros((p, p))
+        else:
+            C = np.atleast_2d(np.asarray(G.C, dtype=float))
+            cov = C @ stationary_covariance(G, self.noise_intensity) @ C.T
+        feed = np.any(np.atleast_2d(np.asarray(G.D)) != 0, axis=1)
+        cov[feed, :] = np.inf
+        cov[:, feed] = np.inf
+        return cov
+
+    def _powers(self, edges):
+        raise ValueError("band powers are not available for p x p fits")
+
+    def summand_spectrum(self, omega=None, *, reduced=False):
+        """Spectrum of the summand, ``H + H^H`` at ``theta``, in the units of
+        the data (channel scaling and priors multiplied back), (N, p, p).
+
+        Examples
+        --------
+        >>> w = np.logspace(-1, 1, 40)
+        >>> G0 = ct.ss(-1.0, [[1.0, 0.0]], [[1.0], [0.5]], np.eye(2))
+        >>> Phi = gfs.matrix_filter_spectrum(G0, w)
+        >>> fit = gfs.fit_spectrum(w, Phi)
+        >>> bool(np.max(np.abs(fit.summand_spectrum() - Phi)) < 1e-6)
+        True
+        """
+        w = self.omega if omega is None else np.asarray(omega, dtype=float)
+        Ph = matrix_summand_spectrum(self.H, omega_to_theta(w, self.lam))
+        v = np.ones((w.size, Ph.shape[1]), dtype=complex) * self.scale
+        for i, W in enumerate(self.prior or []):
+            if W is not None:
+                v[:, i] *= matrix_response(W, 1j * w)[:, 0, 0]
+        return v[:, :, None] * Ph * np.conj(v[:, None, :])
 
     def __repr__(self):
         return (f"<MatrixSpectrumFit p={self.S.shape[1]} order={self.order} "
@@ -197,9 +271,10 @@ class MatrixSpectrumFit:
         return matrix_filter_spectrum(self.G_ss,
                                       self.omega if omega is None else omega)
 
-    def error_db(self):
+    def error_db(self, omega=None, S=None):
         """Error of the auto-spectra, ``10 log10(Phi_hat_ii / Phi_ii)``, (N, p).
 
+        Default: at the samples; `S` may be (N, p, p) or the autos (N, p).
         Samples with ``Phi_ii <= 0`` give NaN.
 
         Examples
@@ -210,8 +285,9 @@ class MatrixSpectrumFit:
         >>> bool(np.max(np.abs(fit.error_db())) < 0.01)
         True
         """
-        d = np.real(np.diagonal(self.S, axis1=1, axis2=2))
-        dh = np.real(np.diagonal(self.spectrum(), axis1=1, axis2=2))
+        S = self.S if S is None else np.asarray(S)
+        d = np.real(np.diagonal(S, axis1=1, axis2=2) if S.ndim == 3 else S)
+        dh = np.real(np.diagonal(self.spectrum(omega), axis1=1, axis2=2))
         with np.errstate(divide="ignore", invalid="ignore"):
             return 10.0 * np.log10(dh / np.where(d > 0, d, np.nan))
 
@@ -514,6 +590,19 @@ def _rows_with_prior(A, B, C, D, Ws, r, w):
     return A, B, C, D
 
 
+def _labels(key, value, p):
+    """Signal names for p signals: None, a str prefix or a list of p str."""
+    if value is None:
+        return None
+    if isinstance(value, str):
+        return [value] if p == 1 else [f"{value}[{i}]" for i in range(p)]
+    if (isinstance(value, (list, tuple)) and len(value) == p
+            and all(isinstance(x, str) for x in value)):
+        return list(value)
+    raise ValueError(f"{key} must be a string or a list of p={p} strings (or "
+                     f"None), got {key}={value!r}")
+
+
 def _transmission_zeros(G):
     """Finite transmission zeros of a square StateSpace."""
     A, B, C, D = (np.atleast_2d(np.asarray(m, dtype=float))
@@ -527,7 +616,8 @@ def fit_matrix_spectrum(omega, Phi, *, order=None, lam=None, basis=None,
                         method="auto", weighting="auto", prior="auto",
                         positivity="auto", tol_db=1.0, tol_coherence=0.05,
                         relocate=4, n_grid=None, interpolation="linear",
-                        hermitian_tol=1e-6, psd_tol=1e-6):
+                        hermitian_tol=1e-6, psd_tol=1e-6, cycles=False,
+                        onesided=True, inputs=None, outputs=None, name=None):
     """Fit a p x p stable, minimum-phase shaping filter to a density matrix.
 
     Finds ``G(s)``, p x p, continuous time, stable, with every transmission
@@ -585,6 +675,16 @@ def fit_matrix_spectrum(omega, Phi, *, order=None, lam=None, basis=None,
         Grid half-length and 'linear'/'cubic' interpolation for 'dft'.
     hermitian_tol, psd_tol : float
         Tolerances of the checks on Phi (relative).
+    cycles, onesided : bool
+        The density conventions, as in :func:`fit_spectrum`: with
+        ``cycles=True`` `omega` is in cycles per unit (Hz, cycles/m) and Phi
+        per cycle per unit; the filter is fitted as
+        ``G(j 2 pi f) G(j 2 pi f)^H = Phi(f)`` and returned in rad per unit.
+        With `onesided` they set :attr:`SpectrumFit.noise_intensity`, the
+        intensity of each of the p white noises that reproduces Phi.
+    inputs, outputs, name : str or list of str, optional
+        Signal names of ``fit.G`` and ``fit.G_ss`` (a str ``'w'`` gives
+        ``'w[0]', ..., 'w[p-1]'``) and the system's name.
 
     Returns
     -------
@@ -612,8 +712,18 @@ def fit_matrix_spectrum(omega, Phi, *, order=None, lam=None, basis=None,
     >>> fit.G_ss.nstates, bool(fit.relative_error() < 1e-4)
     (4, True)
     """
+    for flag, val in (("cycles", cycles), ("onesided", onesided)):
+        if not isinstance(val, (bool, np.bool_)):
+            raise ValueError(f"{flag} must be True or False, got {flag}={val!r}")
     w, P = _as_matrix_samples(omega, Phi, hermitian_tol, psd_tol)
+    if cycles:
+        w = 2.0 * np.pi * w
     p = P.shape[1]
+    labels = {key: _labels(key, val, p) for key, val in
+              (("inputs", inputs), ("outputs", outputs))}
+    if name is not None and not isinstance(name, str):
+        raise ValueError(f"name must be a string (or None), got {name=!r}")
+    sysname = name       # `name` is reused by the option checks below
     if lam is None:
         wp = w[w > 0]
         if wp.size == 0:
@@ -855,8 +965,11 @@ def fit_matrix_spectrum(omega, Phi, *, order=None, lam=None, basis=None,
                 f"cascaded instead, adding {int(r_auto.sum())} states")
     if G_ss is None:
         G_ss = G_hat if all(W is None for W in Ws) else G_cascade
+    names = {key: val for key, val in labels.items() if val is not None}
+    if sysname is not None:
+        names["name"] = sysname
     G_ss = ct.ss(G_ss.A, G_ss.B, k[:, None] * np.asarray(G_ss.C),
-                 k[:, None] * np.asarray(G_ss.D))
+                 k[:, None] * np.asarray(G_ss.D), **names)
     poles = np.linalg.eigvals(G_ss.A)
     zeros = _transmission_zeros(G_ss)
     if np.any(poles.real >= 0) or np.any(zeros.real >= 0):
@@ -865,11 +978,13 @@ def fit_matrix_spectrum(omega, Phi, *, order=None, lam=None, basis=None,
             f"phase (max Re pole {poles.real.max():.3g}, max Re zero "
             f"{zeros.real.max(initial=-np.inf):.3g})")
     fit = MatrixSpectrumFit(
-        G=ct.tf(G_ss), G_ss=G_ss, order=G_ss.nstates, lam=lam, basis=basis,
-        omega=w, S=P, theta=theta, coefficients=pr.coefficients, H=pr.H,
-        H_raw=H_raw, positivity=pr, ssv=bal[1],
+        G=ct.tf(G_ss, **names), G_ss=G_ss, order=G_ss.nstates, lam=lam,
+        basis=basis, omega=w, S=P, theta=theta, coefficients=pr.coefficients,
+        H=pr.H, H_raw=H_raw, H_reduced=pr.H, positivity=pr, ssv=bal[1],
         prior=None if all(W is None for W in Ws) else Ws,
-        relative_degree=r_auto, scale=k, notes=notes)
+        relative_degree=r_auto, scale=k, notes=notes, cycles=bool(cycles),
+        onesided=bool(onesided), method=method, weighting=weighting,
+        reduction="stochastic", refined=None, extrapolation="free")
     err = fit.error_db()
     notes.append(
         f"final: max |auto-spectrum error| {np.nanmax(np.abs(err)):.3g} dB, "

@@ -76,13 +76,14 @@ def _check_stationary(p, name, hint=""):
             f"(ratio {slow / fast:.3g} < {_STIFFNESS:g}){hint}")
 
 
-def _filter_and_intensity(G, psd, name):
+def _filter_and_intensity(G, psd, name, siso=True):
     """``(state space, intensity q, psd)`` of a filter or a SpectrumFit.
 
     A :class:`SpectrumFit` brings its own intensity
     (:attr:`SpectrumFit.noise_intensity`, from the `cycles` and `onesided`
     it was fitted with) and convention; a bare filter gets
     :func:`gfs_control.road.white_noise_intensity` of `psd` (per cycle).
+    With ``siso=False`` p x m filters (and p x p fits) are accepted.
     """
     from .result import SpectrumFit
 
@@ -92,9 +93,9 @@ def _filter_and_intensity(G, psd, name):
             raise ValueError(
                 f"psd={psd!r} contradicts the fit, which was made with "
                 f"onesided={G.onesided}; leave psd=None for a SpectrumFit")
-        return _stable_ss(G.G_ss, name, siso=True), G.noise_intensity, own
+        return _stable_ss(G.G_ss, name, siso=siso), G.noise_intensity, own
     psd = "one-sided" if psd is None else psd
-    return _stable_ss(G, name, siso=True), white_noise_intensity(psd), psd
+    return _stable_ss(G, name, siso=siso), white_noise_intensity(psd), psd
 
 
 def _rng(seed):
@@ -437,14 +438,17 @@ def white_noise_response(sys, T, *, intensity=1.0, seed=None, return_states=Fals
 class RoadProfile:
     """A simulated road profile, result of :func:`simulate_profile`.
 
-    Unpacks as ``x, z = profile``.
+    Unpacks as ``x, z = profile``.  From a p-output filter (a p x p fit
+    of a density matrix, e.g. both wheel tracks of
+    :func:`gfs_control.road.two_track_spectrum`) `z` has one row per
+    output and the spectra are p x p.
 
     Attributes
     ----------
     x : ndarray
         Positions, m, ``0, spacing, 2 spacing, ...``.
-    z : ndarray
-        Profile heights at `x`, m.
+    z : ndarray, shape (N,) or (p, N)
+        Profile heights at `x`, m (one row per output of a p-output G).
     spacing : float
         Sample spacing, m.
     G : control.StateSpace
@@ -454,9 +458,12 @@ class RoadProfile:
         ``|G(j 2 pi n)|^2`` the profile reproduces.
     intensity : float
         Intensity q of the driving white noise (1/2 for one-sided).
-    variance : float
+    variance : float or ndarray, shape (p,)
         Variance of the profile in theory, ``C P C^T`` (= ``int_0^inf S dn``
-        for a one-sided S); ``z.var()`` estimates it.
+        for a one-sided S); ``z.var()`` estimates it.  Per output for p
+        outputs.
+    covariance : ndarray, shape (p, p)
+        Covariance of the outputs in theory, ``C P C^T`` ((1, 1) for one).
     sysd : control.StateSpace
         The exact sampled model (:func:`discretize_noise`), driven by unit
         discrete white noise, that generated `z`.
@@ -476,8 +483,10 @@ class RoadProfile:
         return iter((self.x, self.z))
 
     def __repr__(self):
-        return (f"<RoadProfile {self.x.size} samples, spacing={self.spacing:g} m, "
-                f"psd={self.psd!r}, std={np.sqrt(self.variance):.4g} m>")
+        std = ", ".join(f"{x:.4g}" for x in np.sqrt(np.atleast_1d(self.variance)))
+        tracks = "" if np.ndim(self.z) == 1 else f" x {self.z.shape[0]} outputs"
+        return (f"<RoadProfile {self.x.size} samples{tracks}, spacing="
+                f"{self.spacing:g} m, psd={self.psd!r}, std={std} m>")
 
     def spectrum(self, n):
         """Target PSD at n (cycles/m), per cycle/m in the `psd` convention:
@@ -492,7 +501,13 @@ class RoadProfile:
         >>> round(float(prof.spectrum([0.0])[0]), 8)
         0.00111111
         """
-        S = filter_spectrum(self.G, 2.0 * np.pi * np.asarray(n, dtype=float))
+        w = 2.0 * np.pi * np.asarray(n, dtype=float)
+        if self.G.noutputs == 1:
+            S = filter_spectrum(self.G, w)
+        else:                          # (N, p, p): G G^H
+            from .multivariable import matrix_filter_spectrum
+
+            S = matrix_filter_spectrum(self.G, w.ravel())
         return self.intensity / white_noise_intensity(self.psd) * S
 
     def sampled_spectrum(self, n):
@@ -514,6 +529,12 @@ class RoadProfile:
         """
         n = np.asarray(n, dtype=float)
         z = np.exp(2j * np.pi * n * self.spacing)
+        if self.sysd.noutputs > 1:     # (N, p, p): sum of H_i H_i^H
+            from .mv_positivity import matrix_response
+
+            F = matrix_response(self.sysd, z.ravel())
+            out = F @ np.conj(np.swapaxes(F, 1, 2))
+            return self.spacing / white_noise_intensity(self.psd) * out
         out = np.zeros(n.shape)
         for i in range(self.sysd.ninputs):
             col = ct.ss(self.sysd.A, self.sysd.B[:, [i]], self.sysd.C, 0.0,
@@ -549,8 +570,9 @@ def simulate_profile(G, length, spacing, *, psd=None, seed=None,
     Parameters
     ----------
     G : SpectrumFit, control.StateSpace or control.TransferFunction
-        A fit, or a continuous, stable, strictly proper SISO filter, s in
-        rad/m.  A default fit of a road spectrum (falling at the top of the
+        A fit, or a continuous, stable, strictly proper filter, s in
+        rad/m.  A p x p fit of a density matrix (or a filter with p
+        outputs) gives p profiles at once, with the fitted cross-spectra.  A default fit of a road spectrum (falling at the top of the
         band) is strictly proper; a biproper one (``D != 0``, a spectrum
         flat at the top) has no finite-variance profile: multiply it by
         ``road.convergence_factor()`` first, as the paper does.
@@ -576,7 +598,7 @@ def simulate_profile(G, length, spacing, *, psd=None, seed=None,
     Raises
     ------
     ValueError
-        If G is not SISO, stable, continuous and strictly proper with finite
+        If G is not stable, continuous and strictly proper with finite
         coefficients, `length`/`spacing` are not positive with ``length >=
         spacing``, or they would give more than `max_samples` samples.
 
@@ -598,8 +620,16 @@ def simulate_profile(G, length, spacing, *, psd=None, seed=None,
     >>> prof = gfs.simulate_profile(fit, length=500.0, spacing=0.1, seed=0)
     >>> bool(np.isclose(prof.variance, fit.variance()))
     True
+
+    Two tracks from one 2 x 2 filter:
+
+    >>> G2 = ct.ss(-0.3 * np.eye(2), [[1.0, 0.0], [0.9, 0.4]],
+    ...            0.01 * np.eye(2), np.zeros((2, 2)))
+    >>> x, z = gfs.simulate_profile(G2, length=100.0, spacing=0.5, seed=0)
+    >>> z.shape
+    (2, 201)
     """
-    sys, q, psd = _filter_and_intensity(G, psd, "G")
+    sys, q, psd = _filter_and_intensity(G, psd, "G", siso=False)
     _check_strictly_proper(sys, "G")
     length = _positive("length", length)
     spacing = _positive("spacing", spacing)
@@ -609,8 +639,12 @@ def simulate_profile(G, length, spacing, *, psd=None, seed=None,
     x = spacing * np.arange(n_pts)
     resp = white_noise_response(sys, x, intensity=q, seed=rng)
     C = np.atleast_2d(np.asarray(sys.C, dtype=float))
-    variance = float((C @ stationary_covariance(sys, q) @ C.T)[0, 0])
-    return RoadProfile(x=x, z=np.asarray(resp.outputs[0]), spacing=spacing,
-                       G=sys, psd=psd, intensity=q, variance=variance,
+    cov = C @ stationary_covariance(sys, q) @ C.T
+    one = sys.noutputs == 1
+    z = np.asarray(resp.outputs)
+    return RoadProfile(x=x, z=z.reshape(-1) if one else z, spacing=spacing,
+                       G=sys, psd=psd, intensity=q,
+                       variance=float(cov[0, 0]) if one else np.diag(cov).copy(),
+                       covariance=cov,
                        sysd=discretize_noise(sys, spacing, intensity=q,
                                              form="states"))

@@ -31,15 +31,16 @@ def two_track():
     Phi = gfs.road.two_track_spectrum(
         n, gfs.road.split_power_law,
         lambda n: gfs.road.isotropic_coherence(n, 1.5, 2.2))
-    fit = gfs.fit_matrix_spectrum(2 * np.pi * n, Phi, order=10)
-    single = gfs.fit_spectrum(2 * np.pi * n, gfs.road.split_power_law(n),
-                              order=6)
+    fit = gfs.fit_spectrum(n, Phi, order=10, cycles=True)
+    single = gfs.fit_spectrum(n, gfs.road.split_power_law(n), order=6,
+                              cycles=True)
     return n, Phi, fit, single
 
 
 def test_lyapunov_rms_against_simulation(two_track):
     n, Phi, fit, single = two_track
-    st = gfs.half_car_study(fit.G_ss, v=20.0, duration=120.0, seed=3)
+    st = gfs.half_car_study(fit, v=20.0, duration=120.0, seed=3)
+    assert st.intensity == fit.noise_intensity == 0.5
     for name in ("bounce_acceleration", "roll_acceleration",
                  "suspension_travel_L"):
         i = st.output_labels.index(name)
@@ -50,7 +51,10 @@ def test_independent_tracks_overstate_roll(two_track):
     n, Phi, fit, single = two_track
     G1 = ct.ss(single.G_ss)
     independent = ct.append(G1, G1)
-    coh = gfs.half_car_study(fit.G_ss, v=20.0)
+    coh = gfs.half_car_study(fit, v=20.0)
+    # a bare filter is taken as fitted per cycle/m, one-sided: the same
+    same = gfs.half_car_study(fit.G_ss, v=20.0)
+    np.testing.assert_allclose(same.rms, coh.rms, rtol=1e-12)
     ind = gfs.half_car_study(independent, v=20.0)
     # both road models have each track's PSD (within the fits' 1.1 dB)
     S = gfs.road.split_power_law(n)
@@ -68,7 +72,10 @@ def test_independent_tracks_overstate_roll(two_track):
 
 def test_simulated_tracks_have_the_fitted_coherence(two_track):
     n, Phi, fit, single = two_track
-    tr = gfs.simulate_tracks(fit.G_ss, 40000.0, 0.1, seed=5)
+    tr = gfs.simulate_tracks(fit, 40000.0, 0.1, seed=5)
+    # the same profiles as simulate_profile of the fit
+    prof = gfs.simulate_profile(fit, 100.0, 0.1, seed=5)
+    np.testing.assert_array_equal(prof.z, tr.z[:, :prof.x.size])
     f, C = scipy.signal.coherence(tr.z[0], tr.z[1], fs=10.0, nperseg=4096)
     f_, S = scipy.signal.welch(tr.z[0], fs=10.0, nperseg=4096)
     band = (f > 0.03) & (f < 1.0)
@@ -85,3 +92,7 @@ def test_simulated_tracks_have_the_fitted_coherence(two_track):
                        atol=0.25)
     with pytest.raises(ValueError, match="2 outputs"):
         gfs.simulate_tracks(single.G_ss, 10.0, 0.1)
+    with pytest.raises(ValueError, match="2 outputs"):
+        gfs.half_car_study(single, v=10.0)
+    with pytest.raises(ValueError, match="contradicts the fit"):
+        gfs.half_car_study(fit, v=10.0, psd="two-sided")

@@ -301,9 +301,58 @@ def test_fit_spectrum_dispatches_density_matrices():
     Phi = gfs.matrix_filter_spectrum(G0, w)
     fit = gfs.fit_spectrum(w, Phi)
     assert isinstance(fit, gfs.MatrixSpectrumFit)
+    assert isinstance(fit, gfs.SpectrumFit)
     assert fit.G_ss.ninputs == fit.G_ss.noutputs == 2 and fit.order == 1
+    assert fit.G.ninputs == fit.G.noutputs == 2 and ct.isctime(fit.G, strict=True)
     err = np.abs(fit.spectrum() - Phi).max() / np.abs(Phi).max()
     assert err < 1e-6
-    with pytest.raises(ValueError, match="refine=False is not available for "
-                       r"p x p spectra"):
-        gfs.fit_spectrum(w, Phi, refine=False)
+    # the SISO conventions: per rad, one-sided -> q = pi
+    assert (fit.cycles, fit.onesided, fit.noise_intensity) == (False, True,
+                                                               np.pi)
+    # cycles: the same filter from frequencies in cycles, q = 1/2 per cycle
+    fc = gfs.fit_spectrum(w / (2 * np.pi), Phi, cycles=True, onesided=False)
+    np.testing.assert_allclose(fc.omega, w)
+    assert fc.noise_intensity == 1.0
+    np.testing.assert_allclose(fc.spectrum(w), Phi, rtol=1e-6, atol=1e-12)
+    # output covariance: q C P C^T, against the known factor's (D = I: inf)
+    assert np.all(np.isinf(fit.variance()))
+    # diagonal Phi as (N, p): two independent channels
+    d = np.stack([1 / (1 + w ** 2), 4 / (4 + w ** 2)], axis=1)
+    fd = gfs.fit_spectrum(w, d, order=2)
+    assert fd.G_ss.noutputs == 2
+    np.testing.assert_allclose(np.diagonal(fd.spectrum(), axis1=1, axis2=2).real,
+                               d, rtol=1e-6)
+    # the summand's spectrum in the data's units
+    np.testing.assert_allclose(fit.summand_spectrum(), Phi, rtol=1e-6,
+                               atol=1e-9)
+    # names as python-control takes them
+    fn = gfs.fit_spectrum(w, Phi, inputs="w", outputs=["L", "R"], name="road")
+    assert fn.G_ss.input_labels == ["w[0]", "w[1]"]
+    assert fn.G.output_labels == ["L", "R"] and fn.G_ss.name == "road"
+    with pytest.raises(ValueError, match="outputs must be a string or a list "
+                       "of p=2 strings"):
+        gfs.fit_spectrum(w, Phi, outputs=["L"])
+    # options without a p x p meaning are refused by name, not ignored
+    for kw in (dict(refine="lsq"), dict(leakage="hann"), dict(s_pi=1.0),
+               dict(reduction="summand"), dict(extrapolation="flat"),
+               dict(detrend=None)):
+        key = next(iter(kw))
+        with pytest.raises(ValueError, match=f"{key}=.* is not available for "
+                           r"p x p spectra"):
+            gfs.fit_spectrum(w, Phi, **kw)
+    # what the p x p fit does anyway is accepted
+    f2 = gfs.fit_spectrum(w, Phi, refine=False, reduction="stochastic",
+                          extrapolation="free", relocate=False)
+    assert f2.order == 1 and f2.refined is None
+
+
+def test_siso_shapes_stay_siso():
+    # (N,) and (N, 1) are SISO fits, not p x p
+    w = np.logspace(-1, 1, 40)
+    S = 1 / (1 + w ** 2)
+    a = gfs.fit_spectrum(w, S, order=1)
+    assert type(a) is gfs.SpectrumFit
+    with pytest.raises(ValueError, match=r"S must be a 1-D array.*\(40, 1\)"):
+        gfs.fit_spectrum(w, S[:, None], order=1)
+    with pytest.raises(ValueError, match=r"S must have shape .*\(40, 2, 3\)"):
+        gfs.fit_spectrum(w, np.ones((40, 2, 3)))

@@ -217,8 +217,9 @@ def test_profile_errors():
         gfs.simulate_profile(ct.tf([1, 2], [1, 1]), 10.0, 0.1)
     with pytest.raises(ValueError, match="G must be stable"):
         gfs.simulate_profile(ct.tf([1], [1, 0]), 10.0, 0.1)
-    with pytest.raises(ValueError, match="G must be SISO"):
-        gfs.simulate_profile(ct.rss(2, 2, 1, strictly_proper=True), 10.0, 0.1)
+    with pytest.raises(ValueError, match="G must be stable"):
+        gfs.simulate_profile(ct.ss(np.diag([-1.0, 0.5]), np.eye(2), np.eye(2),
+                                   np.zeros((2, 2))), 10.0, 0.1)
     with pytest.raises(ValueError, match="length must be at least one spacing"):
         gfs.simulate_profile(G_OU, 0.05, 0.1)
     with pytest.raises(ValueError, match="spacing must be a finite positive number"):
@@ -298,3 +299,49 @@ def test_discretize_noise_keeps_siso_siso():
     assert ct.norm(out, 2) ** 2 == pytest.approx(q * ct.norm(G, 2) ** 2, rel=1e-8)
     with pytest.raises(ValueError, match="form must be"):
         gfs.discretize_noise(G, h, form="zoh")
+
+
+# ------------------------------------------------------- issue 14: p tracks
+def test_profiles_of_a_two_output_filter():
+    # G = C (sI - A)^-1 B, two outputs coupled through B: the p profiles
+    # have C P C^T as covariance and G G^H (x intensity ratio) as spectra
+    A = np.diag([-0.3, -0.8])
+    G = ct.ss(A, [[1.0, 0.0], [0.9, 0.4]], 0.01 * np.eye(2), np.zeros((2, 2)))
+    prof = gfs.simulate_profile(G, 40000.0, 0.25, seed=7)
+    x, z = prof
+    assert z.shape == (2, x.size)
+    P = sla.solve_continuous_lyapunov(A, -0.5 * G.B @ G.B.T)    # q = 1/2
+    np.testing.assert_allclose(prof.covariance, 1e-4 * P, rtol=1e-12)
+    np.testing.assert_allclose(prof.variance, np.diag(prof.covariance))
+    np.testing.assert_allclose(np.cov(z), prof.covariance, rtol=0.1)
+    n = np.array([0.01, 0.1, 0.5])
+    Sn = prof.spectrum(n)
+    H = np.array([G.C @ np.linalg.solve(2j * np.pi * k * np.eye(2) - A, G.B)
+                  for k in n])
+    np.testing.assert_allclose(Sn, H @ np.conj(np.swapaxes(H, 1, 2)),
+                               rtol=1e-12, atol=1e-18)
+    # the samples' exact spectrum (aliasing included) against scipy's csd
+    f, Pxy = sig.csd(z[1], z[0], fs=4.0, nperseg=2048)   # Phi_01 convention
+    keep = (f > 0.02) & (f < 1.0)
+    Ss = prof.sampled_spectrum(f[keep])
+    np.testing.assert_allclose(Ss[:, 0, 1], np.conj(Ss[:, 1, 0]), rtol=1e-12)
+    r = np.real(Pxy[keep]) / np.real(Ss[:, 0, 1])
+    assert abs(np.median(r) - 1) < 0.05
+
+
+def test_profiles_of_a_matrix_fit_use_its_intensity():
+    # a 2 x 2 fit given per cycle: each white noise has intensity 1/2
+    n = np.logspace(-2, 0.5, 50)
+    A = np.diag([-0.3, -0.8])
+    G0 = ct.ss(A, [[1.0, 0.0], [0.9, 0.4]], 0.01 * np.eye(2), np.zeros((2, 2)))
+    Phi = gfs.matrix_filter_spectrum(G0, 2 * np.pi * n)
+    fit = gfs.fit_spectrum(n, Phi, cycles=True, order=2)
+    assert isinstance(fit, gfs.SpectrumFit) and fit.noise_intensity == 0.5
+    prof = gfs.simulate_profile(fit, 1000.0, 0.5, seed=0)
+    assert prof.intensity == 0.5 and prof.psd == "one-sided"
+    np.testing.assert_allclose(prof.covariance, fit.variance(), rtol=1e-12)
+    # the fit reproduces G0's covariance (intensity 1/2 per cycle)
+    P0 = sla.solve_continuous_lyapunov(A, -0.5 * G0.B @ G0.B.T)
+    np.testing.assert_allclose(prof.covariance, 1e-4 * P0, rtol=1e-4)
+    with pytest.raises(ValueError, match="psd='two-sided' contradicts the fit"):
+        gfs.simulate_profile(fit, 10.0, 0.5, psd="two-sided")
