@@ -635,9 +635,17 @@ def fit_matrix_spectrum(omega, Phi, *, order=None, lam=None, basis=None,
         ``Phi_ij = sum_k G_ik conj(G_jk)`` (complex cross-spectra allowed);
         shape (N, p) gives a diagonal Phi.
     order : int, optional
-        McMillan degree of G.  Default: the smallest whose reduced filter is
-        within `tol_db` (autos) and `tol_coherence` (coherency) of the
-        full-order fit.
+        McMillan degree of G (with an explicit `prior`: of the fitted
+        factor, W's states added).  A relative degree detected with
+        ``prior='auto'`` (R channels in all) keeps it: the rows
+        ``W_i G_hat_i`` refitted on the states of the order-n model, or the
+        priors cascaded with an order-(n - R) model, whichever is closer to
+        the data; if neither is within `tol_db` and `tol_coherence`, the
+        same choice at n + R states is also tried and the better kept
+        (``fit.notes`` says which).  Default: the smallest truncation within
+        `tol_db` (autos) and `tol_coherence` (coherency) of the full-order
+        fit, and then the smallest McMillan degree, up to R more, whose
+        filter is within them of the data.
     lam : float, optional
         Scaling of the bilinear map; default the geometric mean of the
         positive frequencies (as :func:`default_lam`).
@@ -874,9 +882,9 @@ def fit_matrix_spectrum(omega, Phi, *, order=None, lam=None, basis=None,
                 if score(truncate(G_full, bal, n), Pf) <= 1.0:
                     break
             order = n
-            notes.append(f"order {order}: the smallest within tol_db={tol_db}"
-                         f" dB and tol_coherence={tol_coherence} of the "
-                         "full-order fit")
+            notes.append(f"order {order}: the smallest truncation within "
+                         f"tol_db={tol_db} dB and tol_coherence={tol_coherence}"
+                         " of the full-order fit")
         if order > nmax:
             notes.append(f"order {order} lowered to {nmax}, the numerical "
                          "rank of the factor")
@@ -922,49 +930,93 @@ def fit_matrix_spectrum(omega, Phi, *, order=None, lam=None, basis=None,
     # the one whose reduced model scores best against the data is kept
     starts = ([basis] if not own_basis else
               [_matrix_basis(w, lam, dt_, per_decade=k) for k in (4, 8)])
-    best = None
-    for b0 in starts:
-        try:
-            res = attempt(b0, order)
-        except (ValueError, np.linalg.LinAlgError):
-            if b0 is starts[-1] and best is None:
-                raise
-            continue
-        if best is None or res[0] < best[0]:
-            best = res
-        if best[0] < 1e-9:
-            break
-    _, order, (basis, pr, H_raw, G_hat, bal), anotes = best
-    notes += anotes
+
+    def best_attempt(order):
+        best = None
+        for b0 in starts:
+            try:
+                res = attempt(b0, order)
+            except (ValueError, np.linalg.LinAlgError):
+                if b0 is starts[-1] and best is None:
+                    raise
+                continue
+            if best is None or res[0] < best[0]:
+                best = res
+            if best[0] < 1e-9:
+                break
+        return best
 
     # 7. priors and scaling back
-    A, B, C, D = (np.atleast_2d(np.asarray(m, dtype=float))
-                  for m in (G_hat.A, G_hat.B, G_hat.C, G_hat.D))
-    G_ss = None
-    if any(W is not None for W in Ws):
+    has_prior = any(W is not None for W in Ws)
+    if has_prior:
         Wd = ct.append(*[ct.ss([], [], [], 1.0) if W is None else W
                          for W in Ws])
-        G_cascade = Wd * G_hat
-    if r_auto.any():
-        # order kept: the rows W_i G_hat_i refitted on G_hat's states, if
-        # minimum phase and within 0.05 (score units) of the exact cascade
-        e_casc = score(G_cascade, Pk)
-        cands = [("rows", ct.ss(*_rows_with_prior(A, B, C, D, Ws, r_auto, w)))]
-        tried = []
-        for how, Gc in cands:
-            ok = (np.all(np.linalg.eigvals(Gc.A).real < 0)
-                  and np.all(_transmission_zeros(Gc).real < 0))
-            e = score(Gc, Pk) if ok else np.inf
-            tried.append(f"{how} {e:.3g}" if ok else f"{how} not minimum phase")
-            if e <= e_casc + 0.05 and (G_ss is None or e < e_sel):
-                G_ss, e_sel = Gc, e
-        if G_ss is None:
+    R = int(r_auto.sum())
+    if not R:
+        best = best_attempt(order)
+        G_hat = best[2][3]
+        G_ss = Wd * G_hat if has_prior else G_hat
+    else:
+        # a detected relative degree keeps the McMillan degree n, as in
+        # SISO: either the rows W_i G_hat_i refitted on the states of the
+        # order-n model, or the priors cascaded with an order-(n - R)
+        # model; the one closer to the data is kept
+        cache = {}
+
+        def att(m):
+            if m not in cache:
+                cache[m] = best_attempt(m) if m >= 1 else None
+            return cache[m]
+
+        if order is None:
+            first = best_attempt(None)
+            cache[first[1]] = first
+            targets = list(range(first[1], first[1] + R + 1))
+        else:
+            # the degree asked; R more only if it is not within tolerance
+            targets = [order, order + R]
+        tried, chosen = [], None
+        for n in targets:
+            cands = []
+            res = att(n)
+            if res is not None:
+                Gh = res[2][3]
+                A, B, C, D = (np.atleast_2d(np.asarray(m, dtype=float))
+                              for m in (Gh.A, Gh.B, Gh.C, Gh.D))
+                Gr = ct.ss(*_rows_with_prior(A, B, C, D, Ws, r_auto, w))
+                ok = (np.all(np.linalg.eigvals(Gr.A).real < 0)
+                      and np.all(_transmission_zeros(Gr).real < 0))
+                e = score(Gr, Pk) if ok else np.inf
+                tried.append(f"rows at {n} states: " + (
+                    f"{e:.3g}" if ok else "not minimum phase"))
+                cands.append((e, n, "rows", Gr, res))
+            res = att(n - R)
+            if res is not None:
+                Gc = Wd * res[2][3]
+                e = score(Gc, Pk)
+                tried.append(f"cascade of the order-{n - R} model: {e:.3g}")
+                cands.append((e, n, "cascade", Gc, res))
+            cands = [c for c in cands if np.isfinite(c[0])]
+            if cands:
+                top = min(cands, key=lambda c: c[0])
+                if chosen is None or top[0] < chosen[0]:
+                    chosen = top
+                if chosen[0] <= 1.0:
+                    break
+        if chosen is None:   # neither at this degree: cascade, more states
+            res = att(targets[0])
+            chosen = (score(Wd * res[2][3], Pk), targets[0] + R, "cascade",
+                      Wd * res[2][3], res)
+            notes.append(f"relative degree ({'; '.join(tried)}): the "
+                         f"priors are cascaded, adding {R} states")
+        else:
             notes.append(
-                f"relative degree at order {order} ({', '.join(tried)}; "
-                f"cascade {e_casc:.3g}, score units): the priors are "
-                f"cascaded instead, adding {int(r_auto.sum())} states")
-    if G_ss is None:
-        G_ss = G_hat if all(W is None for W in Ws) else G_cascade
+                f"relative degree {r_auto.tolist()} at McMillan degree "
+                f"{chosen[1]}: {chosen[2]} kept ({'; '.join(tried)}; score "
+                "units, <= 1 within tol_db and tol_coherence)")
+        _, _, _, G_ss, best = chosen
+    _, order, (basis, pr, H_raw, G_hat, bal), anotes = best
+    notes += anotes
     names = {key: val for key, val in labels.items() if val is not None}
     if sysname is not None:
         names["name"] = sysname

@@ -119,6 +119,10 @@ class MatrixLstsq:
 
     def solve_constrained(self, G, h):
         """Least squares subject to ``G x >= h``; None if infeasible."""
+        if np.shape(G)[0] == 0:
+            # no constraint: the plain solution (and NNLS of scipy 1.17
+            # aborts the interpreter on a problem with no unknowns)
+            return self.solve()
         R = sla.block_diag(*[b[3] for b in self.blocks])
         qb = np.concatenate([b[4] for b in self.blocks])
         x = _lsi(R, qb, G, h)

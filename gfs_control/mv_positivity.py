@@ -274,6 +274,18 @@ class MatrixPositiveRealFit:
 
 def _worst_directions(Phi_hat, F):
     """Smallest generalized eigenvalue of ``(Phi_hat, F)`` and its vector."""
+    P = (Phi_hat + np.conj(np.swapaxes(Phi_hat, 1, 2))) / 2
+    Fh = (F + np.conj(np.swapaxes(F, 1, 2))) / 2
+    try:
+        # all angles at once: F = L L^H, eig of L^-1 P L^-H, v = L^-H u
+        L = np.linalg.cholesky(Fh)
+        Li = np.linalg.inv(L)
+        LiH = np.conj(np.swapaxes(Li, 1, 2))
+        w, U = np.linalg.eigh(Li @ P @ LiH)
+        V = (LiH @ U[:, :, :1])[:, :, 0]
+        return w[:, 0], V / np.linalg.norm(V, axis=1, keepdims=True)
+    except np.linalg.LinAlgError:  # F singular somewhere: one at a time
+        pass
     mus, vs = [], []
     for P, Fm in zip(Phi_hat, F):
         P = (P + P.conj().T) / 2
@@ -352,6 +364,12 @@ def enforce_matrix_positive_real(problem, floor, *, scheme="constrained",
             matrix_spectrum_from_coefficients(basis, c, grid), Fg)
         bad = mu < 1.0
         tc, vc = grid[bad], V[bad]
+        if tc.size == 0:
+            # the grid misses the dip the exact test found: cut there
+            t0 = np.array([matrix_spectrum_minimum(H).theta])
+            mu0, v0 = _worst_directions(
+                matrix_spectrum_from_coefficients(basis, c, t0), floor(t0))
+            tc, vc = t0, v0
         for rounds in range(1, max_rounds + 1):
             G = problem.constraint_rows(tc, vc)
             h = np.einsum("li,lij,lj->l", np.conj(vc), floor(tc), vc).real

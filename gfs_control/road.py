@@ -802,9 +802,13 @@ def isotropic_coherence(n, track_width, waviness=2.0):
 
     (``K_nu`` the modified Bessel function of the second kind; ``x K_1(x)``
     for ISO 8608's ``w = 2``), from the integral of the two-dimensional
-    spectrum along the lateral wavenumber.  The isotropy hypothesis and
-    coherences of this kind are Kamash & Robson's.  The coherence falls
-    from 1 at long wavelengths to 0 at wavelengths much shorter than b.
+    spectrum along the lateral wavenumber (a cosine transform of
+    ``(k^2 + t^2)^(-(w+1)/2)``, tested here against the numerical
+    integral).  The isotropy hypothesis, and the coherence of parallel
+    tracks it implies for a given profile PSD, are Kamash & Robson's [1]_;
+    the closed form above is derived for the power-law PSD, not copied
+    from their paper.  The coherence falls from 1 at long wavelengths to 0
+    at wavelengths much shorter than b.
 
     Parameters
     ----------
@@ -848,12 +852,17 @@ def rational_coherence(n, n_c, a=2.0, b=1.0):
 
     A parametric form for measured track coherences: 1 at long
     wavelengths, ``1/2^b`` at ``n_c``, falling like ``n^(-a b)`` above.
-    Kropac & Mucka compared eleven analytical coherence models on 3492
-    measured road records and found the parametric model of Ammon and
-    Bormann and a rational function best, far better than the isotropic
-    model; this function is a rational form of that kind.  No published
-    parameter values are built in: fit `n_c`, `a`, `b` to your data (or
-    take them from a source you trust).
+    Kropac & Mucka [1]_ fitted eleven analytical models to the mean
+    coherence of 3492 measured road records and found the model of Ammon
+    and Bormann and a rational function best, markedly better than the
+    isotropic, exponential and quadratic ones (their abstract).  This
+    function is *not* claimed to be either of those published forms: the
+    exact expressions of Ammon & Bormann's model, of Kropac & Mucka's
+    rational function and of Bogsjö's coherence model could not be
+    verified from the sources available when it was written.  It is a
+    rational form of the kind they describe, and no published parameter
+    values are built in: fit `n_c`, `a`, `b` to your data (or take them
+    from a source you have checked).
 
     Parameters
     ----------
@@ -873,7 +882,8 @@ def rational_coherence(n, n_c, a=2.0, b=1.0):
     ----------
     .. [1] O. Kropac and P. Mucka, "Model of coherence function of road
        unevenness in parallel tracks for vehicle simulation", Vehicle
-       System Dynamics (2009).
+       System Dynamics (2009); title and abstract checked, not the
+       formulas inside.
 
     Examples
     --------

@@ -82,9 +82,16 @@ def test_simulated_tracks_have_the_fitted_coherence(two_track):
     fitted = fit.coherence(2 * np.pi * f[band])[:, 0, 1]
     # Welch's coherence estimate over K segments scatters by about
     # sqrt(2 C (1 - C)^2 / K) (Carter, Knapp & Nuttall 1973); 5 of those
+    # where the coherence is not small.  Near C = 0 that approximation
+    # fails: the estimate is biased up by about 1/K (its distribution is
+    # then Beta(1, K - 1) for K independent segments), so there its mean
+    # is checked
     k = (tr.z.shape[1] - 4096) // 2048 + 1
     sd = np.sqrt(2 * fitted * (1 - fitted) ** 2 / k)
-    assert np.all(np.abs(C[band] - fitted) < 5 * sd + 0.02)
+    big = fitted > 0.05
+    assert np.all(np.abs(C[band] - fitted)[big] < 5 * sd[big] + 0.02)
+    small = fitted < 1e-3
+    assert small.sum() > 10 and np.mean(C[band][small]) < 3.0 / k
     target = gfs.road.isotropic_coherence(f[band], 1.5, 2.2)
     assert np.mean(np.abs(C[band] - target)) < 0.05
     # the variance of each track in theory and in the samples

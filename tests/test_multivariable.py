@@ -263,22 +263,33 @@ def test_two_track_spectrum_validation():
         gfs.road.two_track_spectrum(n, np.ones(4), 0.5)
 
 
-@pytest.mark.parametrize("coherence, max_db", [
-    (lambda n: gfs.road.isotropic_coherence(n, 1.5, 2.2), 1.1),
-    (lambda n: gfs.road.rational_coherence(n, 0.2, 2.0, 1.0), 1.0),
+@pytest.mark.parametrize("coherence", [
+    lambda n: gfs.road.isotropic_coherence(n, 1.5, 2.2),
+    lambda n: gfs.road.rational_coherence(n, 0.2, 2.0, 1.0),
 ], ids=["isotropic", "rational"])
-def test_two_track_road_split_law(coherence, max_db):
-    # issue 14's must-show (<= 1 dB, <= 0.05) holds for the rational
-    # coherence; the isotropic one measured 1.05 dB at McMillan degree 12
+def test_two_track_road_split_law(coherence):
+    # issue 14's must-show: the paper's split law on both tracks, a
+    # coherence from 1 to 0 over the band, McMillan degree <= 12: autos
+    # within 1 dB, magnitude-squared coherence within 0.05
     n = np.logspace(-2, 1, 63)
     c = coherence(n)
     assert c[0] > 0.97 and c[-1] < 1e-3        # from 1 to 0 over the band
     Phi = gfs.road.two_track_spectrum(n, gfs.road.split_power_law, coherence)
-    fit = gfs.fit_matrix_spectrum(2 * np.pi * n, Phi, order=10)
-    assert fit.order <= 12
-    assert np.nanmax(np.abs(fit.error_db())) <= max_db
+    fit = gfs.fit_spectrum(n, Phi, order=12, cycles=True)
+    assert fit.order == fit.G_ss.nstates == 12
+    assert np.nanmax(np.abs(fit.error_db())) <= 1.0
     assert np.max(fit.coherence_error()) <= 0.05
     _check_filter(fit.G_ss)
+    # strictly proper (relative degree 1 per track, read off the data): the
+    # profiles have a finite variance; each white noise has intensity 1/2
+    assert np.all(np.asarray(fit.G_ss.D) == 0)
+    assert fit.noise_intensity == 0.5
+    # off the samples, python-control's response agrees with the fit's
+    n2 = np.sqrt(n[:-1] * n[1:])
+    Gv = np.array([fit.G(2j * np.pi * x) for x in n2])
+    Ph = Gv @ np.conj(np.swapaxes(Gv, 1, 2))
+    np.testing.assert_allclose(Ph, fit.spectrum(2 * np.pi * n2), rtol=1e-6,
+                               atol=1e-12 * np.abs(Ph).max())
 
 
 def test_siso_results_unchanged_by_the_generalizations():
