@@ -899,7 +899,10 @@ def fit_matrix_spectrum(omega, Phi, *, order=None, lam=None, basis=None,
         # is kept.
         if own_basis and method == "lstsq" and order < p * len(b0):
             prev, G_cur = np.zeros(0, dtype=complex), G_hat
+            stale = 0
             for step in range(relocate):
+                if stale >= 2:   # two steps without gain: the rest rarely help
+                    break
                 pz = poles_to_discrete(np.linalg.eigvals(G_cur.A), lam)
                 if not np.all(np.abs(pz) < 1):
                     break
@@ -922,6 +925,9 @@ def fit_matrix_spectrum(omega, Phi, *, order=None, lam=None, basis=None,
                                  f"(score {e_first:.3g} -> {e2:.3g})")
                     basis, pr, H_raw, G_hat, bal, e_best = (b2, pr2, H2, G_cur,
                                                             bal2, e2)
+                    stale = 0
+                else:
+                    stale += 1
                 if e_best < 1e-9:
                     break
         return e_best, order, (basis, pr, H_raw, G_hat, bal), notes

@@ -21,8 +21,9 @@ Convention: ``Phi(omega) = G(j omega) G(j omega)^H``, i.e.
 
 import numpy as np
 import scipy.linalg as sla
+from scipy.optimize import nnls
 
-from .coefficients import regressor, _triangular_lstsq, _lsi
+from .coefficients import regressor, _triangular_lstsq
 
 __all__ = ["imag_regressor", "MatrixLstsq", "matrix_spectrum_from_coefficients"]
 
@@ -123,10 +124,40 @@ class MatrixLstsq:
             # no constraint: the plain solution (and NNLS of scipy 1.17
             # aborts the interpreter on a problem with no unknowns)
             return self.solve()
-        R = sla.block_diag(*[b[3] for b in self.blocks])
-        qb = np.concatenate([b[4] for b in self.blocks])
-        x = _lsi(R, qb, G, h)
+        x = self._lsi(np.asarray(G, dtype=float), np.asarray(h, dtype=float))
         return None if x is None else self._unstack(x)
+
+    def _lsi(self, G, h):
+        """:func:`coefficients._lsi` with the SVD of the block-diagonal R
+        computed once per problem (each cutting-plane round reuses it)."""
+        if getattr(self, "_svd", None) is None:
+            # block by block: R is block diagonal, so is its SVD
+            parts = []
+            for b in self.blocks:
+                U, sv, Vt = np.linalg.svd(b[3], full_matrices=False)
+                parts.append((U, sv, Vt, b[4]))
+            top = max(p[1][0] for p in parts if p[1].size)
+            K_cols, c0 = [], []
+            for U, sv, Vt, qb in parts:
+                keep = sv > top * 1e-13
+                K = Vt[keep].T / sv[keep]
+                K_cols.append(K)
+                c0.append(K @ (U[:, keep].T @ qb))
+            self._svd = sla.block_diag(*K_cols), np.concatenate(c0)
+        K, c0 = self._svd
+        Gz = G @ K
+        hz = h - G @ c0
+        scale = np.maximum(np.abs(hz), np.linalg.norm(Gz, axis=1)) + 1e-300
+        Gz, hz = Gz / scale[:, None], hz / scale
+        E = np.vstack([Gz.T, hz[None, :]])
+        f = np.zeros(E.shape[0])
+        f[-1] = 1.0
+        u, _ = nnls(E, f, maxiter=50 * E.shape[1])
+        r = E @ u - f
+        if abs(r[-1]) < 1e-12:
+            return None
+        z = -r[:-1] / r[-1]
+        return c0 + K @ z
 
     def constraint_rows(self, theta, V):
         """Rows g with ``g x = v^H Phi_hat(theta) v`` for each (theta, v).

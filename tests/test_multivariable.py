@@ -367,3 +367,39 @@ def test_siso_shapes_stay_siso():
         gfs.fit_spectrum(w, S[:, None], order=1)
     with pytest.raises(ValueError, match=r"S must have shape .*\(40, 2, 3\)"):
         gfs.fit_spectrum(w, np.ones((40, 2, 3)))
+
+
+def test_multi_point_wind_davenport_kaimal():
+    # issue 14, item 6: gfs.wind.davenport_csd with issue 8's Kaimal autos
+    # (IEC 61400-1 parameters at hub height 90 m, I_ref 0.14)
+    V = 10.0
+    sigma, L = gfs.wind.kaimal_parameters(V, z_hub=90.0, I_ref=0.14)
+    w = 2 * np.pi * np.logspace(np.log10(0.005), np.log10(2.0), 40)
+
+    def S(w):
+        return gfs.wind.kaimal(w, sigma=sigma, L=L, V=V)
+
+    x = [0.0, 10.0]
+    Phi = gfs.wind.davenport_csd(w, x, S, V=V, decay=7.0)
+    assert Phi.shape == (40, 2, 2)
+    np.testing.assert_allclose(Phi, np.conj(np.swapaxes(Phi, 1, 2)), atol=0)
+    assert np.all(np.linalg.eigvalsh(Phi)[:, 0] >= -1e-12 * Phi[:, 0, 0].real)
+    np.testing.assert_allclose(Phi[:, 0, 0], S(w), rtol=1e-14)
+    np.testing.assert_allclose(Phi[:, 1, 1], S(w), rtol=1e-14)
+    # magnitude-squared coherence = Davenport's exp(-c f d / V), squared
+    f = w / (2 * np.pi)
+    np.testing.assert_allclose(gfs.coherence_of(Phi)[:, 0, 1],
+                               np.exp(-7.0 * f * 10.0 / V) ** 2, rtol=1e-12)
+    # the fit: per rad/s, one-sided (q = pi, as the wind module's densities)
+    fit = gfs.fit_spectrum(w, Phi, order=9)
+    assert fit.order <= 9 and fit.noise_intensity == np.pi
+    assert np.nanmax(np.abs(fit.error_db())) <= 1.0
+    assert np.max(fit.coherence_error()) <= 0.05
+    _check_filter(fit.G_ss)
+    # the variance of each point: sigma^2 of the Kaimal spectrum up to the
+    # part outside the band (int_0^inf S = sigma^2 exactly)
+    inband = np.trapezoid(S(np.logspace(np.log10(w[0]), np.log10(w[-1]),
+                                        4000)),
+                          np.logspace(np.log10(w[0]), np.log10(w[-1]), 4000))
+    var = np.diag(fit.variance())
+    assert np.all(var > 0.9 * inband) and np.all(var < 1.1 * sigma ** 2)
