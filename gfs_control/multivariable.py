@@ -122,7 +122,8 @@ class MatrixSpectrumFit(SpectrumFit):
 
     What applies to a p x p filter is as in SISO (`G`, `G_ss`, `Gd`, `H`,
     `coefficients`, `noise_intensity`, `cycles`, `onesided`, `notes`,
-    :meth:`spectrum`, :meth:`error_db`, :meth:`variance`, :meth:`sample`);
+    :meth:`spectrum`, :meth:`error_db`, :meth:`variance`,
+    :meth:`SpectrumFit.sample`);
     `S` is the (N, p, p) density matrix, :meth:`variance` gives the output
     covariance matrix, and the coherence has its own methods.
 
@@ -163,7 +164,8 @@ class MatrixSpectrumFit(SpectrumFit):
     cycles, onesided : bool
         The density conventions of the data (as :func:`fit_spectrum`): with
         ``cycles=True`` the frequencies were given in cycles per unit and
-        `omega` is ``2 pi`` times them; they set :attr:`noise_intensity`.
+        `omega` is ``2 pi`` times them; they set
+        :attr:`SpectrumFit.noise_intensity`.
     method, weighting : str
         The options used.
     reduction : str
@@ -192,7 +194,7 @@ class MatrixSpectrumFit(SpectrumFit):
 
     def variance(self, band=None):
         """Output covariance matrix of the filter driven by
-        :attr:`noise_intensity`, (p, p): ``q C P C^T``.
+        :attr:`SpectrumFit.noise_intensity`, (p, p): ``q C P C^T``.
 
         Infinite in the rows and columns of channels with a direct
         feedthrough (biproper rows), as :meth:`SpectrumFit.variance`.
