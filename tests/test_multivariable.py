@@ -403,3 +403,18 @@ def test_multi_point_wind_davenport_kaimal():
                           np.logspace(np.log10(w[0]), np.log10(w[-1]), 4000))
     var = np.diag(fit.variance())
     assert np.all(var > 0.9 * inband) and np.all(var < 1.1 * sigma ** 2)
+
+
+def test_every_fit_spectrum_option_has_a_p_x_p_answer():
+    # each option of fit_spectrum is either passed on to the p x p fit or
+    # checked by fitting._matrix against its default (never ignored)
+    import inspect
+    from gfs_control import fitting
+
+    passed = {"omega", "S", "order", "lam", "basis", "method", "weighting",
+              "prior", "positivity", "tol_db", "n_grid", "interpolation",
+              "cycles", "onesided", "inputs", "outputs", "name"}
+    params = set(inspect.signature(gfs.fit_spectrum).parameters)
+    assert params - passed == set(fitting._SISO_DEFAULTS)
+    for key, default in fitting._SISO_DEFAULTS.items():
+        assert inspect.signature(gfs.fit_spectrum).parameters[key].default == default
