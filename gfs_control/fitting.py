@@ -66,7 +66,8 @@ def fit_spectrum(omega, S, *, order=None, lam=None, basis=None, method="auto",
         that apply to it (`cycles` and `onesided` included; the others must
         keep their defaults or name what the p x p fit does:
         ``reduction='stochastic'``, ``refine=False``,
-        ``extrapolation='free'``, ``relocate=False``) and gives a
+        ``extrapolation='free'``, ``relocate=False``, ``floor=None``) and
+        gives a
         :class:`MatrixSpectrumFit`, a :class:`SpectrumFit` whose `G` is
         p x p.  Complex samples
         are allowed (eq. 7): the imaginary part is treated as noise and only
@@ -264,7 +265,8 @@ def fit_spectrum(omega, S, *, order=None, lam=None, basis=None, method="auto",
                            siso_only=dict(reduction=reduction, refine=refine,
                                           leakage=leakage, detrend=detrend,
                                           s_pi=s_pi, relocate=relocate,
-                                          extrapolation=extrapolation))
+                                          extrapolation=extrapolation,
+                                          floor=floor))
         opts = check_options(order=order, lam=lam, basis=basis, method=method,
                              weighting=weighting, prior=prior,
                              positivity=positivity, reduction=reduction,
@@ -335,10 +337,11 @@ def _radians(omega, cycles):
 
 _SISO_DEFAULTS = dict(reduction="auto", refine="auto", leakage="auto",
                      detrend="constant", s_pi=0.0, relocate=True,
-                     extrapolation="auto")
+                     extrapolation="auto", floor="auto")
 # what a p x p fit also accepts besides the default (its own behaviour)
 _MATRIX_ALSO = dict(reduction=("stochastic",), refine=(False,),
-                    extrapolation=("free",), relocate=(False,))
+                    extrapolation=("free",), relocate=(False,),
+                    floor=(None,))
 
 
 def _is_density_matrix(S):

@@ -176,6 +176,8 @@ class MatrixSpectrumFit(SpectrumFit):
         No refinement is made for p x p filters.
     extrapolation : str
         ``'free'``: nothing is imposed below the band.
+    floor : None
+        No floor is applied to p x p samples.
     notes : list of str
         What the fit did beyond the plain algorithm, and its final errors.
 
@@ -1044,7 +1046,8 @@ def fit_matrix_spectrum(omega, Phi, *, order=None, lam=None, basis=None,
         prior=None if all(W is None for W in Ws) else Ws,
         relative_degree=r_auto, scale=k, notes=notes, cycles=bool(cycles),
         onesided=bool(onesided), method=method, weighting=weighting,
-        reduction="stochastic", refined=None, extrapolation="free")
+        reduction="stochastic", refined=None, extrapolation="free",
+        floor=None)
     err = fit.error_db()
     notes.append(
         f"final: max |auto-spectrum error| {np.nanmax(np.abs(err)):.3g} dB, "

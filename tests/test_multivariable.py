@@ -346,14 +346,14 @@ def test_fit_spectrum_dispatches_density_matrices():
     # options without a p x p meaning are refused by name, not ignored
     for kw in (dict(refine="lsq"), dict(leakage="hann"), dict(s_pi=1.0),
                dict(reduction="summand"), dict(extrapolation="flat"),
-               dict(detrend=None)):
+               dict(detrend=None), dict(floor=1e-6)):
         key = next(iter(kw))
         with pytest.raises(ValueError, match=f"{key}=.* is not available for "
                            r"p x p spectra"):
             gfs.fit_spectrum(w, Phi, **kw)
     # what the p x p fit does anyway is accepted
     f2 = gfs.fit_spectrum(w, Phi, refine=False, reduction="stochastic",
-                          extrapolation="free", relocate=False)
+                          extrapolation="free", relocate=False, floor=None)
     assert f2.order == 1 and f2.refined is None
 
 
