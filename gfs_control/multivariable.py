@@ -51,6 +51,7 @@ from .factor import spectral_factor
 from .placement import default_basis, find_resonances
 from .prior import check_prior, decay_prior, relative_degree
 from .reduction import _ct_balance, _project, _stochastic_balance
+from .result import SpectrumFit
 from .summand import spectral_summand
 from .mv_coefficients import *  # noqa: F401,F403
 from .mv_coefficients import MatrixLstsq
@@ -58,7 +59,7 @@ from .mv_positivity import *  # noqa: F401,F403
 from .mv_positivity import (MatrixPositiveRealFit,
                             enforce_matrix_positive_real,
                             is_matrix_positive_real, matrix_response,
-                            matrix_spectrum_minimum)
+                            matrix_spectrum_minimum, matrix_summand_spectrum)
 from .halfcar import *  # noqa: F401,F403
 from . import mv_coefficients as _mvc, mv_positivity as _mvp, halfcar as _hc
 
@@ -115,8 +116,16 @@ def _coherency(Phi):
         return Phi / (d[:, :, None] * d[:, None, :])
 
 
-class MatrixSpectrumFit:
-    """Result of :func:`fit_matrix_spectrum`.
+class MatrixSpectrumFit(SpectrumFit):
+    """Result of :func:`fit_matrix_spectrum`: a :class:`SpectrumFit` whose
+    filter is p x p.
+
+    What applies to a p x p filter is as in SISO (`G`, `G_ss`, `Gd`, `H`,
+    `coefficients`, `noise_intensity`, `cycles`, `onesided`, `notes`,
+    :meth:`spectrum`, :meth:`error_db`, :meth:`variance`,
+    :meth:`SpectrumFit.sample`);
+    `S` is the (N, p, p) density matrix, :meth:`variance` gives the output
+    covariance matrix, and the coherence has its own methods.
 
     Attributes
     ----------
@@ -152,6 +161,23 @@ class MatrixSpectrumFit:
         Relative degree of each channel detected with ``prior='auto'``.
     scale : ndarray, shape (p,)
         The constant channel scaling ``K`` (``G = K diag(W) G_hat``).
+    cycles, onesided : bool
+        The density conventions of the data (as :func:`fit_spectrum`): with
+        ``cycles=True`` the frequencies were given in cycles per unit and
+        `omega` is ``2 pi`` times them; they set
+        :attr:`SpectrumFit.noise_intensity`.
+    method, weighting : str
+        The options used.
+    reduction : str
+        ``'stochastic'`` (balanced stochastic truncation of the factor).
+    H_reduced : control.StateSpace
+        The summand factored, `H` itself (``reduction='stochastic'``).
+    refined : None
+        No refinement is made for p x p filters.
+    extrapolation : str
+        ``'free'``: nothing is imposed below the band.
+    floor : None
+        No floor is applied to p x p samples.
     notes : list of str
         What the fit did beyond the plain algorithm, and its final errors.
 
@@ -164,17 +190,69 @@ class MatrixSpectrumFit:
     ...                               order=2)
     >>> fit.order, fit.G_ss.ninputs, bool(fit.relative_error() < 1e-4)
     (2, 2, True)
+    >>> isinstance(fit, gfs.SpectrumFit), fit.noise_intensity == np.pi
+    (True, True)
     """
 
-    def __init__(self, **fields):
-        self.__dict__.update(fields)
+    def variance(self, band=None):
+        """Output covariance matrix of the filter driven by
+        :attr:`SpectrumFit.noise_intensity`, (p, p): ``q C P C^T``.
 
-    def __reduce__(self):
-        # as SpectrumFit: python-control 0.10 StateSpace objects do not
-        # pickle (python-control issue 1162), so they go as their matrices
-        from .result import _dumps, _restore
+        Infinite in the rows and columns of channels with a direct
+        feedthrough (biproper rows), as :meth:`SpectrumFit.variance`.
+        `band` is not available for p x p fits (ValueError).
 
-        return _restore, (type(self), _dumps(self.__dict__))
+        Examples
+        --------
+        >>> w = np.logspace(-3, 3, 80)
+        >>> G0 = ct.ss(-np.eye(2), [[1.0, 0.0], [0.5, 1.0]], np.eye(2),
+        ...            np.zeros((2, 2)))
+        >>> fit = gfs.fit_spectrum(w, gfs.matrix_filter_spectrum(G0, w), order=2)
+        >>> np.round(fit.variance() / np.pi, 4)    # P = B B^T / 2
+        array([[0.5  , 0.25 ],
+               [0.25 , 0.625]])
+        """
+        if band is not None:
+            raise ValueError(
+                f"band is not available for p x p fits, got {band=!r}; "
+                "leave band=None for the covariance matrix")
+        from .simulate import stationary_covariance
+
+        G = self.G_ss
+        p = G.noutputs
+        if G.nstates == 0:
+            cov = np.zeros((p, p))
+        else:
+            C = np.atleast_2d(np.asarray(G.C, dtype=float))
+            cov = C @ stationary_covariance(G, self.noise_intensity) @ C.T
+        feed = np.any(np.atleast_2d(np.asarray(G.D)) != 0, axis=1)
+        cov[feed, :] = np.inf
+        cov[:, feed] = np.inf
+        return cov
+
+    def _powers(self, edges):
+        raise ValueError("band powers are not available for p x p fits")
+
+    def summand_spectrum(self, omega=None, *, reduced=False):
+        """Spectrum of the summand, ``H + H^H`` at ``theta``, in the units of
+        the data (channel scaling and priors multiplied back), (N, p, p).
+
+        Examples
+        --------
+        >>> w = np.logspace(-1, 1, 40)
+        >>> G0 = ct.ss(-1.0, [[1.0, 0.0]], [[1.0], [0.5]], np.eye(2))
+        >>> Phi = gfs.matrix_filter_spectrum(G0, w)
+        >>> fit = gfs.fit_spectrum(w, Phi)
+        >>> bool(np.max(np.abs(fit.summand_spectrum() - Phi)) < 1e-6)
+        True
+        """
+        w = self.omega if omega is None else np.asarray(omega, dtype=float)
+        Ph = matrix_summand_spectrum(self.H, omega_to_theta(w, self.lam))
+        v = np.ones((w.size, Ph.shape[1]), dtype=complex) * self.scale
+        for i, W in enumerate(self.prior or []):
+            if W is not None:
+                v[:, i] *= matrix_response(W, 1j * w)[:, 0, 0]
+        return v[:, :, None] * Ph * np.conj(v[:, None, :])
 
     def __repr__(self):
         return (f"<MatrixSpectrumFit p={self.S.shape[1]} order={self.order} "
@@ -197,9 +275,10 @@ class MatrixSpectrumFit:
         return matrix_filter_spectrum(self.G_ss,
                                       self.omega if omega is None else omega)
 
-    def error_db(self):
+    def error_db(self, omega=None, S=None):
         """Error of the auto-spectra, ``10 log10(Phi_hat_ii / Phi_ii)``, (N, p).
 
+        Default: at the samples; `S` may be (N, p, p) or the autos (N, p).
         Samples with ``Phi_ii <= 0`` give NaN.
 
         Examples
@@ -210,8 +289,9 @@ class MatrixSpectrumFit:
         >>> bool(np.max(np.abs(fit.error_db())) < 0.01)
         True
         """
-        d = np.real(np.diagonal(self.S, axis1=1, axis2=2))
-        dh = np.real(np.diagonal(self.spectrum(), axis1=1, axis2=2))
+        S = self.S if S is None else np.asarray(S)
+        d = np.real(np.diagonal(S, axis1=1, axis2=2) if S.ndim == 3 else S)
+        dh = np.real(np.diagonal(self.spectrum(omega), axis1=1, axis2=2))
         with np.errstate(divide="ignore", invalid="ignore"):
             return 10.0 * np.log10(dh / np.where(d > 0, d, np.nan))
 
@@ -514,6 +594,19 @@ def _rows_with_prior(A, B, C, D, Ws, r, w):
     return A, B, C, D
 
 
+def _labels(key, value, p):
+    """Signal names for p signals: None, a str prefix or a list of p str."""
+    if value is None:
+        return None
+    if isinstance(value, str):
+        return [value] if p == 1 else [f"{value}[{i}]" for i in range(p)]
+    if (isinstance(value, (list, tuple)) and len(value) == p
+            and all(isinstance(x, str) for x in value)):
+        return list(value)
+    raise ValueError(f"{key} must be a string or a list of p={p} strings (or "
+                     f"None), got {key}={value!r}")
+
+
 def _transmission_zeros(G):
     """Finite transmission zeros of a square StateSpace."""
     A, B, C, D = (np.atleast_2d(np.asarray(m, dtype=float))
@@ -527,7 +620,8 @@ def fit_matrix_spectrum(omega, Phi, *, order=None, lam=None, basis=None,
                         method="auto", weighting="auto", prior="auto",
                         positivity="auto", tol_db=1.0, tol_coherence=0.05,
                         relocate=4, n_grid=None, interpolation="linear",
-                        hermitian_tol=1e-6, psd_tol=1e-6):
+                        hermitian_tol=1e-6, psd_tol=1e-6, cycles=False,
+                        onesided=True, inputs=None, outputs=None, name=None):
     """Fit a p x p stable, minimum-phase shaping filter to a density matrix.
 
     Finds ``G(s)``, p x p, continuous time, stable, with every transmission
@@ -545,9 +639,17 @@ def fit_matrix_spectrum(omega, Phi, *, order=None, lam=None, basis=None,
         ``Phi_ij = sum_k G_ik conj(G_jk)`` (complex cross-spectra allowed);
         shape (N, p) gives a diagonal Phi.
     order : int, optional
-        McMillan degree of G.  Default: the smallest whose reduced filter is
-        within `tol_db` (autos) and `tol_coherence` (coherency) of the
-        full-order fit.
+        McMillan degree of G (with an explicit `prior`: of the fitted
+        factor, W's states added).  A relative degree detected with
+        ``prior='auto'`` (R channels in all) keeps it: the rows
+        ``W_i G_hat_i`` refitted on the states of the order-n model, or the
+        priors cascaded with an order-(n - R) model, whichever is closer to
+        the data; if neither is within `tol_db` and `tol_coherence`, the
+        same choice at n + R states is also tried and the better kept
+        (``fit.notes`` says which).  Default: the smallest truncation within
+        `tol_db` (autos) and `tol_coherence` (coherency) of the full-order
+        fit, and then the smallest McMillan degree, up to R more, whose
+        filter is within them of the data.
     lam : float, optional
         Scaling of the bilinear map; default the geometric mean of the
         positive frequencies (as :func:`default_lam`).
@@ -585,6 +687,16 @@ def fit_matrix_spectrum(omega, Phi, *, order=None, lam=None, basis=None,
         Grid half-length and 'linear'/'cubic' interpolation for 'dft'.
     hermitian_tol, psd_tol : float
         Tolerances of the checks on Phi (relative).
+    cycles, onesided : bool
+        The density conventions, as in :func:`fit_spectrum`: with
+        ``cycles=True`` `omega` is in cycles per unit (Hz, cycles/m) and Phi
+        per cycle per unit; the filter is fitted as
+        ``G(j 2 pi f) G(j 2 pi f)^H = Phi(f)`` and returned in rad per unit.
+        With `onesided` they set :attr:`SpectrumFit.noise_intensity`, the
+        intensity of each of the p white noises that reproduces Phi.
+    inputs, outputs, name : str or list of str, optional
+        Signal names of ``fit.G`` and ``fit.G_ss`` (a str ``'w'`` gives
+        ``'w[0]', ..., 'w[p-1]'``) and the system's name.
 
     Returns
     -------
@@ -612,8 +724,18 @@ def fit_matrix_spectrum(omega, Phi, *, order=None, lam=None, basis=None,
     >>> fit.G_ss.nstates, bool(fit.relative_error() < 1e-4)
     (4, True)
     """
+    for flag, val in (("cycles", cycles), ("onesided", onesided)):
+        if not isinstance(val, (bool, np.bool_)):
+            raise ValueError(f"{flag} must be True or False, got {flag}={val!r}")
     w, P = _as_matrix_samples(omega, Phi, hermitian_tol, psd_tol)
+    if cycles:
+        w = 2.0 * np.pi * w
     p = P.shape[1]
+    labels = {key: _labels(key, val, p) for key, val in
+              (("inputs", inputs), ("outputs", outputs))}
+    if name is not None and not isinstance(name, str):
+        raise ValueError(f"name must be a string (or None), got {name=!r}")
+    sysname = name       # `name` is reused by the option checks below
     if lam is None:
         wp = w[w > 0]
         if wp.size == 0:
@@ -764,9 +886,9 @@ def fit_matrix_spectrum(omega, Phi, *, order=None, lam=None, basis=None,
                 if score(truncate(G_full, bal, n), Pf) <= 1.0:
                     break
             order = n
-            notes.append(f"order {order}: the smallest within tol_db={tol_db}"
-                         f" dB and tol_coherence={tol_coherence} of the "
-                         "full-order fit")
+            notes.append(f"order {order}: the smallest truncation within "
+                         f"tol_db={tol_db} dB and tol_coherence={tol_coherence}"
+                         " of the full-order fit")
         if order > nmax:
             notes.append(f"order {order} lowered to {nmax}, the numerical "
                          "rank of the factor")
@@ -781,7 +903,10 @@ def fit_matrix_spectrum(omega, Phi, *, order=None, lam=None, basis=None,
         # is kept.
         if own_basis and method == "lstsq" and order < p * len(b0):
             prev, G_cur = np.zeros(0, dtype=complex), G_hat
+            stale = 0
             for step in range(relocate):
+                if stale >= 2:   # two steps without gain: the rest rarely help
+                    break
                 pz = poles_to_discrete(np.linalg.eigvals(G_cur.A), lam)
                 if not np.all(np.abs(pz) < 1):
                     break
@@ -804,6 +929,9 @@ def fit_matrix_spectrum(omega, Phi, *, order=None, lam=None, basis=None,
                                  f"(score {e_first:.3g} -> {e2:.3g})")
                     basis, pr, H_raw, G_hat, bal, e_best = (b2, pr2, H2, G_cur,
                                                             bal2, e2)
+                    stale = 0
+                else:
+                    stale += 1
                 if e_best < 1e-9:
                     break
         return e_best, order, (basis, pr, H_raw, G_hat, bal), notes
@@ -812,51 +940,98 @@ def fit_matrix_spectrum(omega, Phi, *, order=None, lam=None, basis=None,
     # the one whose reduced model scores best against the data is kept
     starts = ([basis] if not own_basis else
               [_matrix_basis(w, lam, dt_, per_decade=k) for k in (4, 8)])
-    best = None
-    for b0 in starts:
-        try:
-            res = attempt(b0, order)
-        except (ValueError, np.linalg.LinAlgError):
-            if b0 is starts[-1] and best is None:
-                raise
-            continue
-        if best is None or res[0] < best[0]:
-            best = res
-        if best[0] < 1e-9:
-            break
-    _, order, (basis, pr, H_raw, G_hat, bal), anotes = best
-    notes += anotes
+
+    def best_attempt(order):
+        best = None
+        for b0 in starts:
+            try:
+                res = attempt(b0, order)
+            except (ValueError, np.linalg.LinAlgError):
+                if b0 is starts[-1] and best is None:
+                    raise
+                continue
+            if best is None or res[0] < best[0]:
+                best = res
+            if best[0] < 1e-9:
+                break
+        return best
 
     # 7. priors and scaling back
-    A, B, C, D = (np.atleast_2d(np.asarray(m, dtype=float))
-                  for m in (G_hat.A, G_hat.B, G_hat.C, G_hat.D))
-    G_ss = None
-    if any(W is not None for W in Ws):
+    has_prior = any(W is not None for W in Ws)
+    if has_prior:
         Wd = ct.append(*[ct.ss([], [], [], 1.0) if W is None else W
                          for W in Ws])
-        G_cascade = Wd * G_hat
-    if r_auto.any():
-        # order kept: the rows W_i G_hat_i refitted on G_hat's states, if
-        # minimum phase and within 0.05 (score units) of the exact cascade
-        e_casc = score(G_cascade, Pk)
-        cands = [("rows", ct.ss(*_rows_with_prior(A, B, C, D, Ws, r_auto, w)))]
-        tried = []
-        for how, Gc in cands:
-            ok = (np.all(np.linalg.eigvals(Gc.A).real < 0)
-                  and np.all(_transmission_zeros(Gc).real < 0))
-            e = score(Gc, Pk) if ok else np.inf
-            tried.append(f"{how} {e:.3g}" if ok else f"{how} not minimum phase")
-            if e <= e_casc + 0.05 and (G_ss is None or e < e_sel):
-                G_ss, e_sel = Gc, e
-        if G_ss is None:
+    R = int(r_auto.sum())
+    if not R:
+        best = best_attempt(order)
+        G_hat = best[2][3]
+        G_ss = Wd * G_hat if has_prior else G_hat
+    else:
+        # a detected relative degree keeps the McMillan degree n, as in
+        # SISO: either the rows W_i G_hat_i refitted on the states of the
+        # order-n model, or the priors cascaded with an order-(n - R)
+        # model; the one closer to the data is kept
+        cache = {}
+
+        def att(m):
+            if m not in cache:
+                cache[m] = best_attempt(m) if m >= 1 else None
+            return cache[m]
+
+        if order is None:
+            first = best_attempt(None)
+            cache[first[1]] = first
+            targets = list(range(first[1], first[1] + R + 1))
+        else:
+            # the degree asked; R more only if it is not within tolerance
+            targets = [order, order + R]
+        tried, chosen = [], None
+        for n in targets:
+            cands = []
+            res = att(n)
+            if res is not None:
+                Gh = res[2][3]
+                A, B, C, D = (np.atleast_2d(np.asarray(m, dtype=float))
+                              for m in (Gh.A, Gh.B, Gh.C, Gh.D))
+                Gr = ct.ss(*_rows_with_prior(A, B, C, D, Ws, r_auto, w))
+                ok = (np.all(np.linalg.eigvals(Gr.A).real < 0)
+                      and np.all(_transmission_zeros(Gr).real < 0))
+                e = score(Gr, Pk) if ok else np.inf
+                tried.append(f"rows at {n} states: " + (
+                    f"{e:.3g}" if ok else "not minimum phase"))
+                cands.append((e, n, "rows", Gr, res))
+            res = att(n - R)
+            if res is not None:
+                Gc = Wd * res[2][3]
+                e = score(Gc, Pk)
+                tried.append(f"cascade of the order-{n - R} model: {e:.3g}")
+                cands.append((e, n, "cascade", Gc, res))
+            cands = [c for c in cands if np.isfinite(c[0])]
+            if cands:
+                top = min(cands, key=lambda c: c[0])
+                if chosen is None or top[0] < chosen[0]:
+                    chosen = top
+                if chosen[0] <= 1.0:
+                    break
+        if chosen is None:   # neither at this degree: cascade, more states
+            res = att(targets[0])
+            chosen = (score(Wd * res[2][3], Pk), targets[0] + R, "cascade",
+                      Wd * res[2][3], res)
+            notes.append(f"relative degree ({'; '.join(tried)}): the "
+                         f"priors are cascaded, adding {R} states")
+        else:
             notes.append(
-                f"relative degree at order {order} ({', '.join(tried)}; "
-                f"cascade {e_casc:.3g}, score units): the priors are "
-                f"cascaded instead, adding {int(r_auto.sum())} states")
-    if G_ss is None:
-        G_ss = G_hat if all(W is None for W in Ws) else G_cascade
+                f"relative degree {r_auto.tolist()} at McMillan degree "
+                f"{chosen[1]}: {chosen[2]} kept ({'; '.join(tried)}; score "
+                "units, <= 1 within tol_db and tol_coherence)")
+        _, _, _, G_ss, best = chosen
+    _, order, (basis, pr, H_raw, G_hat, bal), anotes = best
+    notes += anotes
+    names = {key: val for key, val in labels.items() if val is not None}
+    if sysname is not None:
+        names["name"] = sysname
     G_ss = ct.ss(G_ss.A, G_ss.B, k[:, None] * np.asarray(G_ss.C),
-                 k[:, None] * np.asarray(G_ss.D))
+                 k[:, None] * np.asarray(G_ss.D), **names)
     poles = np.linalg.eigvals(G_ss.A)
     zeros = _transmission_zeros(G_ss)
     if np.any(poles.real >= 0) or np.any(zeros.real >= 0):
@@ -865,11 +1040,14 @@ def fit_matrix_spectrum(omega, Phi, *, order=None, lam=None, basis=None,
             f"phase (max Re pole {poles.real.max():.3g}, max Re zero "
             f"{zeros.real.max(initial=-np.inf):.3g})")
     fit = MatrixSpectrumFit(
-        G=ct.tf(G_ss), G_ss=G_ss, order=G_ss.nstates, lam=lam, basis=basis,
-        omega=w, S=P, theta=theta, coefficients=pr.coefficients, H=pr.H,
-        H_raw=H_raw, positivity=pr, ssv=bal[1],
+        G=ct.tf(G_ss, **names), G_ss=G_ss, order=G_ss.nstates, lam=lam,
+        basis=basis, omega=w, S=P, theta=theta, coefficients=pr.coefficients,
+        H=pr.H, H_raw=H_raw, H_reduced=pr.H, positivity=pr, ssv=bal[1],
         prior=None if all(W is None for W in Ws) else Ws,
-        relative_degree=r_auto, scale=k, notes=notes)
+        relative_degree=r_auto, scale=k, notes=notes, cycles=bool(cycles),
+        onesided=bool(onesided), method=method, weighting=weighting,
+        reduction="stochastic", refined=None, extrapolation="free",
+        floor=None)
     err = fit.error_db()
     notes.append(
         f"final: max |auto-spectrum error| {np.nanmax(np.abs(err)):.3g} dB, "

@@ -31,15 +31,16 @@ def two_track():
     Phi = gfs.road.two_track_spectrum(
         n, gfs.road.split_power_law,
         lambda n: gfs.road.isotropic_coherence(n, 1.5, 2.2))
-    fit = gfs.fit_matrix_spectrum(2 * np.pi * n, Phi, order=10)
-    single = gfs.fit_spectrum(2 * np.pi * n, gfs.road.split_power_law(n),
-                              order=6)
+    fit = gfs.fit_spectrum(n, Phi, order=10, cycles=True)
+    single = gfs.fit_spectrum(n, gfs.road.split_power_law(n), order=6,
+                              cycles=True)
     return n, Phi, fit, single
 
 
 def test_lyapunov_rms_against_simulation(two_track):
     n, Phi, fit, single = two_track
-    st = gfs.half_car_study(fit.G_ss, v=20.0, duration=120.0, seed=3)
+    st = gfs.half_car_study(fit, v=20.0, duration=120.0, seed=3)
+    assert st.intensity == fit.noise_intensity == 0.5
     for name in ("bounce_acceleration", "roll_acceleration",
                  "suspension_travel_L"):
         i = st.output_labels.index(name)
@@ -50,7 +51,10 @@ def test_independent_tracks_overstate_roll(two_track):
     n, Phi, fit, single = two_track
     G1 = ct.ss(single.G_ss)
     independent = ct.append(G1, G1)
-    coh = gfs.half_car_study(fit.G_ss, v=20.0)
+    coh = gfs.half_car_study(fit, v=20.0)
+    # a bare filter is taken as fitted per cycle/m, one-sided: the same
+    same = gfs.half_car_study(fit.G_ss, v=20.0)
+    np.testing.assert_allclose(same.rms, coh.rms, rtol=1e-12)
     ind = gfs.half_car_study(independent, v=20.0)
     # both road models have each track's PSD (within the fits' 1.1 dB)
     S = gfs.road.split_power_law(n)
@@ -68,16 +72,26 @@ def test_independent_tracks_overstate_roll(two_track):
 
 def test_simulated_tracks_have_the_fitted_coherence(two_track):
     n, Phi, fit, single = two_track
-    tr = gfs.simulate_tracks(fit.G_ss, 40000.0, 0.1, seed=5)
+    tr = gfs.simulate_tracks(fit, 40000.0, 0.1, seed=5)
+    # the same profiles as simulate_profile of the fit
+    prof = gfs.simulate_profile(fit, 100.0, 0.1, seed=5)
+    np.testing.assert_array_equal(prof.z, tr.z[:, :prof.x.size])
     f, C = scipy.signal.coherence(tr.z[0], tr.z[1], fs=10.0, nperseg=4096)
     f_, S = scipy.signal.welch(tr.z[0], fs=10.0, nperseg=4096)
     band = (f > 0.03) & (f < 1.0)
     fitted = fit.coherence(2 * np.pi * f[band])[:, 0, 1]
     # Welch's coherence estimate over K segments scatters by about
     # sqrt(2 C (1 - C)^2 / K) (Carter, Knapp & Nuttall 1973); 5 of those
+    # where the coherence is not small.  Near C = 0 that approximation
+    # fails: the estimate is biased up by about 1/K (its distribution is
+    # then Beta(1, K - 1) for K independent segments), so there its mean
+    # is checked
     k = (tr.z.shape[1] - 4096) // 2048 + 1
     sd = np.sqrt(2 * fitted * (1 - fitted) ** 2 / k)
-    assert np.all(np.abs(C[band] - fitted) < 5 * sd + 0.02)
+    big = fitted > 0.05
+    assert np.all(np.abs(C[band] - fitted)[big] < 5 * sd[big] + 0.02)
+    small = fitted < 1e-3
+    assert small.sum() > 10 and np.mean(C[band][small]) < 3.0 / k
     target = gfs.road.isotropic_coherence(f[band], 1.5, 2.2)
     assert np.mean(np.abs(C[band] - target)) < 0.05
     # the variance of each track in theory and in the samples
@@ -85,3 +99,7 @@ def test_simulated_tracks_have_the_fitted_coherence(two_track):
                        atol=0.25)
     with pytest.raises(ValueError, match="2 outputs"):
         gfs.simulate_tracks(single.G_ss, 10.0, 0.1)
+    with pytest.raises(ValueError, match="2 outputs"):
+        gfs.half_car_study(single, v=10.0)
+    with pytest.raises(ValueError, match="contradicts the fit"):
+        gfs.half_car_study(fit, v=10.0, psd="two-sided")

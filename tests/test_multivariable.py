@@ -263,22 +263,33 @@ def test_two_track_spectrum_validation():
         gfs.road.two_track_spectrum(n, np.ones(4), 0.5)
 
 
-@pytest.mark.parametrize("coherence, max_db", [
-    (lambda n: gfs.road.isotropic_coherence(n, 1.5, 2.2), 1.1),
-    (lambda n: gfs.road.rational_coherence(n, 0.2, 2.0, 1.0), 1.0),
+@pytest.mark.parametrize("coherence", [
+    lambda n: gfs.road.isotropic_coherence(n, 1.5, 2.2),
+    lambda n: gfs.road.rational_coherence(n, 0.2, 2.0, 1.0),
 ], ids=["isotropic", "rational"])
-def test_two_track_road_split_law(coherence, max_db):
-    # issue 14's must-show (<= 1 dB, <= 0.05) holds for the rational
-    # coherence; the isotropic one measured 1.05 dB at McMillan degree 12
+def test_two_track_road_split_law(coherence):
+    # issue 14's must-show: the paper's split law on both tracks, a
+    # coherence from 1 to 0 over the band, McMillan degree <= 12: autos
+    # within 1 dB, magnitude-squared coherence within 0.05
     n = np.logspace(-2, 1, 63)
     c = coherence(n)
     assert c[0] > 0.97 and c[-1] < 1e-3        # from 1 to 0 over the band
     Phi = gfs.road.two_track_spectrum(n, gfs.road.split_power_law, coherence)
-    fit = gfs.fit_matrix_spectrum(2 * np.pi * n, Phi, order=10)
-    assert fit.order <= 12
-    assert np.nanmax(np.abs(fit.error_db())) <= max_db
+    fit = gfs.fit_spectrum(n, Phi, order=12, cycles=True)
+    assert fit.order == fit.G_ss.nstates == 12
+    assert np.nanmax(np.abs(fit.error_db())) <= 1.0
     assert np.max(fit.coherence_error()) <= 0.05
     _check_filter(fit.G_ss)
+    # strictly proper (relative degree 1 per track, read off the data): the
+    # profiles have a finite variance; each white noise has intensity 1/2
+    assert np.all(np.asarray(fit.G_ss.D) == 0)
+    assert fit.noise_intensity == 0.5
+    # off the samples, python-control's response agrees with the fit's
+    n2 = np.sqrt(n[:-1] * n[1:])
+    Gv = np.array([fit.G(2j * np.pi * x) for x in n2])
+    Ph = Gv @ np.conj(np.swapaxes(Gv, 1, 2))
+    np.testing.assert_allclose(Ph, fit.spectrum(2 * np.pi * n2), rtol=1e-6,
+                               atol=1e-12 * np.abs(Ph).max())
 
 
 def test_siso_results_unchanged_by_the_generalizations():
@@ -301,9 +312,109 @@ def test_fit_spectrum_dispatches_density_matrices():
     Phi = gfs.matrix_filter_spectrum(G0, w)
     fit = gfs.fit_spectrum(w, Phi)
     assert isinstance(fit, gfs.MatrixSpectrumFit)
+    assert isinstance(fit, gfs.SpectrumFit)
     assert fit.G_ss.ninputs == fit.G_ss.noutputs == 2 and fit.order == 1
+    assert fit.G.ninputs == fit.G.noutputs == 2 and ct.isctime(fit.G, strict=True)
     err = np.abs(fit.spectrum() - Phi).max() / np.abs(Phi).max()
     assert err < 1e-6
-    with pytest.raises(ValueError, match="refine=False is not available for "
-                       r"p x p spectra"):
-        gfs.fit_spectrum(w, Phi, refine=False)
+    # the SISO conventions: per rad, one-sided -> q = pi
+    assert (fit.cycles, fit.onesided, fit.noise_intensity) == (False, True,
+                                                               np.pi)
+    # cycles: the same filter from frequencies in cycles, q = 1/2 per cycle
+    fc = gfs.fit_spectrum(w / (2 * np.pi), Phi, cycles=True, onesided=False)
+    np.testing.assert_allclose(fc.omega, w)
+    assert fc.noise_intensity == 1.0
+    np.testing.assert_allclose(fc.spectrum(w), Phi, rtol=1e-6, atol=1e-12)
+    # output covariance: q C P C^T, against the known factor's (D = I: inf)
+    assert np.all(np.isinf(fit.variance()))
+    # diagonal Phi as (N, p): two independent channels
+    d = np.stack([1 / (1 + w ** 2), 4 / (4 + w ** 2)], axis=1)
+    fd = gfs.fit_spectrum(w, d, order=2)
+    assert fd.G_ss.noutputs == 2
+    np.testing.assert_allclose(np.diagonal(fd.spectrum(), axis1=1, axis2=2).real,
+                               d, rtol=1e-6)
+    # the summand's spectrum in the data's units
+    np.testing.assert_allclose(fit.summand_spectrum(), Phi, rtol=1e-6,
+                               atol=1e-9)
+    # names as python-control takes them
+    fn = gfs.fit_spectrum(w, Phi, inputs="w", outputs=["L", "R"], name="road")
+    assert fn.G_ss.input_labels == ["w[0]", "w[1]"]
+    assert fn.G.output_labels == ["L", "R"] and fn.G_ss.name == "road"
+    with pytest.raises(ValueError, match="outputs must be a string or a list "
+                       "of p=2 strings"):
+        gfs.fit_spectrum(w, Phi, outputs=["L"])
+    # options without a p x p meaning are refused by name, not ignored
+    for kw in (dict(refine="lsq"), dict(leakage="hann"), dict(s_pi=1.0),
+               dict(reduction="summand"), dict(extrapolation="flat"),
+               dict(detrend=None), dict(floor=1e-6)):
+        key = next(iter(kw))
+        with pytest.raises(ValueError, match=f"{key}=.* is not available for "
+                           r"p x p spectra"):
+            gfs.fit_spectrum(w, Phi, **kw)
+    # what the p x p fit does anyway is accepted
+    f2 = gfs.fit_spectrum(w, Phi, refine=False, reduction="stochastic",
+                          extrapolation="free", relocate=False, floor=None)
+    assert f2.order == 1 and f2.refined is None
+
+
+def test_siso_shapes_stay_siso():
+    # (N,) and (N, 1) are SISO fits, not p x p
+    w = np.logspace(-1, 1, 40)
+    S = 1 / (1 + w ** 2)
+    a = gfs.fit_spectrum(w, S, order=1)
+    assert type(a) is gfs.SpectrumFit
+    with pytest.raises(ValueError, match=r"S must be a 1-D array.*\(40, 1\)"):
+        gfs.fit_spectrum(w, S[:, None], order=1)
+    with pytest.raises(ValueError, match=r"S must have shape .*\(40, 2, 3\)"):
+        gfs.fit_spectrum(w, np.ones((40, 2, 3)))
+
+
+def test_multi_point_wind_davenport_kaimal():
+    # issue 14, item 6: gfs.wind.davenport_csd with issue 8's Kaimal autos
+    # (IEC 61400-1 parameters at hub height 90 m, I_ref 0.14)
+    V = 10.0
+    sigma, L = gfs.wind.kaimal_parameters(V, z_hub=90.0, I_ref=0.14)
+    w = 2 * np.pi * np.logspace(np.log10(0.005), np.log10(2.0), 40)
+
+    def S(w):
+        return gfs.wind.kaimal(w, sigma=sigma, L=L, V=V)
+
+    x = [0.0, 10.0]
+    Phi = gfs.wind.davenport_csd(w, x, S, V=V, decay=7.0)
+    assert Phi.shape == (40, 2, 2)
+    np.testing.assert_allclose(Phi, np.conj(np.swapaxes(Phi, 1, 2)), atol=0)
+    assert np.all(np.linalg.eigvalsh(Phi)[:, 0] >= -1e-12 * Phi[:, 0, 0].real)
+    np.testing.assert_allclose(Phi[:, 0, 0], S(w), rtol=1e-14)
+    np.testing.assert_allclose(Phi[:, 1, 1], S(w), rtol=1e-14)
+    # magnitude-squared coherence = Davenport's exp(-c f d / V), squared
+    f = w / (2 * np.pi)
+    np.testing.assert_allclose(gfs.coherence_of(Phi)[:, 0, 1],
+                               np.exp(-7.0 * f * 10.0 / V) ** 2, rtol=1e-12)
+    # the fit: per rad/s, one-sided (q = pi, as the wind module's densities)
+    fit = gfs.fit_spectrum(w, Phi, order=9)
+    assert fit.order <= 9 and fit.noise_intensity == np.pi
+    assert np.nanmax(np.abs(fit.error_db())) <= 1.0
+    assert np.max(fit.coherence_error()) <= 0.05
+    _check_filter(fit.G_ss)
+    # the variance of each point: sigma^2 of the Kaimal spectrum up to the
+    # part outside the band (int_0^inf S = sigma^2 exactly)
+    inband = np.trapezoid(S(np.logspace(np.log10(w[0]), np.log10(w[-1]),
+                                        4000)),
+                          np.logspace(np.log10(w[0]), np.log10(w[-1]), 4000))
+    var = np.diag(fit.variance())
+    assert np.all(var > 0.9 * inband) and np.all(var < 1.1 * sigma ** 2)
+
+
+def test_every_fit_spectrum_option_has_a_p_x_p_answer():
+    # each option of fit_spectrum is either passed on to the p x p fit or
+    # checked by fitting._matrix against its default (never ignored)
+    import inspect
+    from gfs_control import fitting
+
+    passed = {"omega", "S", "order", "lam", "basis", "method", "weighting",
+              "prior", "positivity", "tol_db", "n_grid", "interpolation",
+              "cycles", "onesided", "inputs", "outputs", "name"}
+    params = set(inspect.signature(gfs.fit_spectrum).parameters)
+    assert params - passed == set(fitting._SISO_DEFAULTS)
+    for key, default in fitting._SISO_DEFAULTS.items():
+        assert inspect.signature(gfs.fit_spectrum).parameters[key].default == default
