@@ -16,6 +16,9 @@ __all__ = ["NOISY_DB", "default_basis", "find_resonances", "noise_level"]
 #: Noise level (dB, :func:`noise_level`) above which samples are treated as
 #: a noisy estimate rather than values of a spectrum.
 NOISY_DB = 0.3
+#: :func:`find_resonances` also searches a noisy estimate averaged (in dB)
+#: over this many samples.
+NOISY_SMOOTH = 5
 
 
 def default_basis(omega, lam, *, S=None, per_decade=4, extend=0.0,
@@ -106,7 +109,10 @@ def find_resonances(omega, S, *, min_db=3.0):
     peak must stand ten noise levels (:func:`noise_level`) above the line,
     if that is more than `min_db` (the bumps of an estimate are not
     resonances, a peak far above its noise is), and only the highest sample
-    within a fifth of a decade counts.
+    within a fifth of a decade counts; peaks that the estimate averaged
+    (in dB) over ``NOISY_SMOOTH = 5`` samples shows ten of its own, smaller,
+    noise levels high are added, so that a peak a few bins wide on a short
+    estimate is found.
     Notches are the peaks of ``1/S``.
 
     Returns
@@ -130,6 +136,29 @@ def find_resonances(omega, S, *, min_db=3.0):
     if w.size < 5:
         return np.zeros(0, dtype=complex)
     lw, ls = np.log(w), 10 * np.log10(s)
+    noise = noise_level(w, s)
+    out = _peaks(w, lw, ls, noise, min_db)
+    if noise > NOISY_DB:
+        # a short estimate's peak a few bins wide may not stand ten noise
+        # levels out of the raw bins; averaged over NOISY_SMOOTH of them the
+        # scatter is sqrt(NOISY_SMOOTH) smaller, and a peak found there
+        # and not already found is added
+        pad = NOISY_SMOOTH // 2
+        avg = np.convolve(np.pad(ls, pad, mode="edge"),
+                          np.full(NOISY_SMOOTH, 1.0 / NOISY_SMOOTH), "valid")
+        span = 0.2 * np.log(10.0)
+        for hk, pole in _peaks(w, lw, avg, noise / np.sqrt(NOISY_SMOOTH),
+                               min_db, noisy=True):
+            if all(abs(np.log(abs(pole) / abs(q))) > span for _, q in out):
+                out.append((hk, pole))
+    out.sort(key=lambda hp: -hp[0])
+    return np.array([p for _, p in out], dtype=complex)
+
+
+def _peaks(w, lw, ls, noise, min_db, noisy=None):
+    """(height, pole) of the peaks of ``ls`` (dB) against its log-log line
+    a fifth of a decade away, ten `noise` levels (and `min_db`) high."""
+    noisy = noise > NOISY_DB if noisy is None else noisy
     k = np.arange(1, w.size - 1)
     # neighbours a fifth of a decade away (at least two samples)
     span = 0.2 * np.log(10.0)
@@ -140,11 +169,10 @@ def find_resonances(omega, S, *, min_db=3.0):
     t = (lw[k] - lw[lo]) / (lw[hi] - lw[lo])
     height = ls[k] - (ls[lo] + t * (ls[hi] - ls[lo]))
     # a peak must stand ten noise levels above the line, so noise makes none
-    noise = noise_level(w, s)
     min_db = max(min_db, 10.0 * noise)
     peak = (ls[k] >= ls[k - 1]) & (ls[k] >= ls[k + 1]) & (height >= min_db)
     k, height = k[peak], height[peak]
-    if noise > NOISY_DB:
+    if noisy:
         # the bumps on a noisy peak's flanks are local maxima too: keep only
         # the highest sample within the stencil's fifth of a decade
         keep = [i for i in range(k.size)
@@ -161,5 +189,4 @@ def find_resonances(omega, S, *, min_db=3.0):
             j += 1
         zeta = float(np.clip((w[j] - w[i]) / (2 * w[k]), 1e-4, 0.7))
         out.append((hk, -zeta * w[k] + 1j * w[k] * np.sqrt(1 - zeta**2)))
-    out.sort(key=lambda hp: -hp[0])
-    return np.array([p for _, p in out], dtype=complex)
+    return out

@@ -172,3 +172,33 @@ def test_long_noisy_estimate_keeps_one_prior():
     assert smp.noisy and se < 0.05
     lam = gfs.check_lam(None, smp)
     assert len(gfs.prior_choices(smp, "auto", lam)) == 1
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_resonance_found_on_a_short_noisy_estimate(seed):
+    """A sharper AR(2), phi = (1.6, -0.9) (pole radius 0.95, zeta about
+    0.09 in continuous time): its 64-bin Welch peak stands about 15 dB out
+    but is only a few bins wide; the search on the 5-sample average finds
+    it within a fifth of a decade (the raw search found it on 2 of these 4
+    draws)."""
+    c = _sharp_ar2(seed)
+    w0 = c.omega[np.argmax(c.S_true)]
+    found = gfs.find_resonances(c.omega, c.S)
+    assert found.size >= 1
+    assert np.min(np.abs(np.log10(np.abs(found) / w0))) <= 0.2
+
+
+def _sharp_ar2(seed):
+    old = cases.AR2_PHI
+    try:
+        cases.AR2_PHI = (1.6, -0.9)
+        return cases.ar2_welch_case(seed)
+    finally:
+        cases.AR2_PHI = old
+
+
+def test_no_resonance_on_long_welch_road_estimates():
+    """The averaged search adds no peak on 2046-bin Welch road estimates."""
+    for seed in range(3):
+        c = cases.welch_road_case(seed)
+        assert gfs.find_resonances(c.omega, c.S).size == 0
