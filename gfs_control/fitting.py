@@ -125,7 +125,7 @@ def fit_spectrum(omega, S, *, order=None, lam=None, basis=None, method="auto",
         noisy samples (:func:`noise_level` above :data:`NOISY_DB` dB) every
         peak or notch of the refined filter spans at least sixteen sample
         spacings, or an eighth of the samples if fewer
-        (:func:`~gfs_control.stages.noisy_min_width`; a quarter of a
+        (:func:`noisy_min_width`; a quarter of a
         spacing otherwise), so that it fits the spectrum and not the bumps
         of the estimate (16 measured best of 8, 16 and 32 on Welch
         estimates of split power-law and ISO 8608 road profiles, an eighth

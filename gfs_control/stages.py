@@ -715,7 +715,7 @@ def noisy_min_width(n):
 
     Examples
     --------
-    >>> gfs.stages.noisy_min_width(2046), gfs.stages.noisy_min_width(64)
+    >>> gfs.noisy_min_width(2046), gfs.noisy_min_width(64)
     (16.0, 8.0)
     """
     return float(min(NOISY_MIN_WIDTH, n / 8.0))
