@@ -132,6 +132,16 @@ def _lsi(R, qb, G, h):
     U, sv, Vt = U[:, keep], sv[keep], Vt[keep]
     K = Vt.T / sv                       # c = K (z + U^T qb)
     c0 = K @ (U.T @ qb)                 # unconstrained solution
+    return _ldp(K, c0, G, h)
+
+
+def _ldp(K, c0, G, h):
+    """``c0 + K z`` with the least ``||z||`` such that ``G (c0 + K z) >= h``
+    (least distance programming by NNLS, Lawson & Hanson ch. 23); None if
+    infeasible.  `c0` itself without constraints (NNLS of scipy 1.17 aborts
+    the interpreter on a problem with no unknowns)."""
+    if G.shape[0] == 0:
+        return c0
     Gz = G @ K
     hz = h - G @ c0
     scale = np.maximum(np.abs(hz), np.linalg.norm(Gz, axis=1)) + 1e-300

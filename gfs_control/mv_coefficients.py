@@ -21,9 +21,8 @@ Convention: ``Phi(omega) = G(j omega) G(j omega)^H``, i.e.
 
 import numpy as np
 import scipy.linalg as sla
-from scipy.optimize import nnls
 
-from .coefficients import regressor, _triangular_lstsq
+from .coefficients import _ldp, _triangular_lstsq, regressor
 
 __all__ = ["imag_regressor", "MatrixLstsq", "matrix_spectrum_from_coefficients"]
 
@@ -120,10 +119,6 @@ class MatrixLstsq:
 
     def solve_constrained(self, G, h):
         """Least squares subject to ``G x >= h``; None if infeasible."""
-        if np.shape(G)[0] == 0:
-            # no constraint: the plain solution (and NNLS of scipy 1.17
-            # aborts the interpreter on a problem with no unknowns)
-            return self.solve()
         x = self._lsi(np.asarray(G, dtype=float), np.asarray(h, dtype=float))
         return None if x is None else self._unstack(x)
 
@@ -144,20 +139,7 @@ class MatrixLstsq:
                 K_cols.append(K)
                 c0.append(K @ (U[:, keep].T @ qb))
             self._svd = sla.block_diag(*K_cols), np.concatenate(c0)
-        K, c0 = self._svd
-        Gz = G @ K
-        hz = h - G @ c0
-        scale = np.maximum(np.abs(hz), np.linalg.norm(Gz, axis=1)) + 1e-300
-        Gz, hz = Gz / scale[:, None], hz / scale
-        E = np.vstack([Gz.T, hz[None, :]])
-        f = np.zeros(E.shape[0])
-        f[-1] = 1.0
-        u, _ = nnls(E, f, maxiter=50 * E.shape[1])
-        r = E @ u - f
-        if abs(r[-1]) < 1e-12:
-            return None
-        z = -r[:-1] / r[-1]
-        return c0 + K @ z
+        return _ldp(*self._svd, G, h)
 
     def constraint_rows(self, theta, V):
         """Rows g with ``g x = v^H Phi_hat(theta) v`` for each (theta, v).

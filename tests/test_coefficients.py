@@ -94,3 +94,16 @@ def test_dft_is_eq_34():
                                atol=1e-14)
     with pytest.raises(ValueError, match="n_grid must be at least M"):
         gfs.dft_coefficients(th, S, M, n_grid=8)
+
+
+def test_lsi_without_constraints_is_the_least_squares_solution():
+    """No constraint rows: the unconstrained solution, without calling NNLS
+    (scipy 1.17's NNLS aborts the interpreter on a problem with no
+    unknowns)."""
+    from gfs_control.coefficients import _lsi
+
+    rng = np.random.default_rng(0)
+    R = np.triu(rng.standard_normal((5, 5))) + 3 * np.eye(5)
+    qb = rng.standard_normal(5)
+    c = _lsi(R, qb, np.zeros((0, 5)), np.zeros(0))
+    np.testing.assert_allclose(c, np.linalg.solve(R, qb), rtol=1e-12)
