@@ -193,8 +193,9 @@ def fit_spectrum(omega, S, *, order=None, lam=None, basis=None, method="auto",
         (Pierson-Moskowitz, JONSWAP) sampled far below their peak, which
         span more dynamic range than a rational filter and its Riccati
         factor can follow.  'auto' (default): ``1e-6`` (60 dB below the
-        peak) for samples spanning more than 120 dB, else no floor (the
-        default and its threshold were measured on those spectra; see
+        peak) for samples that span more than 120 dB and fall, below that
+        level, more steeply than ``omega^(+-40)`` (an exponential cut),
+        else no floor (the level was measured on those spectra; see
         :func:`apply_floor`).  None: no floor.  ``fit.floor`` gives the
         level used and a note says how many samples it raised;
         ``fit.score`` is measured above it.
@@ -280,7 +281,8 @@ def fit_spectrum(omega, S, *, order=None, lam=None, basis=None, method="auto",
         lam_n = check_lam(opts.lam, smp)
         smp = extend_below(smp, opts.extrapolation, lam_n)
         # one search per plausible prior (two if the top-of-band slope lies
-        # between relative degrees), the better returned
+        # between relative degrees, or on a noisy estimate within two of its
+        # standard errors of another), the better returned
         choices = prior_choices(smp, opts.prior, lam_n)
         searches, errors = [], []
         for pri in choices:

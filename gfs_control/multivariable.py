@@ -1015,8 +1015,8 @@ def fit_matrix_spectrum(omega, Phi, *, order=None, lam=None, basis=None,
                     break
         if chosen is None:   # neither at this degree: cascade, more states
             res = att(targets[0])
-            chosen = (score(Wd * res[2][3], Pk), targets[0] + R, "cascade",
-                      Wd * res[2][3], res)
+            Gc = Wd * res[2][3]
+            chosen = (score(Gc, Pk), targets[0] + R, "cascade", Gc, res)
             notes.append(f"relative degree ({'; '.join(tried)}): the "
                          f"priors are cascaded, adding {R} states")
         else:

@@ -334,10 +334,10 @@ def prior_choices(samples, prior, lam):
 
     On ten 64-bin Welch estimates of Yule's sunspot AR(2) model
     (``benchmarks/cases.py``, whose top-of-band slope is ``omega^-2.04``)
-    the slopes read from the estimates ranged from -0.8 to -4.5, and a
-    degree of 1 for all of them instead of the one read gave a lower RMS
-    error against the data and 0.92 instead of 1.41 dB mean error at the
-    peak at order 2.
+    the slopes read from the estimates ranged from -0.8 to -4.5; a degree
+    of 1 for all of them instead of the one read gave a lower mean RMS
+    error against the data (2.57 against 2.65 dB) and 0.92 instead of 1.41
+    dB mean error at the peak at order 2.
 
     Examples
     --------

@@ -389,14 +389,15 @@ def apply_floor(samples, floor):
         and, below that floor, fall more steeply than ``omega^(+-40)``
         over a fifth of a decade (``FLOOR_STEEP``: an exponential cut; a
         rational spectrum of degree n falls at most like ``omega^-2n``
-        away from its resonances, so ``1/(s+1)^3`` over four decades, 120
-        dB, is left alone), else none.  Measured on the DNV-RP-C205 Pierson-Moskowitz and
-        JONSWAP spectra (``Hs = 4 m, Tp = 8 s``, ``omega = 0.2 ... 3``) at
+        away from its resonances, so ``1/(s+1)^3`` over 4.5 decades, 150
+        dB, is left alone), else none.  Measured on the DNV-RP-C205
+        Pierson-Moskowitz and JONSWAP spectra (``Hs = 4 m, Tp = 8 s``, ``omega = 0.2 ... 3``) at
         order 8, scored where S exceeds 1e-4 times its peak: floors of
         1e-4, 1e-6, 1e-8, 1e-10 and 1e-12 give 0.26, 0.35, 3.2, 9.0 and
         12.6 dB (PM) and 0.85, 0.64, 2.2, 7.7 and 11.0 dB (JONSWAP); and
-        without a floor, the same spectra from 0.36 and 0.33 rad/s (101 and
-        150 dB of range) are 2.5 and 9.8 dB off.  No spectrum of the
+        without a floor, the same spectra from 0.36 and 0.33 rad/s (about
+        100 and 150 dB of range) are 2.5 and 9.8 dB (PM), 2.8 and 9.7 dB
+        (JONSWAP) off.  No spectrum of the
         benchmark other than these spans more than 100 dB.
 
     Returns
