@@ -109,7 +109,7 @@ def test_zeros_at_the_origin_within_0p05_db(name, order):
 
 
 def test_jonswap_from_0p2_within_2_db_above_the_floor_at_order_8():
-    """1261 dB of range: the default floor (1e-6 x the peak) takes it; 0.63
+    """1261 dB of range: the default floor (1e-6 x the peak) takes it; 0.64
     dB measured."""
     c = FAMILIES["jonswap-0.2-3"]
     assert np.array_equal(c.mask, c.S_true > cases.FLOOR * c.S_true.max())
