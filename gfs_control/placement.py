@@ -99,7 +99,7 @@ def noise_level(omega, S):
     return float(np.median(np.abs(np.diff(ls, 2))) / (0.6745 * np.sqrt(6.0)))
 
 
-def find_resonances(omega, S, *, min_db=3.0):
+def find_resonances(omega, S, *, min_db=3.0, averaged=True):
     """Lightly damped peaks in spectrum samples, as continuous-time poles.
 
     A sample that is a local maximum and lies at least `min_db` above the
@@ -111,9 +111,24 @@ def find_resonances(omega, S, *, min_db=3.0):
     resonances, a peak far above its noise is), and only the highest sample
     within a fifth of a decade counts; peaks that the estimate averaged
     (in dB) over ``NOISY_SMOOTH = 5`` samples shows ten of its own, smaller,
-    noise levels high are added, so that a peak a few bins wide on a short
-    estimate is found.
-    Notches are the peaks of ``1/S``.
+    noise levels high are added (unless ``averaged=False``), so that a peak
+    a few bins wide on a short estimate is found.
+    Notches are the peaks of ``1/S``, searched with ``averaged=False``: the
+    dB scatter of an estimate has a long lower tail (the log of a chi-square
+    variable), and the averaged ``1/S`` shows the skirts of a sharp peak as
+    notches (on the benchmark's resonance-noisy estimate, two a quarter of a
+    decade either side of its peak, which let the order-8 refinement fit
+    the noise there: 2.61 dB against the truth instead of 1.16).
+
+    Parameters
+    ----------
+    omega, S : array_like
+        Samples; those with ``omega <= 0`` or ``S <= 0`` are ignored.
+    min_db : float
+        Least height of a peak above the line (dB).
+    averaged : bool
+        On a noisy estimate, also search its 5-sample average (for peaks;
+        False for notches, see above).
 
     Returns
     -------
@@ -138,7 +153,7 @@ def find_resonances(omega, S, *, min_db=3.0):
     lw, ls = np.log(w), 10 * np.log10(s)
     noise = noise_level(w, s)
     out = _peaks(w, lw, ls, noise, min_db)
-    if noise > NOISY_DB:
+    if averaged and noise > NOISY_DB:
         # a short estimate's peak a few bins wide may not stand ten noise
         # levels out of the raw bins; averaged over NOISY_SMOOTH of them the
         # scatter is sqrt(NOISY_SMOOTH) smaller, and a peak found there

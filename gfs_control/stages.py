@@ -729,7 +729,8 @@ def resonance_finder(w, target):
         if not cache:
             pos = target > 0
             cache.append((find_resonances(w[pos], target[pos]),
-                          find_resonances(w[pos], 1.0 / target[pos])))
+                          find_resonances(w[pos], 1.0 / target[pos],
+                                          averaged=False)))
         return cache[0]
 
     return features

@@ -202,3 +202,36 @@ def test_no_resonance_on_long_welch_road_estimates():
     for seed in range(3):
         c = cases.welch_road_case(seed)
         assert gfs.find_resonances(c.omega, c.S).size == 0
+
+
+def _resonance_noisy():
+    """The benchmark's chi-square estimate of a resonance (N = 997)."""
+    return next(c for c in cases.make_cases(quick=True)
+                if c.name == "resonance-noisy")
+
+
+def test_no_notch_from_the_skirts_of_a_noisy_peak():
+    """Notches are searched on the raw estimate only: the 5-sample average
+    of 1/S shows the skirts of the resonance (a quarter of a decade either
+    side of it) as two notches, which the raw search does not."""
+    c = _resonance_noisy()
+    assert gfs.find_resonances(c.omega, 1 / c.S, averaged=False).size == 0
+    skirts = gfs.find_resonances(c.omega, 1 / c.S)
+    assert skirts.size == 2
+    peak = gfs.find_resonances(c.omega, c.S)
+    assert peak.size == 1 and abs(abs(peak[0]) - 1.0) < 0.05
+    d = np.abs(np.log10(np.abs(skirts) / abs(peak[0])))
+    assert np.all((d > 0.2) & (d < 0.3))
+
+
+def test_noisy_resonance_at_order_8_closer_than_sb10yd():
+    """With notches searched on the raw estimate, the order-8 default fit
+    of the noisy resonance is 1.16 dB from the truth (2.61 dB when the
+    averaged skirts were taken for notches); SB10YD's is 1.47 dB."""
+    c = _resonance_noisy()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", gfs.FitWarning)
+        fit = gfs.fit_spectrum(c.omega, c.S, order=8)
+    ours = max_db_error(fit.G, c.omega, c.S_true)
+    theirs = max_db_error(sb10yd_filter(c.omega, c.S, 8), c.omega, c.S_true)
+    assert ours < 1.3 and ours < theirs
