@@ -29,8 +29,9 @@ import functools
 import numpy as np
 import scipy.linalg as sla
 import control as ct
-from scipy.optimize import least_squares, minimize
+from scipy.optimize import minimize
 
+from ._trf import least_squares_trf
 from .leakage import WINDOWS, LeakageOperator, dft_bin_width
 from .placement import NOISY_DB, noise_level
 
@@ -104,13 +105,15 @@ def _log_spectrum(x, shape, w2):
     e = np.exp(np.clip(x, -300, 300))
     iw, i1, s2, s1 = _slots(shape)
     w2c = w2[:, None]
-    J = np.zeros((w2.size, x.size))
+    J = np.empty((w2.size, x.size))   # every column is set below
     J[:, -1] = 2.0
     wn, z = e[iw], e[iw + 1]
     a1, a0 = 2.0 * z * wn, wn * wn
-    d = (a0 - w2c) ** 2 + a1 * a1 * w2c
-    j1 = s2 * (2.0 * a1 * a1 * w2c / d)           # d/d log a1 (= d/d log zeta)
-    j0 = s2 * (2.0 * (a0 - w2c) * a0 / d)         # d/d log a0
+    q = a0 - w2c
+    t = a1 * a1 * w2c
+    d = q * q + t
+    j1 = s2 * (2.0 * t / d)                       # d/d log a1 (= d/d log zeta)
+    j0 = s2 * (2.0 * q * a0 / d)                  # d/d log a0
     J[:, iw] = j1 + 2.0 * j0                      # d/d log wn
     J[:, iw + 1] = j1
     c2 = e[i1] ** 2
@@ -462,6 +465,7 @@ def refine_filter(zeros, poles, gain, omega, S, *, objective="lsq",
             leak = None
         else:
             n2 = leak.nodes ** 2
+    wdb = wt * _DB     # residual weights, dB
     x0, shape = _pack(zeros, poles, abs(gain))
     nfev_max = max_nfev or 30 * (x0.size + 1)
     wpos = w[w > 0]
@@ -548,7 +552,7 @@ def refine_filter(zeros, poles, gain, omega, S, *, objective="lsq",
                 Jz = J[:, iz].copy()
                 J[:, iz] = Jz * (np.exp(y[iz]) / z)
                 J[:, iw] += Jz * (zr * dlzr / z)
-                cache[key] = (wt * _DB * (v - ls), (wt * _DB)[:, None] * J)
+                cache[key] = (wdb * (v - ls), wdb[:, None] * J)
             return cache[key]
 
         def reached(y):
@@ -574,9 +578,8 @@ def refine_filter(zeros, poles, gain, omega, S, *, objective="lsq",
                 return ev(y)[0]
 
             try:
-                sol = least_squares(fun, y0, jac=lambda y: ev(y)[1],
-                                    bounds=(lo, hi), method="trf",
-                                    x_scale="jac", max_nfev=nfev_max)
+                sol = least_squares_trf(fun, lambda y: ev(y)[1], y0, lo, hi,
+                                        nfev_max)
             except _Reached as hit:
                 return hit.y, calls[0], True, None
             return sol.x, sol.nfev, False, sol.status
