@@ -18,7 +18,6 @@ where it lies below, repeat.
 
 import numpy as np
 import scipy.linalg as sla
-from scipy.optimize import minimize_scalar
 import control as ct
 
 from .coefficients import (lstsq_coefficients, regressor, _triangular_lstsq,
@@ -164,14 +163,19 @@ def spectrum_minimum(H, *, rtol=1e-10, maxiter=60):
             best, where = float(mv[j]), float(mids[j])
         else:
             break
-    # Local polish around the best point (the level sets bracket it).
+    # Local polish around the best point (the level sets bracket it): a
+    # grid of 33 points zoomed 16 times a round, to 1e-12 rad (one
+    # vectorized evaluation a round, where a scalar search took ~30)
     h = np.pi / (16 * (n + 1))
     lo, hi = max(0.0, where - h), min(np.pi, where + h)
-    if hi > lo:
-        res = minimize_scalar(lambda t: spec(t)[0], bounds=(lo, hi),
-                              method="bounded", options={"xatol": 1e-12})
-        if res.fun < best:
-            best, where = float(res.fun), float(res.x)
+    while hi - lo > 1e-12:
+        t = np.linspace(lo, hi, 33)
+        v = spec(t)
+        j = int(np.argmin(v))
+        if v[j] < best:
+            best, where = float(v[j]), float(t[j])
+        step = (hi - lo) / 32.0
+        lo, hi = max(lo, t[j] - step), min(hi, t[j] + step)
     ends = spec(np.array([0.0, np.pi]))
     for t, v in zip((0.0, np.pi), ends):
         if v < best:
