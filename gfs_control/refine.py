@@ -337,7 +337,7 @@ def _featured(n_poles, n_zeros, omega, peaks, notches):
 def refine_filter(zeros, poles, gain, omega, S, *, objective="lsq",
                   max_nfev=None, max_points=1024, starts="both",
                   features=None, leakage=None, bin_width=None,
-                  detrend="constant", min_width=0.25, restart=True,
+                  detrend="constant", min_width=0.25, restart=False,
                   target_db=None):
     """Lower the dB error of a stable, minimum-phase filter by local search.
 
@@ -396,7 +396,9 @@ def refine_filter(zeros, poles, gain, omega, S, *, objective="lsq",
         small only at the resonances found in a noisy estimate.
     restart : bool
         Restart the trust region once where it stopped, unless the fit is
-        already within 1e-3 dB (a fresh radius leaves a shallow basin).
+        already within 1e-3 dB (a fresh radius may leave a shallow basin).
+        Off by default: on the 75 default fits of the benchmark
+        (``benchmarks/run.py``) it changed no error.
     target_db : float, optional
         Good enough: a search stops as soon as the largest error is at most
         `target_db` (dB), and no further start is tried.  Default: every
