@@ -112,10 +112,10 @@ def decay_prior(r, a):
     >>> W.poles(), float(W.dcgain())
     (array([-10.+0.j, -10.+0.j]), 1.0)
     """
-    W = ct.tf([1.0], [1.0])
-    for _ in range(int(r)):
-        W = W * ct.tf([a], [1.0, a])
-    return W
+    r = int(r)
+    # the products python-control's multiplication forms, built once
+    num = np.prod(np.full(r, float(a))) if r else 1.0
+    return ct.tf([num], np.poly(np.full(r, -float(a))) if r else [1.0])
 
 
 def check_prior(W):
