@@ -75,7 +75,7 @@ def _pack(zeros, poles, gain):
 
 
 def _unpack(x, shape):
-    e = np.exp(np.clip(x, -300, 300))
+    e = np.exp(np.minimum(np.maximum(x, -300.0), 300.0))
     nzs, nzf, nps, npf = shape
     i = 0
     zs = e[i:i + 2 * nzs].reshape(-1, 2); i += 2 * nzs
@@ -102,7 +102,7 @@ def _slots(shape):
 
 def _log_spectrum(x, shape, w2):
     """``ln |G(j omega)|^2`` and its Jacobian in the log parameters."""
-    e = np.exp(np.clip(x, -300, 300))
+    e = np.exp(np.minimum(np.maximum(x, -300.0), 300.0))
     iw, i1, s2, s1 = _slots(shape)
     w2c = w2[:, None]
     J = np.empty((w2.size, x.size))   # every column is set below
@@ -504,7 +504,7 @@ def refine_filter(zeros, poles, gain, omega, S, *, objective="lsq",
         raw = np.log(0.5 * np.interp(lwn, lw, gap))
         d = np.interp(lwn, lw, dgap) * (lwn > lw[0]) * (lwn < lw[-1])
         inside = (raw > lo_zr) & (raw < hi_zr)
-        return np.clip(raw, lo_zr, hi_zr), d * inside
+        return np.minimum(np.maximum(raw, lo_zr), hi_zr), d * inside
 
     def bounds(shape, box):
         # natural frequencies within a decade of the band, damping in
@@ -551,7 +551,7 @@ def refine_filter(zeros, poles, gain, omega, S, *, objective="lsq",
                     v[leak.index] = np.log(E) + vn.max()
                     J[leak.index] = (leak.K @ (Sn[:, None] * Jn)) / E[:, None]
                 z = np.exp(x[iz])
-                Jz = J[:, iz].copy()
+                Jz = J[:, iz]          # a copy (fancy indexing)
                 J[:, iz] = Jz * (np.exp(y[iz]) / z)
                 J[:, iw] += Jz * (zr * dlzr / z)
                 cache[key] = (wdb * (v - ls), wdb[:, None] * J)
