@@ -165,14 +165,17 @@ def spectrum_minimum(H, *, rtol=1e-10, maxiter=60):
             break
     # Local polish around the best point (the level sets bracket it): a
     # grid of 33 points zoomed 16 times a round, to 1e-12 rad (one
-    # vectorized evaluation a round, where a scalar search took ~30)
+    # vectorized evaluation a round, where a scalar search took ~30); a
+    # point replaces the best only if lower by more than rounding, so that
+    # a flat minimum at an end stays at theta = 0 or pi
     h = np.pi / (16 * (n + 1))
     lo, hi = max(0.0, where - h), min(np.pi, where + h)
+    noise = 64.0 * np.finfo(float).eps * scale
     while hi - lo > 1e-12:
         t = np.linspace(lo, hi, 33)
         v = spec(t)
         j = int(np.argmin(v))
-        if v[j] < best:
+        if v[j] < best - noise:
             best, where = float(v[j]), float(t[j])
         step = (hi - lo) / 32.0
         lo, hi = max(lo, t[j] - step), min(hi, t[j] + step)

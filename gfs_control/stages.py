@@ -685,9 +685,11 @@ def refine_stage(start, samples, prior, opts, leakage, features, *,
     # neither the start at the peaks and notches (`features`) nor a restart
     # of the trust region changed any error of the benchmark's 75 default
     # fits, and without them those fits take two thirds of the time: neither
-    # is tried
+    # is tried for the RMS error; the minimax refinement keeps the featured
+    # start (without it resonance-noisy r=4 went from 1.06 to 1.13 dB)
     res = refine_filter(z0, p0, k0, w[pos], target[pos],
                         objective=opts.refine,
+                        features=features if opts.refine == "minimax" else None,
                         leakage=window, bin_width=bin_width, detrend=detrend,
                         min_width=(min_width if np.ndim(min_width) == 0
                                    else min_width[pos]),
