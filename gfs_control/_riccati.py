@@ -5,7 +5,7 @@ while they run (``warnings.catch_warnings``), which is not thread-safe: fits
 running in threads left ``'error'`` filters behind.  Here SLICOT's SG02AD is
 called through slycot's low-level wrapper, whose warning flag and error
 code are read directly, and scipy's Schur solvers take over when SLICOT
-fails, warns or leaves a residual above ``1e-8`` (relative).  No warning
+fails or leaves a residual above ``1e-8`` (relative).  No warning
 filter is touched.
 """
 
@@ -32,8 +32,13 @@ def _slycot(dico, A, B, Q, R, S):
                                  f(np.eye(n)), f(B), f(Q), f(R), f(S))
     except Exception:
         return None
-    X, iwarn, info = out[1], out[-2], out[-1]
-    if info != 0 or iwarn != 0 or not np.all(np.isfinite(X)):
+    X, info = out[1], out[-1]
+    # IWARN = 1 (the solution may be inaccurate: poor scaling, or spectrum
+    # near the stability boundary) is not a failure by itself: the caller's
+    # residual test decides, as it does for every solution; on the
+    # benchmark's road and wave summands (33 of 287 solves) such solutions
+    # had relative residuals near 1e-14 and the scipy fallback took 5-10 ms
+    if info != 0 or not np.all(np.isfinite(X)):
         return None
     return X
 
