@@ -275,6 +275,7 @@ class RefinedFilter:
         Of the returned filter (all in the open left half-plane).
     gain : float
     G, G_ss : control.TransferFunction, control.StateSpace
+        The filter (:func:`filter_from_roots`, built on first use).
     accepted : bool
         True if the refinement lowered the objective (else the start is
         returned unchanged).
@@ -294,6 +295,23 @@ class RefinedFilter:
 
     def __init__(self, **fields):
         self.__dict__.update(fields)
+
+    def _systems(self):
+        d = self.__dict__
+        if "G" not in d or "G_ss" not in d:
+            d["G"], d["G_ss"] = filter_from_roots(self.zeros, self.poles,
+                                                  self.gain)
+        return d["G"], d["G_ss"]
+
+    @property
+    def G(self):
+        """The filter as a TransferFunction."""
+        return self._systems()[0]
+
+    @property
+    def G_ss(self):
+        """The filter as a StateSpace (series of sections)."""
+        return self._systems()[1]
 
     def __repr__(self):
         return (f"RefinedFilter(objective={self.objective!r}, "
@@ -648,7 +666,6 @@ def refine_filter(zeros, poles, gain, omega, S, *, objective="lsq",
     if not accepted:
         x, after, shape = x0, before, _pack(zeros, poles, abs(gain))[1]
     z, p, k = _unpack(x, shape)
-    G, Gs = filter_from_roots(z, p, k)
-    return RefinedFilter(zeros=z, poles=p, gain=float(k), G=G, G_ss=Gs,
-                         accepted=accepted, objective=objective,
-                         before=before, after=after, nfev=int(nfev))
+    return RefinedFilter(zeros=z, poles=p, gain=float(k), accepted=accepted,
+                         objective=objective, before=before, after=after,
+                         nfev=int(nfev))
