@@ -5,6 +5,7 @@ import pickle
 
 import numpy as np
 import scipy.linalg as sla
+import control as ct
 
 from .bilinear import c2d_bilinear, omega_to_theta
 from .reduction import hankel_singular_values
@@ -145,6 +146,36 @@ class SpectrumFit:
         from .simulate import discretize_noise
 
         return discretize_noise(self.G_ss, dt, intensity=self.noise_intensity)
+
+    def _summand(self, name):
+        """`H`, `H_raw` or `H_reduced` in the units of S, built on first use
+        from the normalized summand :func:`finish` left (or given as is)."""
+        d = self.__dict__
+        if name not in d:
+            part = d["_summands"][name]
+            if isinstance(part, tuple):     # (basis, coefficients)
+                from .summand import spectral_summand
+
+                part = spectral_summand(*part)
+            ss = self.s_scale
+            d[name] = ct.ss(part.A, part.B, np.asarray(part.C) * ss,
+                            np.asarray(part.D) * ss, dt=part.dt)
+        return d[name]
+
+    @property
+    def H(self):
+        """Full spectral summand (25) in the units of S (see the class)."""
+        return self._summand("H")
+
+    @property
+    def H_raw(self):
+        """The summand straight from the coefficient estimator."""
+        return self._summand("H_raw")
+
+    @property
+    def H_reduced(self):
+        """The summand that was factored."""
+        return self._summand("H_reduced")
 
     @property
     def hsv(self):

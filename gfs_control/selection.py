@@ -283,14 +283,6 @@ class OrderSearch:
         return best
 
 
-def _scaled_summand(H, s_scale):
-    """A normalized summand in the user's units of S."""
-    import control as ct
-
-    return ct.ss(H.A, H.B, np.asarray(H.C) * s_scale,
-                 np.asarray(H.D) * s_scale, dt=H.dt)
-
-
 def finish(samples, opts, lam, search, names=None):
     """The filter in the user's units, measured once more, as a SpectrumFit.
 
@@ -391,12 +383,13 @@ def finish(samples, opts, lam, search, names=None):
                    "normalize, which drops numerator coefficients below "
                    "1e-14 (scipy issue 15118); use fit.G_ss, or S in other "
                    "units")
-    H = _scaled_summand(red.pr.H, ss)
-    H_raw_n = _summand_of(red.estimate)
+    # the summands, normalized; SpectrumFit scales each on first use
+    summands = {"H": red.pr.H, "H_raw": (red.estimate.basis,
+                                         red.estimate.coefficients),
+                "H_reduced": cand.summand}
     fit = SpectrumFit(
         G=G, G_ss=G_ss, _roots=cand.roots, w_scale=ws, s_scale=ss,
-        H=H, H_raw=_scaled_summand(H_raw_n, ss),
-        H_reduced=_scaled_summand(cand.summand, ss), _hsv=None,
+        _summands=summands, _hsv=None,
         ssv=red.ssv, coefficients=np.asarray(red.pr.coefficients) * ss
         if red.pr.coefficients is not None else None,
         lam=lam * ws, basis=red.estimate.basis, order=order,
@@ -441,9 +434,3 @@ def _representable(G, G_ss, roots):
     # a constant term that underflowed to 0 would be a root at the origin
     ok = ok and (den[-1] != 0 or np.any(roots.poles == 0))
     return bool(ok and (num[-1] != 0 or np.any(roots.zeros == 0)))
-
-
-def _summand_of(est):
-    from .summand import spectral_summand
-
-    return spectral_summand(est.basis, est.coefficients)
