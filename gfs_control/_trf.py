@@ -162,8 +162,10 @@ def _quadratic_1d(J, g, s, diag, s0=None):
     if s0 is None:
         return a, b, 0.0
     u = J.dot(s0)
-    b += np.dot(u, v) + np.dot(s0 * diag, s)
-    c = 0.5 * np.dot(u, u) + np.dot(g, s0) + 0.5 * np.dot(s0 * diag, s0)
+    b += np.dot(u, v)       # the sums in scipy's order, term by term
+    c = 0.5 * np.dot(u, u) + np.dot(g, s0)
+    b += np.dot(s0 * diag, s)
+    c += 0.5 * np.dot(s0 * diag, s0)
     return a, b, c
 
 
