@@ -35,9 +35,10 @@ def _slycot(dico, A, B, Q, R, S):
     X, info = out[1], out[-1]
     # IWARN = 1 (the solution may be inaccurate: poor scaling, or spectrum
     # near the stability boundary) is not a failure by itself: the caller's
-    # residual test decides, as it does for every solution; on the
-    # benchmark's road and wave summands (33 of 287 solves) such solutions
-    # had relative residuals near 1e-14 and the scipy fallback took 5-10 ms
+    # residual test decides, as it does for every solution.  It came on 33
+    # of the 274 solves of the benchmark's refine=False fits (road and wave
+    # summands); road-split's had relative residuals near 1e-14, and the
+    # scipy fallback took 5-10 ms
     if info != 0 or not np.all(np.isfinite(X)):
         return None
     return X

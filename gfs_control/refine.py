@@ -415,7 +415,7 @@ def refine_filter(zeros, poles, gain, omega, S, *, objective="lsq",
     restart : bool
         Restart the trust region once where it stopped, unless the fit is
         already within 1e-3 dB (a fresh radius may leave a shallow basin).
-        Off by default: on the 75 default fits of the benchmark
+        Off by default: on the 73 default fits of the benchmark
         (``benchmarks/run.py``) it changed no error.
     target_db : float, optional
         Good enough: a search stops as soon as the largest error is at most

@@ -683,7 +683,7 @@ def refine_stage(start, samples, prior, opts, leakage, features, *,
                       else ""))
     window, bin_width, detrend = leakage
     # neither the start at the peaks and notches (`features`) nor a restart
-    # of the trust region changed any error of the benchmark's 75 default
+    # of the trust region changed any error of the benchmark's 73 default
     # fits, and without them those fits take two thirds of the time: neither
     # is tried for the RMS error; the minimax refinement keeps the featured
     # start (without it resonance-noisy r=4 went from 1.06 to 1.13 dB)
