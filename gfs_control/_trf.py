@@ -18,7 +18,7 @@ gtol = 1e-8``.  ``tests/test_trf.py`` checks it against ``least_squares``.
 """
 
 import functools
-from math import copysign
+from math import copysign, sqrt
 
 import numpy as np
 from scipy.linalg import get_lapack_funcs
@@ -38,7 +38,9 @@ class Result:
 
 
 def _norm(x):
-    return np.sqrt(np.dot(x, x))
+    # numpy's norm of a real vector is sqrt(dot(x, x)); both square roots
+    # are correctly rounded, so this is bitwise np.linalg.norm(x)
+    return np.float64(sqrt(x.dot(x)))
 
 
 @functools.lru_cache(maxsize=32)
@@ -60,14 +62,15 @@ def _svd(a):
     return u, s, vt
 
 
-def _scaling(x, g, lb, ub):
-    """Coleman-Li scaling vector and its derivative (common.CL_scaling_vector)."""
-    v = np.ones_like(x)
-    dv = np.zeros_like(x)
-    mask = (g < 0) & np.isfinite(ub)
+def _scaling(x, g, lb, ub, lb_finite, ub_finite):
+    """Coleman-Li scaling vector and its derivative (common.CL_scaling_vector);
+    `lb_finite`, `ub_finite` are ``np.isfinite`` of the bounds."""
+    v = np.ones(x.size)
+    dv = np.zeros(x.size)
+    mask = (g < 0) & ub_finite
     v[mask] = ub[mask] - x[mask]
     dv[mask] = -1
-    mask = (g > 0) & np.isfinite(lb)
+    mask = (g > 0) & lb_finite
     v[mask] = x[mask] - lb[mask]
     dv[mask] = 1
     return v, dv
@@ -93,6 +96,8 @@ def _active(x, lb, ub, rtol):
 
 def _strictly_feasible(x, lb, ub, rstep=1e-10):
     """common.make_strictly_feasible."""
+    if rstep == 0 and ((x > lb) & (x < ub)).all():
+        return x.copy()   # nothing on or beyond a bound: nothing moves
     x_new = x.copy()
     active = _active(x, lb, ub, rstep)
     lower, upper = active == -1, active == 1
@@ -110,11 +115,12 @@ def _strictly_feasible(x, lb, ub, rstep=1e-10):
 def _tr_step(n, m, uf, s, V, Delta, initial_alpha, rtol=0.01, max_iter=10):
     """common.solve_lsq_trust_region (More's method on one SVD)."""
     suf = s * uf
+    s2, suf2 = s ** 2, suf ** 2   # (the same values in every call)
 
     def phi_and_derivative(alpha):
-        denom = s ** 2 + alpha
+        denom = s2 + alpha
         p_norm = _norm(suf / denom)
-        return p_norm - Delta, -np.sum(suf ** 2 / denom ** 3) / p_norm
+        return p_norm - Delta, -(suf2 / denom ** 3).sum() / p_norm
 
     full_rank = m >= n and s[-1] > EPS * m * s[0]
     if full_rank:
@@ -141,9 +147,9 @@ def _tr_step(n, m, uf, s, V, Delta, initial_alpha, rtol=0.01, max_iter=10):
         ratio = phi / phi_prime
         alpha_lower = max(alpha_lower, alpha - ratio)
         alpha -= (phi + Delta) * ratio / Delta
-        if np.abs(phi) < rtol * Delta:
+        if abs(phi) < rtol * Delta:
             break
-    p = -V.dot(suf / (s ** 2 + alpha))
+    p = -V.dot(suf / (s2 + alpha))
     p *= Delta / _norm(p)
     return p, alpha
 
@@ -151,7 +157,7 @@ def _tr_step(n, m, uf, s, V, Delta, initial_alpha, rtol=0.01, max_iter=10):
 def _quadratic(J, g, s, diag):
     """common.evaluate_quadratic for one step."""
     Js = J.dot(s)
-    return 0.5 * (np.dot(Js, Js) + np.dot(s * diag, s)) + np.dot(s, g)
+    return 0.5 * (Js.dot(Js) + (s * diag).dot(s)) + s.dot(g)
 
 
 def _quadratic_1d(J, g, s, diag, s0=None):
@@ -210,7 +216,8 @@ def _intersect(x, s, Delta):
 def _select_step(x, J_h, diag_h, g_h, p, p_h, d, Delta, lb, ub, theta):
     """trf.select_step: the trust-region step, reflected, or the scaled
     gradient, whichever lowers the model most."""
-    if np.all((x + p >= lb) & (x + p <= ub)):
+    xp = x + p
+    if ((xp >= lb) & (xp <= ub)).all():
         return p, p_h, -_quadratic(J_h, g_h, p_h, diag_h)
     p_stride, hits = _to_bound(x, p, lb, ub)
     r_h = np.copy(p_h)
@@ -286,30 +293,33 @@ def least_squares_trf(fun, jac, x0, lb, ub, max_nfev, ftol=1e-8, xtol=1e-8,
     scale_inv = np.sum(J ** 2, axis=0) ** 0.5
     scale_inv[scale_inv == 0] = 1
     scale = 1 / scale_inv
-    v, dv = _scaling(x, g, lb, ub)
+    finite = np.isfinite(lb), np.isfinite(ub)
+    v, dv = _scaling(x, g, lb, ub, *finite)
     v[dv != 0] *= scale_inv[dv != 0]
     Delta = _norm(x * scale_inv / v ** 0.5)
     if Delta == 0:
         Delta = 1.0
     f_aug = np.zeros(m + n)
-    J_aug = np.empty((m + n, n))
+    J_aug = np.zeros((m + n, n))
+    J_h = J_aug[:m]
+    diagonal = J_aug[m:].reshape(-1)[:: n + 1]   # a view of the last n rows
     alpha = 0.0
     status = None
     while True:
-        v, dv = _scaling(x, g, lb, ub)
-        g_norm = np.max(np.abs(g * v))
+        v, dv = _scaling(x, g, lb, ub, *finite)
+        g_norm = np.abs(g * v).max()
         if g_norm < gtol:
             status = 1
         if status is not None or nfev == max_nfev:
             break
-        v[dv != 0] *= scale_inv[dv != 0]
+        bound = dv != 0
+        v[bound] *= scale_inv[bound]
         d = v ** 0.5 * scale
         diag_h = g * dv * scale
         g_h = d * g
         f_aug[:m] = f
-        J_aug[:m] = J * d
-        J_h = J_aug[:m]
-        J_aug[m:] = np.diag(diag_h ** 0.5)
+        np.multiply(J, d, out=J_h)
+        diagonal[:] = diag_h ** 0.5   # the rest of those rows stays 0
         U, s, Vt = _svd(J_aug)
         V = Vt.T
         uf = U.T.dot(f_aug)
@@ -324,10 +334,10 @@ def least_squares_trf(fun, jac, x0, lb, ub, max_nfev, ftol=1e-8, xtol=1e-8,
             f_new = np.atleast_1d(fun(x_new))
             nfev += 1
             step_h_norm = _norm(step_h)
-            if not np.all(np.isfinite(f_new)):
+            if not np.isfinite(f_new).all():
                 Delta = 0.25 * step_h_norm
                 continue
-            cost_new = 0.5 * np.dot(f_new, f_new)
+            cost_new = 0.5 * f_new.dot(f_new)
             actual_reduction = cost - cost_new
             # common.update_tr_radius
             if predicted > 0:

@@ -577,7 +577,7 @@ def refine_filter(zeros, poles, gain, omega, S, *, objective="lsq",
 
         def reached(y):
             return target_db is not None and bool(
-                np.max(np.abs(ev(y)[0] / wt)) <= target_db)
+                np.abs(ev(y)[0] / wt).max() <= target_db)
 
         def score(y):
             e = ev(y)[0] / wt
