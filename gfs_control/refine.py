@@ -91,23 +91,24 @@ def _unpack(x, shape):
 
 @functools.lru_cache(maxsize=64)
 def _slots(shape):
-    """Indices of the (log wn, log zeta) pairs and of the first-order
-    sections in the parameters, and their signs (+1 zeros, -1 poles)."""
+    """Indices of the log wn of the sections and of the first-order
+    sections in the parameters, their signs (+1 zeros, -1 poles), and the
+    indices of the sections' log zeta."""
     nzs, nzf, nps, npf = shape
     iw = np.r_[2 * np.arange(nzs), 2 * nzs + nzf + 2 * np.arange(nps)]
     i1 = np.r_[2 * nzs + np.arange(nzf), 2 * (nzs + nps) + nzf + np.arange(npf)]
     return (iw.astype(int), i1.astype(int), np.r_[np.ones(nzs), -np.ones(nps)],
-            np.r_[np.ones(nzf), -np.ones(npf)])
+            np.r_[np.ones(nzf), -np.ones(npf)], iw.astype(int) + 1)
 
 
 def _log_spectrum(x, shape, w2):
     """``ln |G(j omega)|^2`` and its Jacobian in the log parameters."""
     e = np.exp(np.minimum(np.maximum(x, -300.0), 300.0))
-    iw, i1, s2, s1 = _slots(shape)
+    iw, i1, s2, s1, iz = _slots(shape)
     w2c = w2[:, None]
     J = np.empty((w2.size, x.size))   # every column is set below
     J[:, -1] = 2.0
-    wn, z = e[iw], e[iw + 1]
+    wn, z = e[iw], e[iz]
     a1, a0 = 2.0 * z * wn, wn * wn
     q = a0 - w2c
     t = a1 * a1 * w2c
@@ -115,7 +116,7 @@ def _log_spectrum(x, shape, w2):
     j1 = s2 * (2.0 * t / d)                       # d/d log a1 (= d/d log zeta)
     j0 = s2 * (2.0 * q * a0 / d)                  # d/d log a0
     J[:, iw] = j1 + 2.0 * j0                      # d/d log wn
-    J[:, iw + 1] = j1
+    J[:, iz] = j1
     c2 = e[i1] ** 2
     d1 = w2c + c2
     J[:, i1] = s1 * (2.0 * c2 / d1)
@@ -550,7 +551,7 @@ def refine_filter(zeros, poles, gain, omega, S, *, objective="lsq",
         cache = {}
 
         def to_x(y):
-            x = np.array(y, dtype=float, copy=True)
+            x = y.astype(float)     # a copy
             lzr, dlzr = zeta_req(y[iw])
             zr = np.exp(lzr)
             x[iz] = np.log(zr + np.exp(y[iz]))
@@ -572,7 +573,8 @@ def refine_filter(zeros, poles, gain, omega, S, *, objective="lsq",
                 Jz = J[:, iz]          # a copy (fancy indexing)
                 J[:, iz] = Jz * (np.exp(y[iz]) / z)
                 J[:, iw] += Jz * (zr * dlzr / z)
-                cache[key] = (wdb * (v - ls), wdb[:, None] * J)
+                J *= wdb[:, None]
+                cache[key] = (wdb * (v - ls), J)
             return cache[key]
 
         def reached(y):

@@ -388,8 +388,8 @@ def finish(samples, opts, lam, search, names=None):
                                          red.estimate.coefficients),
                 "H_reduced": cand.summand}
     fit = SpectrumFit(
-        G=G, G_ss=G_ss, _roots=cand.roots, w_scale=ws, s_scale=ss,
-        _summands=summands, _hsv=None,
+        G=G, G_ss=G_ss, _roots=cand.roots, _sections=(A, B, C, D),
+        w_scale=ws, s_scale=ss, _summands=summands, _hsv=None,
         ssv=red.ssv, coefficients=np.asarray(red.pr.coefficients) * ss
         if red.pr.coefficients is not None else None,
         lam=lam * ws, basis=red.estimate.basis, order=order,
