@@ -65,14 +65,11 @@ def _svd(a):
 def _scaling(x, g, lb, ub, lb_finite, ub_finite):
     """Coleman-Li scaling vector and its derivative (common.CL_scaling_vector);
     `lb_finite`, `ub_finite` are ``np.isfinite`` of the bounds."""
-    v = np.ones(x.size)
-    dv = np.zeros(x.size)
-    mask = (g < 0) & ub_finite
-    v[mask] = ub[mask] - x[mask]
-    dv[mask] = -1
-    mask = (g > 0) & lb_finite
-    v[mask] = x[mask] - lb[mask]
-    dv[mask] = 1
+    upper = (g < 0) & ub_finite
+    lower = (g > 0) & lb_finite
+    # (x is finite: an infinite bound gives an infinite, unselected entry)
+    v = np.where(lower, x - lb, np.where(upper, ub - x, 1.0))
+    dv = lower.astype(float) - upper
     return v, dv
 
 
