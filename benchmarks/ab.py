@@ -1,8 +1,9 @@
 """The working tree's package against a git revision of it, in one process.
 
-Timings taken in separate runs of ``run.py`` move by +-30 % per fit on a
-shared machine, and by 10-20 % in total between runs of the same code, which
-is the size of most speed changes.  This script imports both packages into
+Timings taken in separate processes move with the machine's load: in
+session 7 the same eight fits of the same code took from 6.6 to 8.6 s in
+four runs (``benchmarks/README.md``), more than most speed changes make.
+This script imports both packages into
 the same process (the revision's copy under another name: the package uses
 relative imports only), times every benchmark fit alternately with each, and
 prints the ratio of the medians per fit and overall, with whether the two
