@@ -495,15 +495,11 @@ def refine_filter(zeros, poles, gain, omega, S, *, objective="lsq",
     # the given start's box holds it too, so that it is not distorted
     # before its score is taken (two real roots far apart make a section of
     # large zeta); the generic starts keep the default box
-    nzs, nzf, nps, npf = shape
-    iw0 = np.r_[2 * np.arange(nzs), 2 * nzs + nzf + 2 * np.arange(nps)]
-    i1 = np.r_[2 * nzs + np.arange(nzf),
-               2 * (nzs + nps) + nzf + np.arange(npf)]
-    lw0 = x0[np.r_[iw0, i1].astype(int)]  # log natural frequencies
+    iw0, i10, _, _, iz0 = _slots(shape)
+    lw0 = x0[np.r_[iw0, i10]]  # log natural frequencies
     box0 = (min(box[0], float(np.min(lw0, initial=np.inf)) - 1e-6),
             max(box[1], float(np.max(lw0, initial=-np.inf)) + 1e-6),
-            max(box[2], float(np.max(x0[iw0.astype(int) + 1],
-                                     initial=-np.inf)) + 1e-6))
+            max(box[2], float(np.max(x0[iz0], initial=-np.inf)) + 1e-6))
     # A peak or notch narrower than the sample spacing cannot be identified:
     # the half-power width 2 zeta wn of a section must span `min_width`
     # local spacings of the samples, zeta >= zeta_req(wn).  This is a change
@@ -536,14 +532,9 @@ def refine_filter(zeros, poles, gain, omega, S, *, objective="lsq",
             hi += [hi_w, lz_hi] * ns + [hi_w] * nf
         return np.r_[lo, -np.inf], np.r_[hi, np.inf]
 
-    def slots(shape):
-        nzs, nzf, nps, _ = shape
-        iw = np.r_[2 * np.arange(nzs), 2 * nzs + nzf + 2 * np.arange(nps)]
-        return iw.astype(int), iw.astype(int) + 1
-
     def solve(x_init, shape, box=box, search=True):
         lo, hi = bounds(shape, box)
-        iw, iz = slots(shape)
+        iw, _, _, _, iz = _slots(shape)
         y_init = np.clip(x_init, lo + 1e-9, hi - 1e-9)
         zr = np.exp(zeta_req(y_init[iw])[0])
         y_init[iz] = np.log(np.maximum(np.exp(x_init[iz]) - zr, 1e-2 * zr))
