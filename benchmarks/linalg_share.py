@@ -1,10 +1,15 @@
 """How much of a fit is dense linear algebra, against SB10YD's whole fit.
 
 Every call the fit makes into LAPACK or SLICOT (``scipy.linalg``,
-``numpy.linalg``, the Riccati solver's slycot routines, ``nnls``) is timed,
-outer calls only; the sum is a floor for any implementation of the same
-stages, compiled or not, since these calls are already compiled.  SB10YD's
-median time over 5 calls at the same order is the reference.
+``numpy.linalg``, the Riccati solver's slycot routines, ``nnls``, the
+refinement's SVD) is timed, outer calls only.  The work inside these calls is
+compiled already, so their sum is close to a floor for any implementation
+of the same stages with the same iteration counts.  Only close: the timed
+calls include their Python wrappers (argument checks, workspace queries),
+which compiled code would not pay, except the refinement's SVD
+(``_trf._svd``, LAPACK's ``gesdd`` called directly), whose share is printed
+separately.  SB10YD's median time over 5 calls at the same order is the
+reference.
 
 Usage::
 
@@ -47,9 +52,10 @@ class Meter:
 
     def __init__(self):
         self.seconds, self.calls, self._depth = 0.0, 0, 0
+        self.by_name = {}
 
     def reset(self):
-        self.seconds, self.calls = 0.0, 0
+        self.seconds, self.calls, self.by_name = 0.0, 0, {}
 
     def wrap(self, module, name):
         fn = getattr(module, name)
@@ -63,7 +69,9 @@ class Meter:
             try:
                 return fn(*args, **kwargs)
             finally:
-                self.seconds += time.perf_counter() - t
+                dt = time.perf_counter() - t
+                self.seconds += dt
+                self.by_name[name] = self.by_name.get(name, 0.0) + dt
                 self._depth -= 1
 
         setattr(module, name, timed)
@@ -84,8 +92,8 @@ def install():
 
 
 def measure(meter, cases, orders, kwargs, repeats=3):
-    """Rows ``(case, order, total s, linear algebra s, calls, SB10YD s)``,
-    the fastest of `repeats` fits."""
+    """Rows ``(case, order, total s, linear algebra s, calls, SB10YD s,
+    refinement SVD s)``, the fastest of `repeats` fits."""
     rows = []
     for c in cases:
         for order in orders:
@@ -99,13 +107,15 @@ def measure(meter, cases, orders, kwargs, repeats=3):
                     gfs.fit_spectrum(c.omega, c.S, order=order, **kwargs)
                     total = time.perf_counter() - t
                     if best is None or total < best[0]:
-                        best = (total, meter.seconds, meter.calls)
+                        best = (total, meter.seconds, meter.calls,
+                                meter.by_name.get("_svd", 0.0))
                 ref = []
                 for _ in range(5):
                     t = time.perf_counter()
                     sb10yd_fit(c.omega, c.S, order)
                     ref.append(time.perf_counter() - t)
-            rows.append((c.name, order, *best, float(np.median(ref))))
+            rows.append((c.name, order, *best[:3], float(np.median(ref)),
+                         best[3]))
             r = rows[-1]
             print(f"{c.name:22s} r={order}  total {1e3 * r[2]:7.1f} ms, linear "
                   f"algebra {1e3 * r[3]:7.1f} ms ({r[4]:4d} calls); / SB10YD: "
@@ -127,11 +137,15 @@ def main(argv=None):
     total = np.array([r[2] / r[5] for r in rows])
     linalg = np.array([r[3] / r[5] for r in rows])
     calls = np.array([r[4] for r in rows])
+    svd = np.array([r[6] / r[3] if r[3] else 0.0 for r in rows])
     print(f"{len(rows)} fits (refine={kwargs['refine']!r}), median / SB10YD: "
           f"total {np.median(total):.1f}x, linear algebra alone "
           f"{np.median(linalg):.1f}x ({np.median(calls):.0f} calls); linear "
           f"algebra alone above 5x: {np.sum(linalg > 5)} fits, above 20x: "
-          f"{np.sum(linalg > 20)}, above 100x: {np.sum(linalg > 100)}")
+          f"{np.sum(linalg > 20)}, above 100x: {np.sum(linalg > 100)}; the "
+          f"refinement's unwrapped SVD is a median {100 * np.median(svd):.0f} % "
+          "of the linear algebra, and alone above 100x SB10YD in "
+          f"{sum(r[6] / r[5] > 100 for r in rows)} fits")
 
 
 if __name__ == "__main__":
