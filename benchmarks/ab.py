@@ -1,8 +1,9 @@
 """The working tree's package against a git revision of it, in one process.
 
 Timings taken in separate processes move with the machine's load: in
-session 7 the same eight fits of the same code took from 6.6 to 8.6 s in
-four runs (``benchmarks/README.md``), more than most speed changes make.
+session 7 the same eight fits of the same code took from 6.6 to 8.6 s of CPU
+time in four runs, each the fastest of 2 to 4 repeats (``benchmarks/README.md``),
+more than most speed changes make.
 This script imports both packages into
 the same process (the revision's copy under another name: the package uses
 relative imports only), times every benchmark fit alternately with each, and
