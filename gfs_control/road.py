@@ -306,40 +306,51 @@ def iso8608_psd(n, road_class, level="mean", waviness=2.0):
 def road_example(cycles=False):
     """The paper's Section V data: 63 samples of the split power law.
 
-    ``n`` is 63 log-spaced points in [0.01, 10] cycles/m and ``S =
-    split_power_law(n)`` with the paper's constants, in m^2/(cycle/m).  By
-    default the frequencies come as ``omega = 2 pi n`` in rad/m, as the
-    paper fits them (``|G(j 2 pi n)|^2 = S(n)``); the values are still per
-    cycle/m, so white noise of intensity 1/2 (not ``fit.noise_intensity``,
-    which assumes S per rad/m) reproduces them through ``fit.G``.  With
-    ``cycles=True`` the frequencies come in cycles/m, for
-    ``gfs.fit_spectrum(n, S, cycles=True)``: the same filter, and a fit
-    that knows its units (``fit.noise_intensity == 0.5``).
+    ``n`` is 63 log-spaced points in [0.01, 10] cycles/m and
+    ``S_n = split_power_law(n)`` with the paper's constants, in
+    m^2/(cycle/m).  The pair comes in one unit system, so that a fit of it
+    with its documented flags has the road's variance:
+
+    * by default ``omega = 2 pi n`` in rad/m with ``S = S_n / (2 pi)`` in
+      m^2/(rad/m) (:func:`per_cycle_to_per_radian`), for
+      ``gfs.fit_spectrum(omega, S)`` (``fit.noise_intensity == pi``);
+    * with ``cycles=True``, ``n`` in cycles/m with ``S_n`` in m^2/(cycle/m),
+      as the paper fits them (``|G(j 2 pi n)|^2 = S_n(n)``), for
+      ``gfs.fit_spectrum(n, S_n, cycles=True)`` (``fit.noise_intensity ==
+      0.5``).
+
+    Both fits give the same variance, and filters that differ by the
+    constant factor ``sqrt(2 pi)``.
 
     Parameters
     ----------
     cycles : bool
-        Return ``n`` in cycles/m instead of ``omega`` in rad/m.
+        Return ``n`` in cycles/m with S per cycle/m instead of ``omega`` in
+        rad/m with S per rad/m.
 
     Returns
     -------
     omega : ndarray, shape (63,)
         rad/m (cycles/m with ``cycles=True``).
     S : ndarray, shape (63,)
-        One-sided PSD in m^2/(cycle/m).
+        One-sided PSD in m^2/(rad/m) (m^2/(cycle/m) with ``cycles=True``).
 
     Examples
     --------
     >>> omega, S = gfs.road.road_example()
     >>> omega.shape, bool(np.isclose(omega[0], 2 * np.pi * 0.01))
     ((63,), True)
-    >>> n, S = gfs.road.road_example(cycles=True)
-    >>> fit = gfs.fit_spectrum(n, S, cycles=True, order=4)
-    >>> fit.noise_intensity
-    0.5
+    >>> fit = gfs.fit_spectrum(omega, S, order=4)
+    >>> n, S_n = gfs.road.road_example(cycles=True)
+    >>> fit_n = gfs.fit_spectrum(n, S_n, cycles=True, order=4)
+    >>> fit.noise_intensity, fit_n.noise_intensity
+    (3.14159..., 0.5)
+    >>> bool(np.isclose(fit.variance(), fit_n.variance(), rtol=1e-6))
+    True
     """
     n = np.logspace(-2, 1, 63)
-    return (n if cycles else 2.0 * np.pi * n), split_power_law(n)
+    S_n = split_power_law(n)
+    return (n, S_n) if cycles else per_cycle_to_per_radian(n, S_n)
 
 
 def fft_profile(psd, n_points, spacing, rng=None):

@@ -143,7 +143,24 @@ def test_road_example():
     assert n[0] == pytest.approx(0.01) and n[-1] == pytest.approx(10.0)
     ratios = n[1:] / n[:-1]
     np.testing.assert_allclose(ratios, 10 ** (3 / 62), rtol=1e-12)  # log-spaced
-    np.testing.assert_allclose(S, road.split_power_law(n), rtol=1e-15)
+    # one unit system: S per rad/m beside omega in rad/m (Section V's
+    # S per cycle/m divided by 2 pi), and per cycle/m beside cycles/m
+    np.testing.assert_allclose(S, road.split_power_law(n) / (2 * np.pi),
+                               rtol=1e-15)
+    n_c, S_c = road.road_example(cycles=True)
+    np.testing.assert_allclose(n_c, n, rtol=1e-15)
+    np.testing.assert_allclose(S_c, road.split_power_law(n_c), rtol=1e-15)
+
+
+def test_road_example_variance_is_the_roads():
+    # the quickstart: fitted as given, the filter's variance is the road's,
+    # the cycles=True figure (7.75e-4 m^2 on the paper's 63 samples)
+    fit = gfs.fit_spectrum(*road.road_example(), order=8)
+    fit_c = gfs.fit_spectrum(*road.road_example(cycles=True), order=8,
+                             cycles=True)
+    assert fit.noise_intensity == pytest.approx(np.pi)
+    assert fit.variance() == pytest.approx(fit_c.variance(), rel=0.01)
+    assert fit_c.variance() == pytest.approx(7.75e-4, rel=0.01)
 
 
 # ------------------------------------------------------- convergence factor
