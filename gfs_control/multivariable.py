@@ -336,50 +336,43 @@ class MatrixSpectrumFit(SpectrumFit):
         num = np.linalg.norm(self.spectrum() - self.S, axis=(1, 2))
         return float(np.max(num / np.linalg.norm(self.S, axis=(1, 2))))
 
-    def plot(self, *, fig=None):
-        """Auto-spectra (diagonal) and coherences (below it), data and fit.
+    def plot(self, *, fig=None, ax=None, **kwargs):
+        """Auto-spectra, coherences and cross-spectrum phases, data and fit.
 
-        Returns the (p, p) array of Axes; those above the diagonal are
-        hidden.
+        A p x p grid: the auto-spectra on the diagonal (log-log), the
+        magnitude-squared coherence of each pair below it and the phase of
+        its cross-spectrum ``Phi_ij`` above it (in degrees, drawn where the
+        coherence is at least 1e-3; elsewhere the data do not define it).
+        The frequency axis is labelled in the fit's unit (cycles per unit
+        with ``cycles=True``), as :func:`plot_fit` does; the panels are named
+        after the filter's outputs and the figure after the filter.
+
+        Parameters
+        ----------
+        fig : matplotlib Figure, optional
+            Figure to draw in.  Default: a new one.
+        ax : (p, p) array of Axes, optional
+            Axes to draw in instead.
+        **kwargs
+            `omega`, `cycles`, `units`, `label`, `show_data`, `quantity`
+            and `title` as for :func:`plot_fit` (`title` is the figure's).
+
+        Returns
+        -------
+        axes : ndarray of Axes, shape (p, p)
 
         Examples
         --------
         >>> w = np.logspace(-1, 1, 40)
         >>> G0 = ct.ss(-1.0, [[1.0, 0.0]], [[1.0], [0.5]], np.eye(2))
-        >>> axs = gfs.fit_matrix_spectrum(w, gfs.matrix_filter_spectrum(G0, w)).plot()
-        >>> axs.shape
-        (2, 2)
+        >>> fit = gfs.fit_matrix_spectrum(w, gfs.matrix_filter_spectrum(G0, w))
+        >>> axs = fit.plot(units="s")
+        >>> axs.shape, axs[1, 0].get_xlabel(), axs[0, 1].get_title()
+        ((2, 2), '$\\\\omega$ [rad/s]', 'phase 0-1')
         """
-        import matplotlib.pyplot as plt
+        from .plotting import _plot_matrix_fit
 
-        p = self.S.shape[1]
-        if fig is None:
-            fig = plt.figure(figsize=(3.2 * p, 2.6 * p))
-        axs = np.array(fig.subplots(p, p, squeeze=False))
-        Sh = self.spectrum()
-        coh, coh_hat = coherence_of(self.S), coherence_of(Sh)
-        for i in range(p):
-            for j in range(p):
-                ax = axs[i, j]
-                if j > i:
-                    ax.set_visible(False)
-                    continue
-                if i == j:
-                    ax.loglog(self.omega, self.S[:, i, i].real, "k.", ms=3,
-                              label="data")
-                    ax.loglog(self.omega, Sh[:, i, i].real, "C0", label="fit")
-                    ax.set_title(f"auto-spectrum {i}", fontsize=9)
-                else:
-                    ax.semilogx(self.omega, coh[:, i, j], "k.", ms=3,
-                                label="data")
-                    ax.semilogx(self.omega, coh_hat[:, i, j], "C1", label="fit")
-                    ax.set_ylim(-0.05, 1.05)
-                    ax.set_title(f"coherence {i}-{j}", fontsize=9)
-                if i == p - 1:
-                    ax.set_xlabel("omega")
-        axs[0, 0].legend(fontsize=8)
-        fig.tight_layout()
-        return axs
+        return _plot_matrix_fit(self, fig=fig, ax=ax, **kwargs)
 
 
 def _as_matrix_samples(omega, Phi, hermitian_tol, psd_tol):
