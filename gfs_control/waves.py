@@ -17,8 +17,8 @@ import numpy as np
 import control as ct
 from scipy.optimize import minimize_scalar
 
-from .road import _positive
-from .wind import _density, _frequency
+from .wind import (_LOG_2PI, _LOG_MAX, _check_coefficients, _exp_density,
+                   _flag, _log, _log_omega, _positive)
 
 __all__ = ["dnv_gamma", "fossen_filter", "jonswap", "pierson_moskowitz"]
 
@@ -26,13 +26,46 @@ __all__ = ["dnv_gamma", "fossen_filter", "jonswap", "pierson_moskowitz"]
 _GAMMA_MAX = float(np.exp(1.0 / 0.287))
 
 
-def _pm(w, Hs, wp):
-    """DNV-RP-C205 (3.5.5.1) at angular frequencies w (0 at w = 0)."""
-    S = np.zeros_like(w)
-    pos = w > 0
-    x = wp / w[pos]
-    S[pos] = 5.0 / 16.0 * Hs**2 * x**4 / w[pos] * np.exp(-1.25 * x**4)
-    return S
+def _log_pm(lw, Hs, Tp):
+    """log of DNV-RP-C205 (3.5.5.1) at log angular frequencies `lw`.
+
+    ``S = (5/16) Hs^2 wp^-1 y^5 exp(-(5/4) y^4)`` with ``y = wp / omega``, in
+    logs.  ``log y`` is clipped where ``y^4`` would overflow: the density is
+    0 in float64 long before (and -inf at omega = 0 gives exactly 0).
+    """
+    lwp = _LOG_2PI - np.log(Tp)
+    t = np.minimum(lwp - lw, (_LOG_MAX - 1.0) / 4.0)    # log y
+    return (np.log(5.0 / 16.0) + 2.0 * np.log(Hs) - lwp + 5.0 * t
+            - 1.25 * np.exp(4.0 * t))
+
+
+def _log_abs_expm1(rho):
+    """``log|exp(rho) - 1|`` for any rho (finite or -inf), no overflow."""
+    lo = np.minimum(rho, 1.0)
+    hi = np.maximum(rho, 1.0)
+    return np.where(rho > 1.0, hi + np.log1p(-np.exp(-hi)),
+                    _log(np.abs(np.expm1(lo))))
+
+
+def _log_jonswap(lw, Hs, Tp, gamma, sigma_a, sigma_b):
+    """log of DNV-RP-C205 (3.5.5.2) at log angular frequencies `lw`."""
+    rho = lw - (_LOG_2PI - np.log(Tp))              # log(omega / wp)
+    lsig = np.where(rho <= 0.0, np.log(sigma_a), np.log(sigma_b))
+    # log ((omega - wp) / (sigma wp))^2; where it exceeds _LOG_MAX the peak
+    # factor's exponent r is 0 in float64 (clipped: exp cannot overflow).
+    lu2 = 2.0 * (_log_abs_expm1(rho) - lsig)
+    r = np.exp(-0.5 * np.exp(np.minimum(lu2, _LOG_MAX)))
+    lg = np.log(gamma)
+    return _log_pm(lw, Hs, Tp) + np.log1p(-0.287 * lg) + r * lg
+
+
+def _check_gamma(gamma):
+    gamma = _positive("gamma", gamma)
+    if not 1.0 <= gamma < _GAMMA_MAX:
+        raise ValueError(
+            f"gamma must be in [1, {_GAMMA_MAX:.4g}) (A_gamma = 1 - 0.287 "
+            f"ln(gamma) > 0, no dip at the peak), got {gamma=}")
+    return gamma
 
 
 def pierson_moskowitz(omega, *, Hs, Tp, cycles=False):
@@ -81,9 +114,9 @@ def pierson_moskowitz(omega, *, Hs, Tp, cycles=False):
     1.0
     """
     Hs, Tp = _positive("Hs", Hs), _positive("Tp", Tp)
-    w = _frequency(omega, cycles)
-    return _density(w, _pm(np.atleast_1d(w), Hs, 2 * np.pi / Tp).reshape(w.shape),
-                    cycles)
+    cycles = _flag("cycles", cycles)
+    lw, x = _log_omega(omega, cycles)
+    return _exp_density(_log_pm(lw, Hs, Tp), cycles, x, dict(Hs=Hs, Tp=Tp))
 
 
 def jonswap(omega, *, Hs, Tp, gamma=3.3, sigma_a=0.07, sigma_b=0.09,
@@ -150,18 +183,11 @@ def jonswap(omega, *, Hs, Tp, gamma=3.3, sigma_a=0.07, sigma_b=0.09,
     """
     Hs, Tp = _positive("Hs", Hs), _positive("Tp", Tp)
     sigma_a, sigma_b = _positive("sigma_a", sigma_a), _positive("sigma_b", sigma_b)
-    gamma = _positive("gamma", gamma)
-    if not 1.0 <= gamma < _GAMMA_MAX:
-        raise ValueError(
-            f"gamma must be in [1, {_GAMMA_MAX:.4g}) (A_gamma = 1 - 0.287 "
-            f"ln(gamma) > 0, no dip at the peak), got {gamma=}")
-    w = _frequency(omega, cycles)
-    wp = 2 * np.pi / Tp
-    w1 = np.atleast_1d(w)
-    sig = np.where(w1 <= wp, sigma_a, sigma_b)
-    r = np.exp(-((w1 - wp) ** 2) / (2.0 * sig**2 * wp**2))
-    S = (1.0 - 0.287 * np.log(gamma)) * _pm(w1, Hs, wp) * gamma**r
-    return _density(w, S.reshape(w.shape), cycles)
+    gamma = _check_gamma(gamma)
+    cycles = _flag("cycles", cycles)
+    lw, x = _log_omega(omega, cycles)
+    lS = _log_jonswap(lw, Hs, Tp, gamma, sigma_a, sigma_b)
+    return _exp_density(lS, cycles, x, dict(Hs=Hs, Tp=Tp, gamma=gamma))
 
 
 def dnv_gamma(Hs, Tp):

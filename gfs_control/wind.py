@@ -26,12 +26,25 @@ as in MIL-HDBK-1797, for the same convention: ``|H(j omega)|^2 = S(omega)``.
 Multi-point wind: :func:`davenport_csd` builds the p x p cross-spectral
 density matrix of points on a line from any auto-spectrum and Davenport's
 coherence (:func:`davenport_coherence`).
+
+Arguments and numerics
+----------------------
+The physical parameters (``sigma``, ``L``, ``V``, ``decay``, ...) must be
+finite positive real numbers: strings, booleans, complex numbers, arrays,
+NaN, infinities, zero and negative values raise a ValueError that names the
+parameter.  The spectra are evaluated in logarithms, so no intermediate
+overflows: any frequency from 0 to the largest float64 gives the density
+correctly rounded, 0 where it underflows, and no numpy warning.  Where the
+density itself exceeds the largest float64 (``sigma = 1e200`` makes
+``sigma^2 = 1e400``) a ValueError names the parameters and the frequency.
 """
+
+import numbers
 
 import numpy as np
 import control as ct
 
-from .road import _positive, per_radian_to_per_cycle
+from .road import _positive as _finite_positive
 
 __all__ = [
     "VON_KARMAN_A",
@@ -54,52 +67,155 @@ _COMPONENTS = ("u", "v", "w")
 _STANDARDS = ("MIL-F-8785C", "MIL-HDBK-1797")
 
 
-def _frequency(omega, cycles, name="omega"):
-    """Angular frequencies from the argument (non-negative, finite)."""
+#: exp(x) is finite for x up to here (and log of the largest float64).
+_LOG_MAX = float(np.log(np.finfo(float).max))
+#: log of the smallest normal float64.
+_LOG_TINY = float(np.log(np.finfo(float).tiny))
+_LOG_2PI = float(np.log(2.0 * np.pi))
+_LOG_PI = float(np.log(np.pi))
+_LN10 = float(np.log(10.0))
+
+
+def _positive(name, value):
+    """`value` as a float if it is a finite positive real number.
+
+    Refuses first what :func:`gfs_control.road._positive` would convert with
+    ``float()``: strings, booleans (``True`` is an ``int``), complex numbers,
+    arrays other than 0-d ones and anything that is not a real number; then
+    that function checks that the number is finite and positive.
+    """
+    real = (isinstance(value, numbers.Real)
+            or (isinstance(value, np.ndarray) and value.ndim == 0
+                and value.dtype.kind in "iuf"))
+    if not real or isinstance(value, (bool, np.bool_)):
+        raise ValueError(
+            f"{name} must be a finite positive number, got {name}={value!r}")
     try:
-        x = np.asarray(omega, dtype=float)
-    except (TypeError, ValueError):
+        return _finite_positive(name, value)
+    except OverflowError:                          # an int beyond float64
+        raise ValueError(f"{name} must be a finite positive number (a "
+                         f"float64), got {name}={value!r}") from None
+
+
+def _flag(name, value):
+    if not isinstance(value, (bool, np.bool_)):
+        raise ValueError(f"{name} must be True or False, got {name}={value!r}")
+    return bool(value)
+
+
+def _choice(name, value, allowed):
+    if not (isinstance(value, str) and value in allowed):
+        raise ValueError(f"{name} must be one of {allowed}, got {name}={value!r}")
+    return value
+
+
+def _real_array(value):
+    """`value` as a float array if it holds real numbers (not str, bool,
+    complex or objects), else None."""
+    try:
+        x = np.asarray(value)
+    except ValueError:                              # ragged
+        return None
+    return x.astype(float) if x.dtype.kind in "iuf" else None
+
+
+def _frequencies(omega, name="omega"):
+    """`omega` as a float array of finite non-negative frequencies."""
+    x = _real_array(omega)
+    if x is None:
         raise ValueError(f"{name} must be an array of real frequencies, got "
-                         f"{name}={omega!r}") from None
+                         f"{name}={omega!r}")
     bad = ~np.isfinite(x) | (x < 0)
     if np.any(bad):
         k = np.flatnonzero(bad.ravel())[0]
         raise ValueError(
             f"{name} must hold finite non-negative frequencies (one-sided "
             f"spectra), found {name}[{k}]={x.ravel()[k]}")
-    return 2.0 * np.pi * x if cycles else x
+    return x
 
 
-def _density(w, S, cycles):
-    """Per-radian density `S` at `w`, per cycle if `cycles`."""
+def _log(x):
+    """Natural log of a non-negative array, -inf at 0, without a warning."""
+    x = np.asarray(x, dtype=float)
+    return np.log(x, out=np.full(x.shape, -np.inf), where=x > 0)
+
+
+def _log_omega(omega, cycles, name="omega"):
+    """(log of the angular frequency, -inf at 0; the validated argument).
+
+    The angular frequency is the argument, or ``2 pi f`` if `cycles` (added
+    in logs: ``2 pi f`` may exceed the largest float64).
+    """
+    x = _frequencies(omega, name)
+    lw = _log(x)
+    return (lw + _LOG_2PI if cycles else lw), x
+
+
+def _sci(log_value):
+    """A number given by its natural log, as text: ``4.0e+398``."""
+    e = np.floor(log_value / _LN10)
+    return f"{10.0 ** (log_value / _LN10 - e):.1f}e{int(e):+d}"
+
+
+def _given(params):
+    return ", ".join(f"{n}={v!r}" for n, v in params.items())
+
+
+def _exp_density(log_S, cycles, x, params, name="omega"):
+    """The density ``exp(log_S)`` per radian, or per cycle if `cycles`.
+
+    Per cycle, ``S_f(f) = 2 pi S(2 pi f)`` (as
+    :func:`gfs_control.road.per_radian_to_per_cycle`), taken in logs so that
+    it cannot overflow.  Where the density exceeds the largest float64, a
+    ValueError names the parameters `params` (a dict) and the frequency.
+    """
     if cycles:
-        S = per_radian_to_per_cycle(w, S)[1]
+        log_S = log_S + _LOG_2PI
+    over = log_S > _LOG_MAX
+    if np.any(over):
+        k = np.flatnonzero(over.ravel())[0]
+        raise ValueError(
+            f"{_given(params)} give a density of about "
+            f"{_sci(log_S.ravel()[k])} at {name}[{k}]={x.ravel()[k]}, which "
+            f"overflows float64 (largest {np.finfo(float).max:.4g})")
+    S = np.exp(log_S)
     return S[()] if S.ndim == 0 else S
 
 
-def _choice(name, value, allowed):
-    if value not in allowed:
-        raise ValueError(f"{name} must be one of {allowed}, got {name}={value!r}")
-    return value
+def _check_coefficients(params, log_coefficients):
+    """ValueError unless every coefficient (given by its log) of a filter is a
+    normal float64 number, with room for the constant factors (up to 20)."""
+    logs = np.asarray(log_coefficients, dtype=float)
+    bad = (logs > _LOG_MAX - 3.0) | (logs < _LOG_TINY + 3.0)
+    if np.any(bad):
+        k = np.flatnonzero(bad)[0]
+        raise ValueError(
+            f"{_given(params)} give the filter a coefficient of about "
+            f"{_sci(logs[k])}, outside the range of normal float64 numbers "
+            f"(the transfer function cannot be represented)")
 
 
-def _gust_args(sigma, L, V, component, standard):
-    """Validated (sigma, length scale of the formula, V or None)."""
+def _gust_args(sigma, L, V, component, standard, cycles=False):
+    """Validated (sigma, length scale of the formula, V or None, cycles,
+    the parameters as given, for messages)."""
     sigma, L = _positive("sigma", sigma), _positive("L", L)
     V = None if V is None else _positive("V", V)
     _choice("component", component, _COMPONENTS)
     _choice("standard", standard, _STANDARDS)
+    cycles = _flag("cycles", cycles)
+    params = dict(sigma=sigma, L=L, V=V)
     # MIL-HDBK-1797 defines the lateral and vertical scales as half those
     # of MIL-F-8785C: its formulas carry 2 L_v, 2 L_w where 8785C has L_v, L_w.
     if component != "u" and standard == "MIL-HDBK-1797":
         L = 2.0 * L
-    return sigma, L, V
+    return sigma, L, V, cycles, params
 
 
-def _spatial(omega, V, cycles):
-    """Angular frequency w, spatial frequency Omega = w / V, density scale."""
-    w = _frequency(omega, cycles)
-    return (w, w, 1.0) if V is None else (w, w / V, 1.0 / V)
+def _log_spatial(lw, V):
+    """(log Omega, log of the density scale): Taylor's ``Omega = omega / V``
+    and ``S(omega) = S(Omega) / V``; Omega = omega if V is None."""
+    lV = 0.0 if V is None else np.log(V)
+    return lw - lV, -lV
 
 
 def dryden(omega, *, sigma, L, V, component="u", standard="MIL-F-8785C",
@@ -167,14 +283,18 @@ def dryden(omega, *, sigma, L, V, component="u", standard="MIL-F-8785C",
     >>> round(quad(S, 0, np.inf, limit=200)[0], 6)
     4.0
     """
-    sigma, L, V = _gust_args(sigma, L, V, component, standard)
-    w, Om, scale = _spatial(omega, V, cycles)
-    x2 = (L * Om) ** 2
+    sigma, L, V, cycles, params = _gust_args(sigma, L, V, component,
+                                             standard, cycles)
+    lw, x = _log_omega(omega, cycles)
+    lOm, lscale = _log_spatial(lw, V)
+    lx2 = 2.0 * (np.log(L) + lOm)                   # log (L Omega)^2
+    l1 = np.logaddexp(0.0, lx2)                     # log (1 + (L Omega)^2)
+    lS = 2.0 * np.log(sigma) + np.log(L) - _LOG_PI + lscale
     if component == "u":
-        S = sigma**2 * (2.0 * L / np.pi) / (1.0 + x2)
+        lS = lS + np.log(2.0) - l1
     else:
-        S = sigma**2 * (L / np.pi) * (1.0 + 3.0 * x2) / (1.0 + x2) ** 2
-    return _density(w, scale * S, cycles)
+        lS = lS + np.logaddexp(0.0, np.log(3.0) + lx2) - 2.0 * l1
+    return _exp_density(lS, cycles, x, params)
 
 
 def von_karman(omega, *, sigma, L, V, component="u", standard="MIL-F-8785C",
@@ -239,15 +359,19 @@ def von_karman(omega, *, sigma, L, V, component="u", standard="MIL-F-8785C",
     >>> round(quad(S, 0, np.inf, limit=200)[0], 4)
     2.25
     """
-    sigma, L, V = _gust_args(sigma, L, V, component, standard)
-    w, Om, scale = _spatial(omega, V, cycles)
-    x2 = (VON_KARMAN_A * L * Om) ** 2
+    sigma, L, V, cycles, params = _gust_args(sigma, L, V, component,
+                                             standard, cycles)
+    lw, x = _log_omega(omega, cycles)
+    lOm, lscale = _log_spatial(lw, V)
+    lx2 = 2.0 * (np.log(VON_KARMAN_A) + np.log(L) + lOm)  # log (a L Om)^2
+    l1 = np.logaddexp(0.0, lx2)
+    lS = 2.0 * np.log(sigma) + np.log(L) - _LOG_PI + lscale
     if component == "u":
-        S = sigma**2 * (2.0 * L / np.pi) / (1.0 + x2) ** (5.0 / 6.0)
+        lS = lS + np.log(2.0) - 5.0 / 6.0 * l1
     else:
-        S = (sigma**2 * (L / np.pi) * (1.0 + 8.0 / 3.0 * x2)
-             / (1.0 + x2) ** (11.0 / 6.0))
-    return _density(w, scale * S, cycles)
+        lS = (lS + np.logaddexp(0.0, np.log(8.0 / 3.0) + lx2)
+              - 11.0 / 6.0 * l1)
+    return _exp_density(lS, cycles, x, params)
 
 
 def kaimal(omega, *, sigma, L, V, cycles=False):
@@ -310,10 +434,12 @@ def kaimal(omega, *, sigma, L, V, cycles=False):
     """
     sigma, L, V = (_positive("sigma", sigma), _positive("L", L),
                    _positive("V", V))
-    w = _frequency(omega, cycles)
-    S = (sigma**2 * (2.0 * L / (np.pi * V))
-         / (1.0 + 3.0 * L * w / (np.pi * V)) ** (5.0 / 3.0))
-    return _density(w, S, cycles)
+    cycles = _flag("cycles", cycles)
+    lw, x = _log_omega(omega, cycles)
+    lT = np.log(L) - np.log(V)                      # log L / V
+    lS = (2.0 * np.log(sigma) + np.log(2.0) - _LOG_PI + lT
+          - 5.0 / 3.0 * np.logaddexp(0.0, np.log(3.0) - _LOG_PI + lT + lw))
+    return _exp_density(lS, cycles, x, dict(sigma=sigma, L=L, V=V))
 
 
 #: IEC 61400-1 ed. 3, Table B.1: sigma_k / sigma_1 and L_k / Lambda_1.
@@ -348,6 +474,12 @@ def kaimal_parameters(V_hub, *, z_hub, I_ref, component="u"):
     L : float
         Integral scale parameter L_k, m.
 
+    Raises
+    ------
+    ValueError
+        If `V_hub`, `z_hub` or `I_ref` is not a finite positive number, if
+        sigma would overflow float64, or for an unknown `component`.
+
     Examples
     --------
     >>> gfs.wind.kaimal_parameters(10.0, z_hub=40.0, I_ref=0.14,
@@ -357,9 +489,21 @@ def kaimal_parameters(V_hub, *, z_hub, I_ref, component="u"):
     V_hub, z_hub, I_ref = (_positive("V_hub", V_hub), _positive("z_hub", z_hub),
                            _positive("I_ref", I_ref))
     ratio_s, ratio_L = _IEC_KAIMAL[_choice("component", component, _COMPONENTS)]
+    if np.log(I_ref) + np.log(0.75 * V_hub + 5.6) > _LOG_MAX:
+        raise ValueError(
+            f"sigma_1 = I_ref (0.75 V_hub + 5.6) overflows float64 for "
+            f"{I_ref=}, {V_hub=}")
     sigma1 = I_ref * (0.75 * V_hub + 5.6)
     lam1 = 0.7 * z_hub if z_hub <= 60.0 else 42.0
     return ratio_s * sigma1, ratio_L * lam1
+
+
+def _log_time_scale_and_gain(sigma, L, V, component):
+    """logs of ``T = L / V`` and of the gain ``sigma sqrt(c T / pi)`` of the
+    reference filters (c = 2 for u, 1 for v and w)."""
+    lT = np.log(L) - np.log(V)
+    c = 2.0 if component == "u" else 1.0
+    return lT, np.log(sigma) + 0.5 * (np.log(c) - _LOG_PI + lT)
 
 
 def dryden_filter(*, sigma, L, V, component="u", standard="MIL-F-8785C"):
@@ -385,6 +529,13 @@ def dryden_filter(*, sigma, L, V, component="u", standard="MIL-F-8785C"):
     H : control.TransferFunction
         Continuous time, s in rad/s.
 
+    Raises
+    ------
+    ValueError
+        As :func:`dryden`, for ``V=None``, or if a coefficient (powers of
+        ``T = L / V`` and their products with the gain) falls outside the
+        range of normal float64 numbers.
+
     References
     ----------
     .. [1] MIL-HDBK-1797 (1997), appendix A, section 4.9.1.
@@ -401,10 +552,14 @@ def dryden_filter(*, sigma, L, V, component="u", standard="MIL-F-8785C"):
     if V is None:
         raise ValueError("V must be a finite positive number for a temporal "
                          "filter, got V=None")
-    sigma, L, V = _gust_args(sigma, L, V, component, standard)
-    T = L / V
+    sigma, L, V, _, params = _gust_args(sigma, L, V, component, standard)
+    lT, lk = _log_time_scale_and_gain(sigma, L, V, component)
     if component == "u":
+        _check_coefficients(params, [lk, lT])
+        T = L / V
         return ct.tf([sigma * np.sqrt(2.0 * T / np.pi)], [T, 1.0])
+    _check_coefficients(params, [lk, lk + lT, lT, 2.0 * lT])
+    T = L / V
     k = sigma * np.sqrt(T / np.pi)
     return ct.tf([k * np.sqrt(3.0) * T, k], [T * T, 2.0 * T, 1.0])
 
@@ -437,6 +592,11 @@ def von_karman_filter(*, sigma, L, V, component="u", standard="MIL-F-8785C"):
     H : control.TransferFunction
         Continuous time, stable and minimum phase.
 
+    Raises
+    ------
+    ValueError
+        As :func:`dryden_filter`.
+
     References
     ----------
     .. [1] MIL-HDBK-1797 (1997), appendix A, section 4.9.1 (von Karman
@@ -455,7 +615,11 @@ def von_karman_filter(*, sigma, L, V, component="u", standard="MIL-F-8785C"):
     if V is None:
         raise ValueError("V must be a finite positive number for a temporal "
                          "filter, got V=None")
-    sigma, L, V = _gust_args(sigma, L, V, component, standard)
+    sigma, L, V, _, params = _gust_args(sigma, L, V, component, standard)
+    lT, lk = _log_time_scale_and_gain(sigma, L, V, component)
+    n = 2 if component == "u" else 3                # order of the filter
+    _check_coefficients(params, [lk + i * lT for i in range(n)]
+                        + [i * lT for i in range(1, n + 1)])
     T = L / V
     if component == "u":
         k = sigma * np.sqrt(2.0 * T / np.pi)
@@ -497,7 +661,13 @@ def davenport_coherence(omega, separation, *, V, decay, cycles=False):
     Returns
     -------
     gamma : ndarray
-        In (0, 1].
+        In [0, 1]: 1 at ``d = 0`` or ``f = 0``, 0 where it underflows.
+
+    Raises
+    ------
+    ValueError
+        If `V` or `decay` is not a finite positive number, for a negative or
+        non-finite frequency or a non-finite separation.
 
     References
     ----------
@@ -516,11 +686,20 @@ def davenport_coherence(omega, separation, *, V, decay, cycles=False):
     array([1.    , 0.4966])
     """
     V, decay = _positive("V", V), _positive("decay", decay)
-    w = _frequency(omega, cycles)
-    d = np.asarray(separation, dtype=float)
-    if not np.all(np.isfinite(d)):
-        raise ValueError(f"separation must be finite, got {separation=}")
-    return np.exp(-decay * (w / (2.0 * np.pi)) * np.abs(d) / V)
+    lw, _ = _log_omega(omega, _flag("cycles", cycles))
+    d = _separations(separation)
+    # log(decay f |d| / V), -inf where f = 0 or d = 0; above _LOG_MAX the
+    # coherence is 0 in float64 (clipped so that exp cannot overflow).
+    la = np.log(decay) - _LOG_2PI - np.log(V) + lw + _log(np.abs(d))
+    return np.exp(-np.exp(np.minimum(la, _LOG_MAX)))
+
+
+def _separations(separation):
+    d = _real_array(separation)
+    if d is None or not np.all(np.isfinite(d)):
+        raise ValueError(f"separation must be finite real distances, got "
+                         f"{separation=}")
+    return d
 
 
 def davenport_csd(omega, positions, spectrum, *, V, decay, along_wind=False):
@@ -575,7 +754,9 @@ def davenport_csd(omega, positions, spectrum, *, V, decay, along_wind=False):
     ------
     ValueError
         For non-finite `positions`, auto-spectra of the wrong shape or with
-        negative or non-finite values, or bad `V`, `decay` or `omega`.
+        negative or non-finite values, or bad `V`, `decay` or `omega`; if
+        `along_wind` and a convection phase ``omega (x_j - x_i) / V`` that
+        is needed (a cross-spectrum not 0) overflows float64.
 
     References
     ----------
@@ -596,11 +777,13 @@ def davenport_csd(omega, positions, spectrum, *, V, decay, along_wind=False):
     >>> bool(np.all(np.linalg.eigvalsh(Phi) > -1e-12))
     True
     """
-    w = _frequency(omega, False)
+    V, decay = _positive("V", V), _positive("decay", decay)
+    along_wind = _flag("along_wind", along_wind)
+    w = _frequencies(omega)
     if w.ndim != 1:
         raise ValueError(f"omega must be 1-D, got shape {w.shape}")
-    x = np.asarray(positions, dtype=float)
-    if x.ndim != 1 or x.size == 0 or not np.all(np.isfinite(x)):
+    x = _real_array(positions)
+    if x is None or x.ndim != 1 or x.size == 0 or not np.all(np.isfinite(x)):
         raise ValueError("positions must be a non-empty 1-D array of finite "
                          f"coordinates, got positions={positions!r}")
     p = x.size
@@ -621,5 +804,19 @@ def davenport_csd(omega, positions, spectrum, *, V, decay, along_wind=False):
     r = np.sqrt(S)
     Phi = gamma * r[:, :, None] * r[:, None, :]
     if along_wind:
-        Phi = Phi * np.exp(1j * w[:, None, None] * d[None] / V)
+        Phi = Phi * np.exp(1j * _convection_phase(w, d, V, Phi != 0))
     return Phi
+
+
+def _convection_phase(w, d, V, needed):
+    """``omega d / V`` (shape (N, p, p)) without overflow: a ValueError where
+    it exceeds the largest float64 and `needed` (Phi is not 0 there)."""
+    lx = _log(w)[:, None, None] + _log(np.abs(d))[None] - np.log(V)
+    over = (lx > _LOG_MAX) & needed
+    if np.any(over):
+        k = np.flatnonzero(over.any(axis=(1, 2)))[0]
+        raise ValueError(
+            f"the convection phase omega (x_j - x_i) / V overflows float64 at "
+            f"omega[{k}]={w[k]} with {V=}: the cross-spectra's phases cannot "
+            f"be represented")
+    return np.sign(d)[None] * np.exp(np.minimum(lx, _LOG_MAX))
