@@ -1,6 +1,10 @@
 """Filters to and from JSON, spectrum tables (issue 4, item 6)."""
 
 import json
+import os
+import socket
+import stat
+import threading
 
 import numpy as np
 import pytest
@@ -50,8 +54,9 @@ def test_systems_round_trip(tmp_path, sys):
 def test_save_rejects(tmp_path):
     with pytest.raises(ValueError, match="fit_or_G must be"):
         gfs.save_filter(tmp_path / "x.json", [1, 2])
-    with pytest.raises(ValueError, match="SISO"):
-        gfs.save_filter(tmp_path / "x.json", ct.rss(2, 2, 1))
+    improper = ct.tf([[[1, 0]], [[1]]], [[[1]], [[1, 1]]])   # 2 x 1, s in (0, 0)
+    with pytest.raises(ValueError, match="fit_or_G must be proper"):
+        gfs.save_filter(tmp_path / "x.json", improper)
     with pytest.raises(TypeError, match="JSON serializable"):
         gfs.save_filter(tmp_path / "x.json", ct.tf(1, [1, 1]), bad=object())
 
@@ -195,3 +200,177 @@ def test_load_rejects_huge_numbers_and_deep_nesting(tmp_path, text, match):
     with pytest.raises(ValueError, match=r"bad\.json: .*" + match.removeprefix(
             r"bad\.json: ")):
         gfs.load_filter(path)
+
+
+# ------------------------------------------------------ issue 21, item 1
+W_MV = np.logspace(-2, 2, 60)
+G_MV = ct.ss(ct.tf([[[1.0], [0.0]], [[0.0], [2.0]]], [[[1, 1], [1]], [[1], [1, 3]]]))
+
+
+@pytest.fixture(scope="module")
+def matrix_fit():
+    Phi = gfs.matrix_filter_spectrum(G_MV, W_MV)
+    return gfs.fit_spectrum(W_MV, Phi, order=2, inputs=["e1", "e2"],
+                            outputs=["left", "right"], name="tracks")
+
+
+@pytest.fixture
+def no_replace_of_special_files(monkeypatch):
+    """os.replace refuses any target that exists and is not a regular file,
+    so that a regression fails the test instead of replacing a device."""
+    replace = os.replace
+
+    def guarded(src, dst, **kwargs):
+        if os.path.lexists(dst) and not stat.S_ISREG(os.stat(dst).st_mode):
+            raise AssertionError(f"os.replace onto {dst}, not a regular file")
+        return replace(src, dst, **kwargs)
+
+    monkeypatch.setattr(os, "replace", guarded)
+
+
+def test_fifo_is_written_into_and_stays_a_fifo(tmp_path,
+                                               no_replace_of_special_files):
+    fifo = tmp_path / "pipe"
+    os.mkfifo(fifo)
+    received = []
+    reader = threading.Thread(target=lambda: received.append(fifo.read_bytes()),
+                              daemon=True)
+    reader.start()
+    written = gfs.save_filter(fifo, ct.tf([1], [1, 1], name="G"))
+    reader.join(timeout=30)
+    assert not reader.is_alive(), "the reader got no end of file"
+    assert stat.S_ISFIFO(os.stat(fifo).st_mode)
+    assert json.loads(received[0].decode("utf-8")) == written
+    assert written["num"] == [1.0] and written["name"] == "G"
+    assert [p.name for p in tmp_path.iterdir()] == ["pipe"]   # no temp file
+
+
+@pytest.mark.skipif(not os.path.exists("/dev/full"), reason="no /dev/full")
+def test_device_full_raises_and_stays_a_device(no_replace_of_special_files):
+    before = os.stat("/dev/full")
+    with pytest.raises(OSError, match="No space left on device") as err:
+        gfs.save_filter("/dev/full", ct.tf([1], [1, 1]))
+    assert err.value.filename == "/dev/full"
+    after = os.stat("/dev/full")
+    assert stat.S_ISCHR(after.st_mode) and after.st_rdev == before.st_rdev
+
+
+def test_symlink_stays_a_link_and_its_target_is_replaced(tmp_path):
+    target, link = tmp_path / "real.json", tmp_path / "link.json"
+    target.write_text("old")
+    link.symlink_to(target.name)
+    gfs.save_filter(link, ct.tf([2], [1, 3]))
+    assert link.is_symlink() and os.readlink(link) == "real.json"
+    assert target.is_file() and not target.is_symlink()
+    assert gfs.load_filter(target).den[0][0].tolist() == [1.0, 3.0]
+    # a dangling link: its target is created, the link kept
+    dangling = tmp_path / "new-link.json"
+    dangling.symlink_to("created.json")
+    gfs.save_filter(dangling, ct.tf([2], [1, 3]))
+    assert dangling.is_symlink() and (tmp_path / "created.json").is_file()
+    assert sorted(p.name for p in tmp_path.iterdir()) == [
+        "created.json", "link.json", "new-link.json", "real.json"]
+
+
+def test_socket_and_directory_are_refused(tmp_path):
+    path = tmp_path / "s.sock"
+    with socket.socket(socket.AF_UNIX) as sock:
+        sock.bind(str(path))
+        with pytest.raises(ValueError, match=r"path must be a regular file, "
+                           r"a character device or a FIFO, got path='.*s\.sock'"
+                           r", which is a socket"):
+            gfs.save_filter(path, ct.tf([1], [1, 1]))
+        assert stat.S_ISSOCK(os.stat(path).st_mode)
+    with pytest.raises(IsADirectoryError) as err:
+        gfs.save_filter(tmp_path, ct.tf([1], [1, 1]))
+    assert err.value.filename == str(tmp_path) and tmp_path.is_dir()
+
+
+def test_matrix_fit_saves_and_loads_whole(tmp_path, matrix_fit):
+    fit = matrix_fit
+    path = tmp_path / "G.json"
+    data = gfs.save_filter(path, fit)
+    assert data["form"] == "ss" and "num" not in data
+    G = gfs.load_filter(path)
+    assert isinstance(G, ct.StateSpace) and G.isctime(strict=True)
+    assert (G.ninputs, G.noutputs, G.nstates) == (2, 2, fit.G_ss.nstates)
+    for m in "ABCD":   # floats are written in full: exact
+        np.testing.assert_array_equal(getattr(G, m), getattr(fit.G_ss, m))
+    a = G.frequency_response(W_MV).complex
+    b = fit.G_ss.frequency_response(W_MV).complex
+    assert np.max(np.abs(a - b)) <= 1e-10 * np.max(np.abs(b))
+    assert G.name == "tracks" and G.input_labels == ["e1", "e2"]
+    assert G.output_labels == ["left", "right"]
+    assert G.state_labels == fit.G_ss.state_labels
+    _, info = gfs.load_filter(path, return_info=True)
+    assert info.noise_intensity == fit.noise_intensity == np.pi
+    assert info.order == fit.order and info.lam == fit.lam
+    assert info.fit["max_abs_error_db"] == pytest.approx(
+        np.nanmax(np.abs(fit.error_db())))
+
+
+def test_names_and_conventions_round_trip(tmp_path):
+    fit = gfs.fit_spectrum(W, S, order=1, cycles=True, onesided=False,
+                           inputs="w", outputs="z", name="road")
+    path = tmp_path / "G.json"
+    gfs.save_filter(path, fit, source="test")
+    G, info = gfs.load_filter(path, return_info=True)
+    assert (G.name, G.input_labels, G.output_labels) == ("road", ["w"], ["z"])
+    assert info.noise_intensity == fit.noise_intensity == 1.0
+    assert (info.cycles, info.onesided) == (True, False)
+    assert (info.omega_min, info.omega_max) == (fit.omega.min(), fit.omega.max())
+    assert info.version == 2 and info.meta == {"source": "test"}
+    # a plain system: its names, no conventions; generic names are not kept
+    gfs.save_filter(path, ct.ss([[-1.0]], [[1.0]], [[2.0]], [[0.0]], name="P",
+                                inputs="u1", outputs="y1"))
+    G, info = gfs.load_filter(path, return_info=True)
+    assert (G.name, G.input_labels, G.output_labels) == ("P", ["u1"], ["y1"])
+    assert info.noise_intensity is None and info.cycles is None
+    assert gfs.save_filter(path, ct.tf([1], [1, 1]))["name"] is None
+
+
+def test_mimo_system_round_trips(tmp_path):
+    sys = ct.rss(states=3, outputs=["a", "b"], inputs="u", name="plant")
+    gfs.save_filter(tmp_path / "G.json", sys)
+    G = gfs.load_filter(tmp_path / "G.json")
+    assert isinstance(G, ct.StateSpace) and G.output_labels == ["a", "b"]
+    for m in "ABCD":
+        np.testing.assert_array_equal(getattr(G, m), getattr(sys, m))
+
+
+def test_version_1_files_still_load(tmp_path):
+    # what the previous version wrote for ct.tf([0.3], [1, 0.3])
+    path = tmp_path / "v1.json"
+    path.write_text(json.dumps({
+        "format": "gfs_control.filter", "version": 1, "lam": None, "order": 1,
+        "num": [0.3], "den": [1.0, 0.3], "zeros": [], "poles": [[-0.3, 0.0]],
+        "gain": 0.0, "dt": 0, "meta": {"source": "old"}}))
+    G, info = gfs.load_filter(path, return_info=True)
+    assert isinstance(G, ct.TransferFunction)
+    np.testing.assert_array_equal(G.den[0][0], [1.0, 0.3])
+    assert info.version == 1 and info.noise_intensity is None
+    assert info.meta == {"source": "old"}
+
+
+@pytest.mark.parametrize("fields, match", [
+    ({"format": "other.thing"}, r"expected format 'gfs_control.filter', got "
+                                r"format 'other.thing'"),
+    ({"format": None}, r"expected format 'gfs_control.filter', got format None"),
+    ({"version": 3}, r"format version 3, newer than this gfs_control reads "
+                     r"\(versions 1 to 2\)"),
+    ({"version": "2"}, r"'version' must be an integer from 1 to 2, got '2'"),
+    ({"version": 0}, r"'version' must be an integer from 1 to 2, got 0"),
+    ({"form": "zpk"}, r"'form' must be 'tf' or 'ss', got 'zpk'"),
+    ({"inputs": ["a", "b"]}, r"'inputs' must be a list of 1 of strings"),
+    ({"name": "a.b"}, r"invalid system name 'a\.b'"),
+    ({"noise_intensity": -1}, r"'noise_intensity' must be a number or null"),
+    ({"form": "ss", "states": ["x"], "inputs": ["u"], "outputs": ["y"],
+      "A": [[-1]], "B": [[1]], "C": [[1, 2]], "D": [[0]]},
+     r"'C' must be a 1 x 1 matrix .*1 states, 1 inputs and 1 outputs"),
+])
+def test_load_refuses_other_formats_and_newer_versions(tmp_path, fields, match):
+    data = gfs.save_filter(tmp_path / "good.json", ct.tf([1], [1, 1]))
+    path = tmp_path / "bad.json"
+    path.write_text(json.dumps({**data, **fields}))
+    with pytest.raises(ValueError, match=r"bad\.json: .*" + match):
+        gfs.load_filter(path, return_info=True)
