@@ -6,15 +6,22 @@ fits a table of frequency and spectrum samples.  Both print the filter
 (zeros, poles, gain), the error over the band and the Hankel singular values,
 and can write the filter as JSON (:func:`save_filter`) and a PNG figure.
 
+``--json OUT`` writes as :func:`save_filter` does: a regular file is
+replaced only once the new one is complete, a character device or FIFO
+(``/dev/stdout``, a named pipe) is written into, a socket is refused.
+
 Exit status: 0 on success, 1 if the fit fails (for example
 :class:`NotPositiveRealError`), 2 for bad arguments (``--order 0``,
-``--lam nan``) or an unreadable or malformed input file.  Errors are one
-line on stderr.
+``--lam nan``), an unreadable or malformed input file, or an output that
+cannot be written (``--json /dev/full``: no space left on the device).
+"Wrote OUT" is printed only once OUT is written.  Errors are one line on
+stderr, and so is each warning of the fit (a :class:`FitWarning`).
 """
 
 import argparse
 import os
 import sys
+import warnings
 
 import numpy as np
 
@@ -22,7 +29,7 @@ from . import road
 from .bilinear import _check_lam
 from .exceptions import NotPositiveRealError
 from .filter_io import read_spectrum, save_filter
-from .fitting import fit_spectrum, paper_recipe
+from .fitting import _radians, fit_spectrum, paper_recipe
 from .samples import prepare_samples
 from .stages import check_lam, check_options
 
@@ -31,16 +38,17 @@ __all__ = ["main"]
 _PROG = "python -m gfs_control"
 
 
-def _fit(w, S, *, order, lam, fallback=False):
+def _fit(f, S, *, order, lam, cycles, fallback=False):
     """The fit the command runs; returns (fit, note or None)."""
     try:
-        return fit_spectrum(w, S, order=order, lam=lam), None
+        return fit_spectrum(f, S, order=order, lam=lam, cycles=cycles), None
     except NotPositiveRealError as e:
         if not fallback:
             raise
         note = (f"package defaults failed ({_one_line(e)}); used the paper's "
                 "Section V recipe (gfs.paper_recipe())")
-        return fit_spectrum(w, S, order=order, **paper_recipe()), note
+        return fit_spectrum(f, S, order=order, cycles=cycles,
+                            **paper_recipe()), note
 
 
 def _one_line(e):
@@ -71,6 +79,9 @@ def _report(fit, title, unit, note=None):
     num = np.trim_zeros(np.asarray(G.num[0][0], float), "f")
     den = np.trim_zeros(np.asarray(G.den[0][0], float), "f")
     print(f"  gain: {num[0] / den[0]:.6g}")
+    print(f"  driven by white noise of intensity {fit.noise_intensity:.6g} "
+          f"(S per {'cycle' if fit.cycles else 'rad'}/{unit}, "
+          f"{'one' if fit.onesided else 'two'}-sided)")
     for name, roots in (("zeros", G.zeros()), ("poles", G.poles())):
         print(f"  {name}:")
         for r in _fmt_roots(roots):
@@ -92,14 +103,14 @@ def _report(fit, title, unit, note=None):
         print(f"Note: {n}")
 
 
-def _save_plot(fit, path, cycles, title):
+def _save_plot(fit, path, title):
     from matplotlib.figure import Figure
 
     from .plotting import plot_fit
 
     fig = Figure(figsize=(6.4, 5.6), layout="constrained")
     axs = fig.subplots(2, 1, sharex=True, height_ratios=[3, 1])
-    plot_fit(fit, ax=axs, cycles=cycles)
+    plot_fit(fit, ax=axs)   # against cycles/unit for a fit made in them
     axs[0].set_title(title, fontsize="medium")
     fig.savefig(os.fspath(path), format="png", dpi=100)
 
@@ -142,8 +153,8 @@ def _parser():
         epilog="With no command, runs 'road' (for example 'python -m "
                "gfs_control --plot out.png'). Options of each command: "
                "'python -m gfs_control road --help', '... fit --help'. Exit "
-               "status: 0 success, 1 fit failed, 2 bad arguments or input "
-               "file.")
+               "status: 0 success, 1 fit failed, 2 bad arguments, input "
+               "file or output.")
     sub = p.add_subparsers(dest="command", metavar="{road,fit}")
 
     def outputs(q):
@@ -152,7 +163,8 @@ def _parser():
                             "package's)")
         q.add_argument("--json", metavar="OUT",
                        help="write the filter as JSON (gfs.load_filter reads "
-                            "it)")
+                            "it); a regular file is replaced once complete, "
+                            "a device or FIFO written into")
         q.add_argument("--plot", metavar="PNG",
                        help="write data, fit and error in dB as a PNG figure")
 
@@ -175,8 +187,9 @@ def _parser():
                        help="filter order (default: the package's automatic "
                             "choice)")
     fit_p.add_argument("--cycles", action="store_true",
-                       help="first column in cycles per unit (omega = 2 pi "
-                            "n) instead of rad per unit")
+                       help="first column in cycles per unit (Hz, "
+                            "cycles/m) and S per cycle per unit, fitted as "
+                            "|G(j 2 pi n)|^2 = S(n), instead of rad per unit")
     outputs(fit_p)
     return p
 
@@ -210,13 +223,17 @@ def main(argv=None):
     except SystemExit as e:  # argparse: --help (0) or a usage error (2)
         return e.code if isinstance(e.code, int) else 2
 
+    # --cycles: the table's first column in cycles per unit and S per cycle
+    # per unit, fitted as such (fit.noise_intensity 1/2); the road example
+    # comes in the paper's units, cycles/m and m^2/(cycle/m)
+    cycles = args.command == "road" or args.cycles
     try:
         if args.command == "fit":
-            w, S = read_spectrum(args.file, cycles=args.cycles)
+            f, S = read_spectrum(args.file)
             title = plot_title = f"Spectrum from {args.file}"
             unit = "unit"
         else:
-            w, S = road.road_example()
+            f, S = road.road_example(cycles=True)
             plot_title = "Road spectrum (Akcay & Turkay, Section V)"
             title = (f"{plot_title}: split power law, kappa = 0.76e-5, "
                      "n0 = 0.15708 cycles/m")
@@ -227,7 +244,8 @@ def main(argv=None):
         return _error(_one_line(e), 2)
 
     try:  # --lam against the band of these samples is a bad argument;
-        samples = prepare_samples(w, S)  # bad samples are a failed fit (1)
+        # bad samples are a failed fit (1)
+        samples = prepare_samples(_radians(f, cycles), S)
     except ValueError:
         samples = None
     if samples is not None and args.lam is not None:
@@ -236,24 +254,29 @@ def main(argv=None):
         except ValueError as e:
             return _error(_one_line(e), 2)
     try:
-        fit, note = _fit(w, S, order=args.order, lam=args.lam,
-                         fallback=args.command == "road")
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            fit, note = _fit(f, S, order=args.order, lam=args.lam,
+                             cycles=cycles, fallback=args.command == "road")
     except ValueError as e:  # includes NotPositiveRealError
         return _error(f"fit failed: {_one_line(e)}", 1)
 
     _report(fit, title, unit, note)
+    for w in caught:  # one line each, not Python's two-line format
+        print(f"{_PROG}: warning: {w.category.__name__}: "
+              f"{_one_line(w.message)}", file=sys.stderr)
     try:
         if args.json:
             save_filter(args.json, fit, command=args.command,
                         source=getattr(args, "file", "road example"))
             print(f"Wrote {args.json}")
         if args.plot:
-            _save_plot(fit, args.plot,
-                       cycles=args.command == "road" or args.cycles,
-                       title=plot_title)
+            _save_plot(fit, args.plot, title=plot_title)
             print(f"Wrote {args.plot}")
-    except OSError as e:
+    except OSError as e:   # e.g. ENOSPC on /dev/full
         return _error(f"cannot write {e.filename}: {e.strerror or e}", 2)
+    except ValueError as e:   # an output save_filter refuses (a socket)
+        return _error(f"cannot write: {_one_line(e)}", 2)
     return 0
 
 

@@ -1,9 +1,13 @@
 """The command line (issue 4, item 6)."""
 
 import json
+import os
 import re
+import socket
+import stat
 import subprocess
 import sys
+import threading
 
 import numpy as np
 import pytest
@@ -21,8 +25,10 @@ S_ROAD = np.where(N < N0, KAPPA * (N / N0) ** (-2 * D1),
 
 
 def _one_line_error(err):
+    """The error line of stderr; the fit's warnings (one line each) aside."""
     assert "Traceback" not in err
-    lines = err.strip().splitlines()
+    lines = [x for x in err.strip().splitlines()
+             if not x.startswith("python -m gfs_control: warning: ")]
     assert len(lines) == 1, err
     assert lines[0].startswith("python -m gfs_control: error: ")
     return lines[0]
@@ -184,3 +190,74 @@ def test_bom_and_non_utf8_files(tmp_path, capsys):
     assert main(["fit", str(latin)]) == 2
     line = _one_line_error(capsys.readouterr().err)
     assert "latin1.csv: not a UTF-8 text file" in line
+
+
+# ------------------------------------------------------ issue 21, item 1
+@pytest.fixture
+def small_table(tmp_path):
+    path = tmp_path / "good.csv"
+    w = np.logspace(-1, 1, 30)
+    np.savetxt(path, np.column_stack([w, (4 + w**2) / (1 + w**2)]),
+               delimiter=",")
+    return path
+
+
+@pytest.fixture
+def no_replace_of_special_files(monkeypatch):
+    """os.replace refuses any target that exists and is not a regular file:
+    a regression fails the test instead of replacing a device node."""
+    replace = os.replace
+
+    def guarded(src, dst, **kwargs):
+        if os.path.lexists(dst) and not stat.S_ISREG(os.stat(dst).st_mode):
+            raise AssertionError(f"os.replace onto {dst}, not a regular file")
+        return replace(src, dst, **kwargs)
+
+    monkeypatch.setattr(os, "replace", guarded)
+
+
+@pytest.mark.skipif(not os.path.exists("/dev/full"), reason="no /dev/full")
+@pytest.mark.skipif(not hasattr(os, "geteuid") or os.geteuid() != 0,
+                    reason="only root could replace /dev/full")
+def test_json_to_dev_full_exits_nonzero_and_keeps_the_device(
+        small_table, capsys, no_replace_of_special_files):
+    before = os.stat("/dev/full")
+    rc = main(["fit", str(small_table), "--order", "1", "--json", "/dev/full"])
+    printed = capsys.readouterr()
+    assert rc == 2
+    assert "Wrote" not in printed.out
+    assert _one_line_error(printed.err) == (
+        "python -m gfs_control: error: cannot write /dev/full: No space left "
+        "on device")
+    after = os.stat("/dev/full")
+    assert stat.S_ISCHR(after.st_mode) and after.st_rdev == before.st_rdev
+
+
+def test_json_into_a_fifo(small_table, tmp_path, capsys,
+                          no_replace_of_special_files):
+    fifo = tmp_path / "out.json"
+    os.mkfifo(fifo)
+    received = []
+    reader = threading.Thread(target=lambda: received.append(fifo.read_text()),
+                              daemon=True)
+    reader.start()
+    rc = main(["fit", str(small_table), "--order", "1", "--cycles",
+               "--json", str(fifo)])
+    reader.join(timeout=30)
+    assert rc == 0, capsys.readouterr().err
+    assert f"Wrote {fifo}" in capsys.readouterr().out
+    assert stat.S_ISFIFO(os.stat(fifo).st_mode)
+    data = json.loads(received[0])
+    assert data["noise_intensity"] == 0.5 and data["cycles"] is True
+    assert data["meta"] == {"command": "fit", "source": str(small_table)}
+
+
+def test_json_to_a_socket_exits_2(small_table, tmp_path, capsys):
+    path = tmp_path / "s.sock"
+    with socket.socket(socket.AF_UNIX) as sock:
+        sock.bind(str(path))
+        rc = main(["fit", str(small_table), "--order", "1", "--json",
+                   str(path)])
+    printed = capsys.readouterr()
+    assert rc == 2 and "Wrote" not in printed.out
+    assert "which is a socket" in _one_line_error(printed.err)
