@@ -16,6 +16,7 @@ import warnings
 
 import numpy as np
 
+from .exceptions import FitWarning
 from .fitting import fit_spectrum
 from .result import _dumps
 
@@ -57,9 +58,12 @@ def fit_spectra(omega, S_rows=None, *, executor=None, errors="return",
     errors : {'return', 'raise'}
         What a spectrum that cannot be fitted gives: 'return' (default)
         the exception object in its place in the list, the other fits
-        unaffected; 'raise' re-raises the first failure that comes back
+        unaffected, and one :class:`FitWarning` for the batch that names
+        the failed items; 'raise' raises the first failure that comes back
         (in input order when serial), after cancelling the fits not yet
-        started.
+        started, as an exception of the same type whose message starts
+        with ``item i:`` (i its index in the batch), chained to the
+        original.
     progress : bool, optional
         A progress bar (``tqdm``, on stderr).  Default (None): shown when
         tqdm is installed, the batch has more than 100 spectra, and stderr
@@ -84,7 +88,10 @@ def fit_spectra(omega, S_rows=None, *, executor=None, errors="return",
         exception object (usually a ``ValueError``) in its place.  On
         Python 3.11 and later the exception carries a note naming the
         item; from an executor, its ``__cause__`` holds the worker's
-        traceback.
+        traceback.  When a task is lost (its worker process died: a
+        ``BrokenProcessPool``), each of its items gets an exception object
+        of its own, of the same type, whose message starts with ``item i:``
+        and whose ``__cause__`` is the executor's exception.
 
     Raises
     ------
@@ -96,10 +103,14 @@ def fit_spectra(omega, S_rows=None, *, executor=None, errors="return",
     TypeError
         For a keyword that :func:`fit_spectrum` does not take.
     Exception
-        With ``errors='raise'``, the first failure.
+        With ``errors='raise'``, the first failure, its message starting
+        with ``item i:``.
 
     Warns
     -----
+    FitWarning
+        With ``errors='return'``, one warning when any spectrum could not
+        be fitted: how many and which items (the first 20 indices).
     FitWarning
         One warning for the batch when any fit warned (a fit with
         ``order=None`` that missed `tol_db`), naming the items; each fit's
@@ -138,14 +149,20 @@ def fit_spectra(omega, S_rows=None, *, executor=None, errors="return",
     --------
     Three first-order spectra on one grid, one of them not a spectrum:
 
+    >>> import warnings
     >>> w = np.logspace(-1, 1, 30)
     >>> rows = [1 / (a**2 + w**2) for a in (0.5, 1.0, 2.0)]
     >>> rows[1] = np.full_like(w, np.nan)
-    >>> fits = gfs.fit_spectra(w, rows, order=1)
+    >>> with warnings.catch_warnings(record=True) as caught:
+    ...     warnings.simplefilter("always")
+    ...     fits = gfs.fit_spectra(w, rows, order=1)
     >>> [f.G.poles().real.round(3).tolist() for f in fits[::2]]
     [[-0.5], [-2.0]]
     >>> isinstance(fits[1], ValueError)
     True
+    >>> print(caught[0].message)                # doctest: +ELLIPSIS
+    1 of 3 spectra could not be fitted: items 1; their exceptions are in
+    their places (item 1: ValueError: S must be finite...)
 
     Spectra on their own grids, as ``(omega, S)`` pairs, with
     ``errors='raise'``:
@@ -187,6 +204,8 @@ def fit_spectra(omega, S_rows=None, *, executor=None, errors="return",
     finally:
         if bar is not None:
             bar.close()
+    if errors == "return":
+        _report_failures(results)
     _report(warned, len(items))
     return results
 
@@ -400,8 +419,10 @@ def _parallel(executor, grid, items, kwargs, errors, chunksize, results,
             try:
                 outcomes = [pickle.loads(b) for b in fut.result()]
             except Exception as err:   # noqa: BLE001 (a lost task, not a fit)
-                # the worker died or the task was lost: every item of it
-                outcomes = [(err, [], None)] * n
+                # the worker died or the task was lost: every item of it,
+                # each with an exception object of its own
+                outcomes = [(_named(err, start + j), [], None)
+                            for j in range(n)]
             for j, (res, ws, tb) in enumerate(outcomes):
                 _place(start + j, res, ws, tb, errors, results, warned)
             if bar is not None:
@@ -427,11 +448,59 @@ def _place(i, res, ws, tb, errors, results, warned):
     if isinstance(res, BaseException):
         if tb is not None and res.__cause__ is None:
             res.__cause__ = _RemoteTraceback(tb)
+        if errors == "raise":
+            named = _named(res, i)
+            if named is res:
+                raise res
+            raise named from res
         if hasattr(res, "add_note"):
             res.add_note(f"fit_spectra: item {i}")
-        if errors == "raise":
-            raise res
     results[i] = res
+
+
+def _named(err, i):
+    """An exception like `err` (same type and attributes) whose message
+    starts with ``item i:``, chained to `err`; `err` itself if it already
+    does.  An exception that cannot be rebuilt so gives a RuntimeError."""
+    prefix = f"item {i}: "
+    if str(err).startswith(prefix):
+        return err
+    message = prefix + (str(err) or type(err).__name__)
+    try:
+        # not copy.copy: with tblib's reducer (installed by importing
+        # dask.distributed) the copy shares err's __dict__, notes and all
+        new = type(err).__new__(type(err))
+        state = dict(err.__dict__)
+        if "__notes__" in state:
+            state["__notes__"] = list(state["__notes__"])
+        new.__dict__.update(state)    # the attributes (min_value, ...)
+        new.args = (message,)
+        if str(new) != message:       # an exception with its own __str__
+            raise TypeError
+    except Exception:                 # noqa: BLE001
+        new = RuntimeError(f"{prefix}{type(err).__name__}: {err}")
+    new.__cause__, new.__traceback__ = err, None
+    return new
+
+
+def _report_failures(results):
+    """One FitWarning for the spectra that could not be fitted."""
+    failed = [i for i, r in enumerate(results) if isinstance(r, BaseException)]
+    if not failed:
+        return
+    shown = ", ".join(map(str, failed[:20])) + (", ..." if len(failed) > 20
+                                                 else "")
+    first = results[failed[0]]
+    warnings.warn(
+        f"{len(failed)} of {len(results)} spectra could not be fitted: items "
+        f"{shown}; their exceptions are in their places (item {failed[0]}: "
+        f"{type(first).__name__}: {_first_line(first)})",
+        FitWarning, stacklevel=3)
+
+
+def _first_line(err):
+    text = str(err).strip()
+    return text.splitlines()[0] if text else ""
 
 
 def _report(warned, k):

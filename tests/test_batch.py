@@ -10,6 +10,7 @@ the process pool and the dask cluster are what the time goes on.
 
 import concurrent.futures as cf
 import functools
+import os
 import pickle
 import sys
 import warnings
@@ -72,7 +73,8 @@ def test_same_filters_as_fit_spectrum_in_input_order(executor):
 
 def test_failures_come_back_in_place(executor):
     rows = [ROWS[0], np.zeros_like(W), ROWS[2], np.full_like(W, np.nan), ROWS[4]]
-    fits = gfs.fit_spectra(W, rows, executor=executor, order=1)
+    with pytest.warns(gfs.FitWarning, match="could not be fitted"):
+        fits = gfs.fit_spectra(W, rows, executor=executor, order=1)
     assert [type(f).__name__ for f in fits] == [
         "SpectrumFit", "ValueError", "SpectrumFit", "ValueError", "SpectrumFit"]
     assert "zero everywhere" in str(fits[1])
@@ -88,6 +90,78 @@ def test_errors_raise_reraises_the_failure(executor):
     rows = [ROWS[0], np.full_like(W, np.nan), ROWS[2]]
     with pytest.raises(ValueError, match="must be finite"):
         gfs.fit_spectra(W, rows, executor=executor, order=1, errors="raise")
+
+
+# ------------------------------------------------------ issue 21, item 2
+def _failure_warnings(record):
+    return [r for r in record if issubclass(r.category, gfs.FitWarning)
+            and "could not be fitted" in str(r.message)]
+
+
+def test_errors_return_warns_once_with_the_items(executor):
+    pairs = [(W, ROWS[0]), (W, np.where(W > 1, np.nan, ROWS[1])), (W, ROWS[2]),
+             (np.r_[-1.0, W[1:]], ROWS[3]), (W, ROWS[4])]   # NaN; omega < 0
+    with pytest.warns(gfs.FitWarning) as record:
+        fits = gfs.fit_spectra(pairs, executor=executor, order=1)
+    [warning] = _failure_warnings(record)
+    assert str(warning.message).startswith(
+        "2 of 5 spectra could not be fitted: items 1, 3; their exceptions are "
+        "in their places (item 1: ValueError: S must be finite")
+    assert [isinstance(f, ValueError) for f in fits] == [False, True, False,
+                                                         True, False]
+    # no failure: no warning
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        gfs.fit_spectra(W, ROWS[:2], executor=executor, order=1)
+
+
+def test_errors_raise_names_the_item(executor):
+    rows = [ROWS[0], ROWS[1], np.full_like(W, np.nan)]
+    with pytest.raises(ValueError, match=r"^item 2: S must be finite") as err:
+        gfs.fit_spectra(W, rows, executor=executor, order=1, errors="raise")
+    assert type(err.value) is ValueError          # `except ValueError` works
+    cause = err.value.__cause__                   # the fit's own exception
+    assert type(cause) is ValueError and str(cause).startswith("S must be")
+
+
+def test_errors_raise_keeps_the_type_and_attributes(monkeypatch):
+    import gfs_control.batch as batch
+
+    @functools.wraps(gfs.fit_spectrum)
+    def not_pr(omega, S, **kwargs):
+        if S[0] == ROWS[1][0]:
+            raise gfs.NotPositiveRealError("not positive real", min_value=-1.0)
+        return gfs.fit_spectrum(omega, S, **kwargs)
+
+    monkeypatch.setattr(batch, "fit_spectrum", not_pr)
+    with pytest.raises(gfs.NotPositiveRealError,
+                       match=r"^item 1: not positive real$") as err:
+        gfs.fit_spectra(W, ROWS[:3], order=1, errors="raise")
+    assert err.value.min_value == -1.0
+
+
+class _DyingPool(cf.ProcessPoolExecutor):
+    """A process pool whose worker dies (os._exit) on its first task."""
+
+    def submit(self, fn, *args, **kwargs):
+        return super().submit(os._exit, 1)
+
+
+def test_a_dead_worker_gives_each_item_its_own_exception():
+    with _DyingPool(1) as pool, pytest.warns(gfs.FitWarning) as record:
+        fits = gfs.fit_spectra(W, ROWS, executor=pool, order=1, chunksize=2)
+    assert all(isinstance(f, cf.process.BrokenProcessPool) for f in fits)
+    for i, fit in enumerate(fits):
+        assert str(fit).startswith(f"item {i}: "), str(fit)
+        assert isinstance(fit.__cause__, cf.process.BrokenProcessPool)
+        if sys.version_info >= (3, 11):
+            assert fit.__notes__ == [f"fit_spectra: item {i}"]
+    assert all(fits[i] is not fits[j] for i in range(5) for j in range(i))
+    assert str(_failure_warnings(record)[0].message).startswith(
+        "5 of 5 spectra could not be fitted: items 0, 1, 2, 3, 4;")
+    with _DyingPool(1) as pool, \
+            pytest.raises(cf.process.BrokenProcessPool, match=r"^item \d: "):
+        gfs.fit_spectra(W, ROWS, executor=pool, order=1, errors="raise")
 
 
 def test_pairs_on_their_own_grids(pool):
@@ -164,9 +238,13 @@ class _LostTasks(cf.Executor):
 
 
 def test_a_lost_task_fails_its_items_not_the_batch():
-    fits = gfs.fit_spectra(W, ROWS, executor=_LostTasks(), order=1, chunksize=2)
+    with pytest.warns(gfs.FitWarning, match="5 of 5 spectra could not be"):
+        fits = gfs.fit_spectra(W, ROWS, executor=_LostTasks(), order=1,
+                               chunksize=2)
     assert len(fits) == len(ROWS)
     assert all(isinstance(f, cf.process.BrokenProcessPool) for f in fits)
+    assert len({id(f) for f in fits}) == len(ROWS)
+    assert [str(f) for f in fits] == [f"item {i}: worker died" for i in range(5)]
     with pytest.raises(cf.process.BrokenProcessPool):
         gfs.fit_spectra(W, ROWS, executor=_LostTasks(), order=1, errors="raise")
 
