@@ -2,52 +2,124 @@
 
 White noise through ``fit.G`` has the variance :meth:`SpectrumFit.variance`,
 over the whole axis, while the data only cover ``[omega_min, omega_max]``.
-:func:`band_check` measures how much of that variance lies below and above
-the band, how level the spectrum stays below it with
-``extrapolation='flat'``, and whether the frequencies look like Hz passed
-as rad per unit, and says so in notes and, where the filter's own
-extrapolation decides the variance, in a :class:`FitWarning`.
+
+* :func:`flat_level_missed` and :func:`choose_extrapolation` decide, on the
+  returned filters, whether the spectrum is held level below the band
+  (``extrapolation='auto'``): the samples are fitted free, and the flat
+  extension is kept only where the free filter leaves ``S(omega_min)`` by
+  more than ``FLAT_DB`` below the band and holding it costs at most
+  ``max(0.05 dB, 10 %)`` of in-band error.
+* :func:`band_check` measures how much of the variance lies below and above
+  the band, how level the spectrum stays below it with
+  ``extrapolation='flat'``.  (No guess at Hz passed as rad per unit: a
+  peak at a round frequency is as likely in either unit.)
+* :func:`variance_check` compares the filter's variance over the band with
+  the integral of the samples.
+
+Each says so in notes and, where a figure a user takes from the filter is
+not the data's, in a :class:`FitWarning`.
 """
+
 
 import numpy as np
 
-from .placement import find_resonances
+from .response import band_power
 from .samples import _bottom
 from .score import log_spectrum
 
-__all__ = ["band_check"]
+__all__ = ["band_check", "choose_extrapolation", "flat_level_missed",
+           "variance_check"]
 
 #: ``extrapolation='flat'`` promises the spectrum within this many dB of
 #: ``S(omega_min)`` from ``omega_min / 100`` to ``omega_min``.
 FLAT_DB = 3.0
+#: The in-band error the flat extrapolation may add to the free fit's:
+#: ``max(FLAT_COST_DB, FLAT_COST_REL * free)`` dB.
+FLAT_COST_DB, FLAT_COST_REL = 0.05, 0.10
+#: :func:`variance_check` warns when the filter's variance over the band and
+#: the integral of the samples differ by more than this fraction ...
+VARIANCE_RTOL = 0.2
+#: ... and when more than this fraction of ``fit.variance()`` lies outside
+#: the band.
+OUTSIDE_SHARE = 0.5
 
 
-def _round(x, rtol=0.01):
-    """True if `x` is within `rtol` of a number with one significant digit."""
-    r = 10.0 ** np.floor(np.log10(x))
-    return bool(abs(x / r - np.round(x / r)) < rtol * x / r)
+def _below_deviation(roots, samples):
+    """Largest dB distance of the (normalized) filter `roots` from the
+    flat level of `samples` (:func:`extend_below`), from the bottom of its
+    extension up to ``omega_min``."""
+    w = samples.w[samples.w > 0]
+    grid = np.geomspace(w[0], w[samples.n_below], 200)
+    return float(np.max(np.abs(10.0 / np.log(10.0) * (
+        log_spectrum(roots, grid) - np.log(samples.below_level)))))
 
 
-def _hz_hint(fit):
-    """A note if the strongest peak sits at a round frequency in rad per
-    unit that is not round in cycles per unit (Hz passed as rad/s?)."""
-    if fit.cycles:
-        return None
-    peaks = find_resonances(fit.omega, fit.S)
-    if not peaks.size:
-        return None
-    w0 = float(abs(peaks[0]))
-    # as round as one sample spacing there can tell: 2 pi / 8 s = 0.785 rad/s
-    # on a 0.01 rad/s grid is not 0.8
-    k = int(np.clip(np.searchsorted(fit.omega, w0), 1, fit.omega.size - 1))
-    step = (fit.omega[k] - fit.omega[k - 1]) / w0
-    rtol = max(0.01, step)
-    if _round(w0, rtol) and not _round(w0 / (2 * np.pi), rtol):
-        return (f"the strongest peak lies at ω = {w0:.3g} rad/unit, near a "
-                f"round number, and at {w0 / (2 * np.pi):.3g} cycles/unit: "
-                "if omega is in Hz or cycles per unit, pass cycles=True (the "
-                "filter's poles would be 2π higher)")
-    return None
+def flat_level_missed(fit, flat):
+    """True if the free `fit` leaves the flat level of the extended samples
+    `flat` by more than ``FLAT_DB`` below the band.
+
+    Examples
+    --------
+    A free filter of ``1 / omega^2`` has its pole far below the band, so
+    its spectrum goes on rising there (and says so in a warning):
+
+    >>> import warnings
+    >>> w = np.logspace(-1, 1, 30)
+    >>> smp = gfs.prepare_samples(w, 1 / w**2)
+    >>> with warnings.catch_warnings():
+    ...     warnings.simplefilter("ignore", gfs.FitWarning)
+    ...     fit = gfs.fit_spectrum(w, 1 / w**2, order=1, extrapolation="free")
+    >>> gfs.band.flat_level_missed(fit, gfs.extend_below(smp, "flat"))
+    True
+    """
+    return _below_deviation(fit._roots, flat) > FLAT_DB
+
+
+def _outside_shares(fit):
+    """The fractions of ``fit.variance()`` below and above the data band
+    (NaN where the variance is not finite)."""
+    c = 2 * np.pi if fit.cycles else 1.0
+    w = fit.omega[fit.omega > 0]
+    parts = fit._powers([0.0, w[0] / c, w[-1] / c, np.inf])
+    total = float(parts.sum())
+    if not (np.isfinite(total) and total > 0):
+        return float("nan"), float("nan")
+    return float(parts[0] / total), float(parts[2] / total)
+
+
+def choose_extrapolation(free, flat):
+    """The fit to return with ``extrapolation='auto'``, given the free fit
+    and the fit with the flat extension, each ``(fit, warning texts)``.
+
+    The flat one is kept if its error over the data is at most
+    ``max(0.05 dB, 10 %)`` above the free one's; otherwise the free one is
+    returned, with a note and a warning giving the share of its variance
+    below the band.
+    """
+    (f0, w0), (f1, w1) = free, flat
+    e0, e1 = f0.score.max_db, f1.score.max_db
+    cost = max(FLAT_COST_DB, FLAT_COST_REL * e0)
+    if e1 <= e0 + cost:
+        f1.notes.insert(0, (
+            f"extrapolation='auto': the spectrum is held level below the band "
+            f"(the free filter left S(omega_min) by more than {FLAT_DB:g} dB "
+            f"there), at {e1:.3g} dB in the band against {e0:.3g} dB free"))
+        return f1, w1
+    below = _outside_shares(f0)[0]
+    share = ("" if not np.isfinite(below) else
+             f"; {below:.0%} of fit.variance() lies below the band, where the "
+             "filter extrapolates freely (fit.variance(band) gives the power "
+             "in the data band)")
+    text = (f"extrapolation='auto': holding the spectrum level below the band "
+            f"would cost {e1:.3g} dB in the band against {e0:.3g} dB free "
+            f"(more than max({FLAT_COST_DB:g} dB, {FLAT_COST_REL:.0%})): the "
+            f"free fit is returned, and it leaves S(omega_min) by more than "
+            f"{FLAT_DB:g} dB below the band" + share)
+    f0.notes.insert(0, text)
+    return f0, [t for t in w0 if not t.startswith(_OUTSIDE)] + [text]
+
+
+_OUTSIDE = "the filter's extrapolation sets"
 
 
 def band_check(fit, samples):
@@ -65,13 +137,11 @@ def band_check(fit, samples):
     -------
     notes : list of str
     warning : str or None
-        Set when more than half of ``fit.variance()`` lies below the band
-        with ``'free'``, and more than twice what a spectrum held at the
-        level of the lowest samples would put there (a filter that levels
-        off by itself is not news), or when the flat extrapolation is more
-        than ``FLAT_DB = 3`` dB off ``S(omega_min)``.  Above the band the
-        relative degree read from the top samples sets the fall-off; its
-        share is in the notes only.
+        Set when more than half (``OUTSIDE_SHARE``) of ``fit.variance()``
+        lies outside the band where the filter's extrapolation and not
+        the data sets it (above the band, or below it without a flat
+        extension), or when the flat extrapolation is more than
+        ``FLAT_DB = 3`` dB off ``S(omega_min)``.
 
     Examples
     --------
@@ -87,46 +157,120 @@ def band_check(fit, samples):
     c = 2 * np.pi if fit.cycles else 1.0
     w = fit.omega[fit.omega > 0]
     lo, hi = w[0] / c, w[-1] / c
-    free = not samples.n_below
-    if not free:
-        ws, ss = samples.w_scale, samples.s_scale
-        grid = np.geomspace(w[0] / 100.0, w[0], 200) / ws
-        dev = np.abs(10.0 / np.log(10.0) * (
-            log_spectrum(fit._roots, grid) - np.log(samples.below_level)))
+    if samples.n_below:
+        dev = _below_deviation(fit._roots, samples)
+        bottom = samples.w[samples.w > 0][0] * samples.w_scale / c
         notes.append(
             f"below the band the spectrum is held level (extrapolation="
-            f"'flat'): the filter is within {dev.max():.2g} dB of "
-            f"S = {samples.below_level * ss:.4g} from {lo / 100:.4g} to "
-            f"{lo:.4g} {unit}; the order and the other decisions were "
-            "scored on the samples and this extension")
-        if dev.max() > FLAT_DB:
-            warn.append(f"the flat extrapolation is {dev.max():.2g} dB off "
+            f"'flat'): the filter is within {dev:.2g} dB of "
+            f"S = {samples.below_level * samples.s_scale:.4g} from "
+            f"{bottom:.4g} to {lo:.4g} {unit}; the order and the other "
+            "decisions were scored on the samples and this extension")
+        if dev > FLAT_DB:
+            warn.append(f"the flat extrapolation is {dev:.2g} dB off "
                         f"S(omega_min), more than {FLAT_DB:g} dB")
-    hint = _hz_hint(fit)
-    if hint:
-        notes.append(hint)
-    parts = fit._powers([0.0, lo, hi, np.inf])   # below, in, above
-    total = float(parts.sum())
-    if not np.isfinite(total) or total <= 0:
-        if not np.isfinite(total):
+    below, above = _outside_shares(fit)
+    if not np.isfinite(below):
+        if not np.isfinite(fit.variance()):
             notes.append("the filter is biproper: white noise through it has "
                          "no finite variance; fit.variance(band) gives the "
                          "power in a band")
         return notes, (" ".join(warn) or None)
-    below, above = parts[0] / total, parts[2] / total
     if below + above > 0.1:
         notes.append(
             f"{below + above:.0%} of fit.variance() lies outside the data "
             f"band [{lo:.4g}, {hi:.4g}] {unit}: {below:.0%} below it, "
             f"{above:.0%} above it")
-    # the variance a spectrum held at its level at the bottom of the band
-    # would have below it: the free extrapolation is only news beyond it
-    level = _bottom(samples)[0] * samples.s_scale
-    level_var = fit.noise_intensity / np.pi * level * w[0]
-    if free and below > 0.5 and below * total > 2.0 * level_var:
-        warn.append(
-            f"{below:.0%} of fit.variance() lies below the band, where the "
-            "filter extrapolates freely and rises above the level of the "
-            "lowest samples (extrapolation='flat' holds it there); "
-            "fit.variance(band) gives the power in the data band")
+    # below a flat extension the share is the level it holds, not news
+    free = above + (0.0 if samples.n_below else below)
+    if free > OUTSIDE_SHARE:
+        warn.insert(0, (
+            f"{_OUTSIDE} {free:.0%} of fit.variance(): that share lies "
+            f"outside the data band [{lo:.4g}, {hi:.4g}] {unit} "
+            f"({below:.0%} below it, {above:.0%} above it); "
+            "fit.variance(band) gives the power in the data band"))
     return notes, (" ".join(warn) or None)
+
+
+def variance_check(fit, samples, search):
+    """A note, and a warning text, comparing the filter's variance over
+    the data band with the integral of the samples.
+
+    The integral of the samples is the trapezoid rule in ``log omega`` over
+    the positive frequencies, ``integral S omega d(ln omega)``.  The
+    decision compares it with the same rule applied to the filter's
+    spectrum at the same frequencies, so that a grid too coarse for a sharp
+    peak (where the rule itself is off) does not count against an exact
+    filter; the warning states the filter's exact figure,
+    ``fit.variance(band)`` (:func:`band_power`), beside the samples'.
+
+    Parameters
+    ----------
+    fit : SpectrumFit
+    samples : Samples
+    search : OrderSearch
+        Asked, when the two differ by more than ``VARIANCE_RTOL = 20 %``,
+        for the smallest higher order whose filter (as ``order=n`` would
+        return it) brings them within it.
+
+    Returns
+    -------
+    note : str or None
+    warning : str or None
+
+    Examples
+    --------
+    >>> w = np.arange(20, 301) / 100                 # 0.2-3 rad/s
+    >>> S = gfs.waves.jonswap(w, Hs=3.0, Tp=9.0)
+    >>> import warnings
+    >>> with warnings.catch_warnings(record=True) as caught:
+    ...     warnings.simplefilter("always")
+    ...     fit = gfs.fit_spectrum(w, S, order=2)
+    >>> print(next(str(c.message) for c in caught
+    ...            if "integral of the samples" in str(c.message)))
+    the filter's variance over the data band, 0.0567, is 0.101 times the
+    integral of the samples, 0.5625 (more than 20% off); order ... would
+    bring them within 20%
+    """
+    ws, ss = samples.w_scale, samples.s_scale
+    # the data only (no flat extension), as the scorer sees them: through
+    # the window at the lowest bins of an estimate whose leakage is modelled
+    scorer = (search.scorer if not samples.n_below
+              else search.scorer.restricted(samples.data))
+    keep = scorer.omega[scorer.ok] > 0
+    w_n, s_n = scorer.omega[scorer.ok][keep], scorer.S[scorer.ok][keep]
+    if w_n.size < 2:
+        return None, None
+    lw = np.log(w_n)
+
+    def integral(s):
+        return float(np.trapezoid(s * w_n, lw))
+
+    data = integral(s_n)
+    if not data > 0:
+        return None, None
+
+    def ratio(roots):   # the filter's spectrum under the same rule
+        with np.errstate(over="ignore", under="ignore"):
+            return integral(np.exp(scorer.model(roots)[keep])) / data
+
+    to_user = fit.noise_intensity / np.pi * ws * ss
+    exact = float(band_power(*fit._sections, [w_n[0], w_n[-1]])[0]) * to_user
+    off = ratio(fit._roots)
+    note = (f"variance over the data band {exact:.4g} (fit.variance(band)), "
+            f"integral of the samples {data * to_user:.4g}")
+    if not np.isfinite(off) or abs(off - 1.0) <= VARIANCE_RTOL:
+        return note, None
+    top = search.max_order()
+    for n in range(fit.order + 1, top + 1):
+        if abs(ratio(search.at(n).roots) - 1.0) <= VARIANCE_RTOL:
+            hint = (f"; order {n} would bring them within "
+                    f"{VARIANCE_RTOL:.0%}")
+            break
+    else:
+        hint = (f"; no order up to {top} brings them within "
+                f"{VARIANCE_RTOL:.0%}")
+    return note, (f"the filter's variance over the data band, {exact:.4g}, "
+                  f"is {exact / (data * to_user):.3g} times the integral of "
+                  f"the samples, {data * to_user:.4g} (more than "
+                  f"{VARIANCE_RTOL:.0%} off)" + hint)

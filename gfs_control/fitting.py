@@ -14,6 +14,7 @@ import warnings
 import numpy as np
 
 from ._blas import single_blas_thread
+from .band import choose_extrapolation, flat_level_missed
 from .basis import fir
 from .exceptions import FitWarning, NotPositiveRealError
 from .prior import prior_choices
@@ -60,7 +61,8 @@ def fit_spectrum(omega, S, *, order=None, lam=None, basis=None, method="auto",
     omega : array_like, shape (N,)
         Angular frequencies (rad per unit), non-negative, distinct.
     S : array_like, shape (N,), (N, p, p) or (N, p)
-        Spectrum samples ``S(j omega) = |G(j omega)|^2``.  A density matrix
+        Spectrum samples ``S(j omega) = |G(j omega)|^2`` (a row or column,
+        shape (1, N) or (N, 1), is the same one spectrum).  A density matrix
         of p > 1 channels (auto- and cross-spectra, Hermitian), or its
         diagonal, is fitted by :func:`fit_matrix_spectrum` with the options
         that apply to it (`cycles` and `onesided` included; the others must
@@ -256,6 +258,7 @@ def fit_spectrum(omega, S, *, order=None, lam=None, basis=None, method="auto",
     """
     # small dense problems: one BLAS thread is faster (see _blas)
     with single_blas_thread():
+        S = _one_row(S)
         if _is_density_matrix(S):
             return _matrix(omega, S, order=order, lam=lam, basis=basis,
                            method=method, weighting=weighting, prior=prior,
@@ -276,40 +279,52 @@ def fit_spectrum(omega, S, *, order=None, lam=None, basis=None, method="auto",
                              interpolation=interpolation, s_pi=s_pi,
                              cycles=cycles, onesided=onesided,
                              extrapolation=extrapolation, floor=floor)
+        names = _names(inputs=inputs, outputs=outputs, name=name)
         smp = apply_floor(prepare_samples(_radians(omega, opts.cycles), S),
                           opts.floor)
         lam_n = check_lam(opts.lam, smp)
-        smp = extend_below(smp, opts.extrapolation, lam_n)
-        # one search per plausible prior (two if the top-of-band slope lies
-        # between relative degrees, or on a noisy estimate within two of its
-        # standard errors of another), the better returned
-        choices = prior_choices(smp, opts.prior, lam_n)
-        searches, errors = [], []
-        for pri in choices:
-            try:
-                searches.append(_search(smp, opts, lam_n, pri))
-            except (NotPositiveRealError, np.linalg.LinAlgError) as err:
-                if len(choices) == 1:   # no other prior to fall back on
-                    raise
-                errors.append(err)
-        if not searches:
-            raise errors[0]
-        search = min(searches, key=OrderSearch.rank)
-        if len(choices) > 1:
-            what = ("both fitted, {} kept (the better score)" if not errors else
-                    "{} kept: the other could not be factored (" +
-                    " ".join(str(errors[0]).split()) + ")")
-            where = ("is noisy: within two standard errors it fits"
-                     if smp.noisy else "lies between")
-            search.notes.append(
-                f"the slope ω^{choices[0].slope:.2f} at the top of the band "
-                f"{where} relative degrees {choices[0].r} and "
-                f"{choices[1].r}: " + what.format(search.prior.r))
-        fit, warned = finish(smp, opts, lam_n, search,
-                             _names(inputs=inputs, outputs=outputs, name=name))
+        flat = extend_below(smp, opts.extrapolation, lam_n)
+        if opts.extrapolation == "flat":
+            fit, warned = _fit_samples(flat, opts, lam_n, names)
+        else:
+            fit, warned = _fit_samples(smp, opts, lam_n, names)
+            if flat.n_below and flat_level_missed(fit, flat):
+                fit, warned = choose_extrapolation(
+                    (fit, warned), _fit_samples(flat, opts, lam_n, names))
         for text in warned:
             warnings.warn(text, FitWarning, stacklevel=2)
         return fit
+
+
+def _fit_samples(smp, opts, lam_n, names):
+    """The stages after the samples: one search per plausible prior, the
+    better one finished (:func:`finish`); the fit and its warning texts."""
+    # one search per plausible prior (two if the top-of-band slope lies
+    # between relative degrees, or on a noisy estimate within two of its
+    # standard errors of another), the better returned
+    choices = prior_choices(smp, opts.prior, lam_n)
+    searches, errors = [], []
+    for pri in choices:
+        try:
+            searches.append(_search(smp, opts, lam_n, pri))
+        except (NotPositiveRealError, np.linalg.LinAlgError) as err:
+            if len(choices) == 1:   # no other prior to fall back on
+                raise
+            errors.append(err)
+    if not searches:
+        raise errors[0]
+    search = min(searches, key=OrderSearch.rank)
+    if len(choices) > 1:
+        what = ("both fitted, {} kept (the better score)" if not errors else
+                "{} kept: the other could not be factored (" +
+                " ".join(str(errors[0]).split()) + ")")
+        where = ("is noisy: within two standard errors it fits"
+                 if smp.noisy else "lies between")
+        search.notes.append(
+            f"the slope ω^{choices[0].slope:.2f} at the top of the band "
+            f"{where} relative degrees {choices[0].r} and "
+            f"{choices[1].r}: " + what.format(search.prior.r))
+    return finish(smp, opts, lam_n, search, names)
 
 
 def _names(**names):
@@ -346,9 +361,18 @@ _MATRIX_ALSO = dict(reduction=("stochastic",), refine=(False,),
                     floor=(None,))
 
 
+def _one_row(S):
+    """S of shape (1, N) or (N, 1) as the one spectrum it holds, shape (N,)
+    (a row or column of a table; masks kept)."""
+    shape = np.shape(S)
+    if len(shape) == 2 and 1 in shape:
+        return np.ma.ravel(S) if np.ma.isMaskedArray(S) else np.ravel(S)
+    return S
+
+
 def _is_density_matrix(S):
-    """S of shape (N, p, p), or (N, p) with p > 1 (a diagonal density
-    matrix); (N, 1) and masked samples stay SISO."""
+    """S of shape (N, p, p), or (N, p) with N, p > 1 (a diagonal density
+    matrix); masked samples stay SISO."""
     if np.ma.isMaskedArray(S):
         return False
     shape = np.shape(S)

@@ -248,10 +248,7 @@ class SpectrumFit:
             A, B, C = (np.asarray(m, dtype=float) for m in (G.A, G.B, G.C))
             P = sla.solve_continuous_lyapunov(A, -B @ B.T)
             return float(q * (C @ P @ C.T).item())
-        lo, hi = (float(x) for x in band)
-        if not (0 <= lo <= hi and np.isfinite(lo)):
-            raise ValueError(
-                f"band must be (lo, hi) with 0 <= lo <= hi, got {band=!r}")
+        lo, hi = _band_edges(band)
         return float(self._powers([lo, hi])[0])
 
     def _powers(self, edges):
@@ -349,6 +346,24 @@ class SpectrumFit:
         with np.errstate(divide="ignore", invalid="ignore"):
             ls = np.log(np.where(s > 0, s, np.nan)) - np.log(self.s_scale)
         return _DB * (log_spectrum(self._roots, w / self.w_scale) - ls)
+
+
+def _band_edges(band):
+    """``(lo, hi)`` of a `band` argument, checked: two real numbers (not
+    bools), ``0 <= lo <= hi``, `lo` finite (`hi` may be ``inf``)."""
+    expected = "band must be a pair (lo, hi) of numbers with 0 <= lo <= hi"
+    if not isinstance(band, (tuple, list, np.ndarray)) or len(band) != 2:
+        raise ValueError(f"{expected}, got {band=!r}")
+    edges = []
+    for x in band:
+        if isinstance(x, (bool, np.bool_)) or not isinstance(
+                x, (int, float, np.integer, np.floating)):
+            raise ValueError(f"{expected}, got {band=!r}")
+        edges.append(float(x))
+    lo, hi = edges
+    if not (0 <= lo <= hi and np.isfinite(lo)):
+        raise ValueError(f"{expected} and lo finite, got {band=!r}")
+    return lo, hi
 
 
 class _SystemPickler(pickle.Pickler):

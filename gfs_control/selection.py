@@ -14,7 +14,7 @@ import numpy as np
 
 import control as ct
 
-from .band import band_check
+from .band import band_check, variance_check
 from .refine import _polynomials, _section_arrays
 from .result import SpectrumFit
 from .samples import ZERO_DB
@@ -365,7 +365,8 @@ def finish(samples, opts, lam, search, names=None):
              else samples.floor_level * ss)
     if floor is not None:
         peak = float(np.max(samples.S))
-        out.append(f"S spans {10 * np.log10(peak / np.min(samples.S[samples.S > 0])):.0f}"
+        span = 10 * (np.log10(peak) - np.log10(np.min(samples.S[samples.S > 0])))
+        out.append(f"S spans {span:.0f}"
                    f" dB: its {samples.n_floored} samples below {floor / peak:.3g}"
                    f" × its peak (S < {floor:.4g}) were raised to that floor "
                    "and the filter is fitted and measured above it (floor=)")
@@ -400,8 +401,14 @@ def finish(samples, opts, lam, search, names=None):
         cycles=opts.cycles, onesided=opts.onesided,
         extrapolation="flat" if samples.n_below else "free", floor=floor)
     band_notes, outside = band_check(fit, samples)
-    out[measured:measured] = band_notes
-    return fit, [text for text in (search.missed, outside) if text]
+    var_note, var_off = variance_check(fit, samples, search)
+    out[measured:measured] = band_notes + ([var_note] if var_note else [])
+    return fit, [text for text in (search.missed, var_off, outside) if text]
+
+
+#: The odd-power hint ("pass S**2") is given for top-of-band slopes less
+#: steep than this (amplitude spectra of first- and third-order filters).
+ODD_HINT_STEEPEST = 4.0
 
 
 def _hints(samples, prior):
@@ -411,11 +418,20 @@ def _hints(samples, prior):
     out = []
     s = samples.S
     n_bad = int(np.count_nonzero(s <= 0))
+    neg = np.flatnonzero(s < 0)
+    if neg.size:    # kept: the noise of eq. (7) can take a sample below 0
+        k = int(neg[0])
+        out.append(f"{neg.size} sample(s) of S are negative (the first "
+                   f"S = {s[k]:.4g} at omega = {samples.omega[k]:.4g}): a "
+                   "power spectrum is >= 0, so they are taken as noise "
+                   "(eq. 7) and carry no weight")
     if n_bad > 0.2 * s.size:
         out.append(f"{n_bad} of the {s.size} samples are <= 0 and carry no "
                    "weight; if S is in dB, pass 10**(S/10)")
     slope = prior.slope
-    if slope is not None and abs(slope) > 0.5:
+    # an odd power law steeper than omega^-4 is the equilibrium tail of a
+    # wave spectrum (Pierson-Moskowitz, JONSWAP: omega^-5), not |G|
+    if slope is not None and 0.5 < abs(slope) < ODD_HINT_STEEPEST:
         odd = abs(abs(slope) - 2 * np.floor(abs(slope) / 2) - 1) < 0.15
         if odd:
             out.append(f"S falls like ω^{slope:.2f} at the top of the band, "

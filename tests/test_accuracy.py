@@ -48,7 +48,8 @@ def test_defaults_at_least_as_close_as_sb10yd(name, order):
 
 # extrapolation="free": the filter rises below the band, and says so
 @pytest.mark.filterwarnings(
-    "ignore:[0-9]+% of fit.variance.. lies below the band:gfs_control.FitWarning")
+    "ignore:the filter's extrapolation sets:gfs_control.FitWarning",
+    "ignore:extrapolation='auto'. holding:gfs_control.FitWarning")
 @pytest.mark.parametrize("refine", ["lsq", "minimax"])
 def test_road_order_8_within_a_tenth_of_a_db(refine):
     """The paper's road samples, order 8, with the refinement: < 0.1 dB

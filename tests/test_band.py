@@ -63,9 +63,10 @@ def test_band_power_checks_its_band():
 
 
 def test_flat_extrapolation_on_the_road_example():
-    # the paper's Section V road (split power law, one-sided per cycle/m)
+    # the paper's Section V road (split power law, one-sided per cycle/m),
+    # held level on request
     n, S = gfs.road.road_example(cycles=True)
-    fit, warned = _fit(n, S, cycles=True, order=8)
+    fit, warned = _fit(n, S, cycles=True, order=8, extrapolation="flat")
     assert fit.extrapolation == "flat" and not warned
     # within 3 dB of S(n_min) from n_min/100 to n_min, and the band fitted
     n_low = np.geomspace(n[0] / 100, n[0], 300)
@@ -83,14 +84,59 @@ def test_flat_extrapolation_on_the_road_example():
     assert np.min(np.abs(fit.G.poles())) > 2 * np.pi * n[0] / 10
 
 
+@pytest.mark.parametrize("order, free_db", [(2, 1.46), (4, 0.49), (8, 0.04)])
+def test_auto_keeps_the_free_road_fit_when_flat_costs_in_band(order, free_db):
+    # the paper's road: holding it level costs 1.97/0.71/0.15 dB in the band
+    # against 1.46/0.49/0.04 free, more than max(0.05 dB, 10 %): the free
+    # fit is returned, with the share of its variance below the band
+    n, S = gfs.road.road_example(cycles=True)
+    fit, warned = _fit(n, S, cycles=True, order=order)
+    free, _ = _fit(n, S, cycles=True, order=order, extrapolation="free")
+    assert fit.extrapolation == "free"
+    assert np.abs(fit.error_db()).max() <= free_db + 0.005
+    np.testing.assert_allclose(fit.error_db(), free.error_db(), atol=1e-9)
+    below = fit.variance((0.0, n[0])) / fit.variance()
+    assert len(warned) == 1
+    assert "would cost" in warned[0] and f"{below:.0%} of fit.variance()" \
+        in warned[0]
+    assert fit.notes[0] == warned[0]
+
+
+def test_auto_keeps_flat_where_it_costs_nothing():
+    # ISO 8608 class C at order 4: level below the band at 0.047 dB in the
+    # band against 3e-4 dB free (within max(0.05 dB, 10 %))
+    n = np.logspace(-2, 1, 100)
+    S = gfs.road.iso8608_psd(n, "C")
+    fit, warned = _fit(n, S, cycles=True, order=4)
+    free, _ = _fit(n, S, cycles=True, order=4, extrapolation="free")
+    assert fit.extrapolation == "flat" and not warned
+    cost = np.abs(fit.error_db()).max() - np.abs(free.error_db()).max()
+    assert 0 < cost <= max(0.05, 0.1 * np.abs(free.error_db()).max())
+    assert "held level below the band" in fit.notes[0]
+
+
+@pytest.mark.parametrize("G0, w", [
+    ((s + 2) / (s + 1), np.linspace(1, 60, 200)),        # rises to the bottom
+    (1 / (s**2 + 0.2 * s + 1), np.logspace(-1, 1, 80)),
+    (1 / ((s + 0.1) * (s + 1)), np.logspace(-2, 2, 100)),
+])
+def test_exact_spectra_come_back_exact_with_the_default(G0, w):
+    # (4 + w^2)/(1 + w^2) on w = 1..60 lost 0.48 dB to the flat extension
+    order = len(ct.ss(G0).A)
+    fit, warned = _fit(w, gfs.filter_spectrum(G0, w), order=order)
+    assert fit.extrapolation == "free" and not warned
+    assert np.abs(fit.error_db()).max() <= 1e-6
+
+
 def test_free_extrapolation_warns_when_the_variance_lies_below():
     n, S = gfs.road.road_example(cycles=True)
     fit, warned = _fit(n, S, cycles=True, order=8, extrapolation="free")
     assert fit.extrapolation == "free"
     outside = 1 - fit.variance((n[0], n[-1])) / fit.variance()
     assert outside > 0.5
-    assert len(warned) == 1 and "lies below the band" in warned[0]
-    assert "extrapolation='flat'" in warned[0]
+    assert len(warned) == 1 and f"sets {outside:.0%} of fit.variance()" \
+        in warned[0]
+    assert "fit.variance(band)" in warned[0]
     assert any("lies outside the data band" in note for note in fit.notes)
     # the paper's recipe is left free (its DFT grid is the paper's)
     assert gfs.paper_recipe()["extrapolation"] == "free"
@@ -115,8 +161,9 @@ def test_extrapolation_is_checked():
 
 def test_scale_invariance_with_the_flat_extrapolation():
     n, S = gfs.road.road_example(cycles=True)
-    a = gfs.fit_spectrum(n, S, cycles=True, order=4)
-    b = gfs.fit_spectrum(n * 1e3, S * 1e-5, cycles=True, order=4)
+    a = gfs.fit_spectrum(n, S, cycles=True, order=4, extrapolation="flat")
+    b = gfs.fit_spectrum(n * 1e3, S * 1e-5, cycles=True, order=4,
+                         extrapolation="flat")
     assert b.extrapolation == a.extrapolation == "flat"
     # the same fit, to the refinement's stopping tolerance
     np.testing.assert_allclose(b.error_db(), a.error_db(), atol=1e-4)
@@ -143,12 +190,18 @@ def test_simulate_profile_and_ride_study_take_the_fit():
     np.testing.assert_allclose(study_rad.rms, study_fit.rms, rtol=1e-6)
 
 
-def test_hz_hint():
-    # a resonance at 10 "rad/s" that is really 10 Hz
-    f = np.logspace(0, 2, 120)
-    G = 1 / (s**2 + 0.05 * 10 * s + 100)
-    fit, _ = _fit(f, gfs.filter_spectrum(G, f), order=2)
-    assert any("cycles=True" in note and "round" in note for note in fit.notes)
-    # the same data in rad/s (peak at 2 pi 10) give no hint
-    fit2, _ = _fit(2 * np.pi * f, gfs.filter_spectrum(G, f), order=2)
-    assert not any("cycles=True" in note for note in fit2.notes)
+def test_no_unit_hint_on_the_families_own_outputs():
+    # correct inputs never get a hint: wave spectra fall like omega^-5 (not
+    # an amplitude spectrum), and no peak position tells Hz from rad/s
+    w = np.arange(20, 301) / 100
+    n = np.logspace(-2, 1, 100)
+    wa = np.logspace(-3, 1, 100)
+    cases = [(w, gfs.waves.jonswap(w, Hs=3.0, Tp=9.0), {}),
+             (w, gfs.waves.pierson_moskowitz(w, Hs=4.0, Tp=8.0), {}),
+             (n, gfs.road.iso8608_psd(n, "C"), dict(cycles=True)),
+             (*gfs.road.road_example(), {}),
+             (wa, gfs.wind.kaimal(wa, sigma=1.0, L=340.2, V=10.0), {})]
+    for w_, S_, kw in cases:
+        fit, _ = _fit(w_, S_, order=4, **kw)
+        assert not any("S**2" in m or "cycles=True" in m or "10**(S/10)" in m
+                       for m in fit.notes), fit.notes

@@ -100,7 +100,8 @@ def _road():
 
 # the DFT recipe leaves the filter free below the band, where it may rise
 @pytest.mark.filterwarnings(
-    "ignore:[0-9]+% of fit.variance.. lies below the band:gfs_control.FitWarning")
+    "ignore:the filter's extrapolation sets:gfs_control.FitWarning",
+    "ignore:extrapolation='auto'. holding:gfs_control.FitWarning")
 @pytest.mark.parametrize("order", [1, 8])
 def test_paper_road_recipe_never_fails_silently(order):
     w, S = _road()

@@ -177,7 +177,8 @@ def _welch_road(seed, length=4000.0, dx=0.05, nperseg=4096, psd=None,
 
 # noisy estimates are left free below the band, where the filter rises
 @pytest.mark.filterwarnings(
-    "ignore:[0-9]+% of fit.variance.. lies below the band:gfs_control.FitWarning")
+    "ignore:the filter's extrapolation sets:gfs_control.FitWarning",
+    "ignore:extrapolation='auto'. holding:gfs_control.FitWarning")
 def test_welch_road_estimate_with_defaults():
     """A Welch estimate of a simulated road profile (shorter than the
     benchmark's): the defaults model the leakage, return a valid filter,
@@ -196,7 +197,8 @@ def test_welch_road_estimate_with_defaults():
 
 # noisy estimates are left free below the band, where the filter rises
 @pytest.mark.filterwarnings(
-    "ignore:[0-9]+% of fit.variance.. lies below the band:gfs_control.FitWarning")
+    "ignore:the filter's extrapolation sets:gfs_control.FitWarning",
+    "ignore:extrapolation='auto'. holding:gfs_control.FitWarning")
 def test_welch_estimate_from_bin_1():
     """All bins from the first (scipy's defaults, detrended segments): bins
     1 and 2 read 3-9 dB high; the defaults model both the leakage and the
@@ -212,7 +214,8 @@ def test_welch_estimate_from_bin_1():
 
 
 @pytest.mark.filterwarnings(
-    "ignore:[0-9]+% of fit.variance.. lies below the band:gfs_control.FitWarning")
+    "ignore:the filter's extrapolation sets:gfs_control.FitWarning",
+    "ignore:extrapolation='auto'. holding:gfs_control.FitWarning")
 def test_welch_road_estimate_against_sb10yd():
     """Issue 6 on the benchmark's noisy case (seed 0, N = 2046 bins):
     against the true split power law, the defaults' max dB error is no

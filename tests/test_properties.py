@@ -161,7 +161,8 @@ def test_no_fit_is_ever_unstable_or_non_minimum_phase(seed, order, noise):
 
 # noisy estimates are left free below the band, where the filter may rise
 @pytest.mark.filterwarnings(
-    "ignore:[0-9]+% of fit.variance.. lies below the band:gfs_control.FitWarning")
+    "ignore:the filter's extrapolation sets:gfs_control.FitWarning",
+    "ignore:extrapolation='auto'. holding:gfs_control.FitWarning")
 @settings(max_examples=20, **SETTINGS)
 @given(G0=filters(), seed=st.integers(0, 2**32 - 1), order=st.integers(1, 8),
        dof=st.sampled_from([8, 16, 64]))

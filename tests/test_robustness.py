@@ -33,7 +33,8 @@ def test_road_defaults(order):
 
 # free below the band (the DFT recipe): the filter may rise there
 @pytest.mark.filterwarnings(
-    "ignore:[0-9]+% of fit.variance.. lies below the band:gfs_control.FitWarning")
+    "ignore:the filter's extrapolation sets:gfs_control.FitWarning",
+    "ignore:extrapolation='auto'. holding:gfs_control.FitWarning")
 @pytest.mark.parametrize("order", [1, 2, 4, 8])
 def test_road_paper_recipe_arguments(order):
     fit = gfs.fit_spectrum(ROAD_W, ROAD_S, order=order, lam=0.2,
@@ -73,7 +74,8 @@ def test_constrained_fix_stays_close_to_the_unconstrained_fit():
 
 # noisy estimates are left free below the band, where the filter may rise
 @pytest.mark.filterwarnings(
-    "ignore:[0-9]+% of fit.variance.. lies below the band:gfs_control.FitWarning")
+    "ignore:the filter's extrapolation sets:gfs_control.FitWarning",
+    "ignore:extrapolation='auto'. holding:gfs_control.FitWarning")
 @pytest.mark.parametrize("seed", range(25))
 def test_welch_noisy_road(seed):
     # a Welch estimate with 8 averages: chi-square with 16 degrees of freedom

@@ -75,7 +75,8 @@ def test_auto_order_meets_tol_db(G0):
 # an order too low for G0 may leave a slow pole below the band, and say so
 # (any other warning is an error, by the test configuration)
 @pytest.mark.filterwarnings(
-    "ignore:[0-9]+% of fit.variance.. lies below the band:gfs_control.FitWarning")
+    "ignore:the filter's extrapolation sets:gfs_control.FitWarning",
+    "ignore:extrapolation='auto'. holding:gfs_control.FitWarning")
 @settings(max_examples=15, **SETTINGS)
 @given(G0=rational(), r=st.integers(1, 6))
 def test_defaults_never_worse_than_refine_false(G0, r):
