@@ -15,6 +15,7 @@ import numpy as np
 import control as ct
 
 from .band import band_check, variance_check
+from .rational import rational_start
 from .refine import _polynomials, _section_arrays
 from .result import SpectrumFit
 from .samples import ZERO_DB
@@ -150,9 +151,25 @@ class OrderSearch:
                 if moved[0].score < plain.score:
                     plain, moved[0] = moved[0], plain
                 rest += moved
+        rat = self._rational(n)
+        if rat is not None:
+            rest.append(Candidate(rat, scorer(rat), red, red.g_hat(n)[1]))
         rest.sort(key=lambda c: c.score.key)
         self.tried[key] = [plain] + rest
         return self.tried[key]
+
+    def _rational(self, n):
+        """The rational fit in ``omega^2`` with n poles and the prior's
+        relative degree (:func:`rational_start`), gain set by the scorer;
+        on clean samples, with a refinement and no explicit prior."""
+        smp, pri = self.samples, self.prior
+        if smp.noisy or pri.explicit or not self.opts.refine:
+            return None
+        data = smp.scored
+        r = rational_start(smp.w[data], smp.s[data], n, min(pri.r, n))
+        if r is None or not r.is_stable_minimum_phase():
+            return None
+        return self.scorer.fit_gain(r)
 
     def unrefined(self, n):
         """The best order-n filter before refinement."""

@@ -179,3 +179,35 @@ def test_no_numpy_warning_on_a_wave_spectrum_from_omega_zero():
     S = gfs.waves.pierson_moskowitz(w, Hs=4.0, Tp=8.0)
     fit, _ = _fit(w, S, order=4)
     assert np.all(fit.G.poles().real < 0)
+
+
+@pytest.mark.parametrize("N", [100, 300, 1500, 5000])
+def test_a_sharp_resonance_is_recovered_at_any_sampling(N):
+    # damping 7.5e-4: at N = 1500 the samples near the peak lie 4.6e-3
+    # apart, wider than its half-power width 3e-3 (was 0.52 dB off)
+    G0 = 2 / (s**2 + 3e-3 * s + 4)
+    w = np.logspace(-0.5, 1, N)
+    fit = gfs.fit_spectrum(w, gfs.filter_spectrum(G0, w), order=2)
+    assert np.abs(fit.error_db()).max() <= 1e-3
+    np.testing.assert_allclose(np.sort_complex(fit.G.poles()),
+                               np.sort_complex(G0.poles()), rtol=1e-6)
+    dense = np.linspace(1.99, 2.01, 2001)      # between the samples too
+    np.testing.assert_allclose(fit.spectrum(dense),
+                               gfs.filter_spectrum(G0, dense), rtol=1e-3)
+
+
+@pytest.mark.parametrize("G0", [
+    (s + 0.5) / ((s + 0.1) * (s**2 + 0.01 * s + 1)),
+    (s**2 + 0.002 * s + 0.25) / ((s**2 + 0.02 * s + 1) * (s + 2)),
+])
+def test_rational_start_recovers_poles_and_zeros(G0):
+    from gfs_control.rational import rational_start
+    w = np.logspace(-2, 2, 400)
+    S = gfs.filter_spectrum(G0, w)
+    n = len(G0.poles())
+    r = rational_start(w, S, n, n - len(G0.zeros()))
+    assert r is not None and r.is_stable_minimum_phase()
+    np.testing.assert_allclose(np.sort_complex(r.poles),
+                               np.sort_complex(G0.poles()), rtol=1e-6)
+    np.testing.assert_allclose(np.sort_complex(r.zeros),
+                               np.sort_complex(G0.zeros()), rtol=1e-6)
