@@ -17,13 +17,34 @@ import numpy as np
 import control as ct
 from scipy.optimize import minimize_scalar
 
-from .wind import (_LOG_2PI, _LOG_MAX, _check_coefficients, _exp_density,
-                   _flag, _log, _log_omega, _positive)
+from .wind import (_LOG_2PI, _LOG_MAX, _LOG_TINY, _check_coefficients,
+                   _density, _flag, _log, _log_omega, _moderate, _positive)
 
 __all__ = ["dnv_gamma", "fossen_filter", "jonswap", "pierson_moskowitz"]
 
 #: JONSWAP is defined through A_gamma = 1 - 0.287 ln(gamma) > 0.
 _GAMMA_MAX = float(np.exp(1.0 / 0.287))
+#: JONSWAP's mean spectral widths below and above the peak (DNV-RP-C205).
+_SIGMA_A, _SIGMA_B = 0.07, 0.09
+
+
+def _pm(w, Hs, wp):
+    """DNV-RP-C205 (3.5.5.1) as written, at angular frequencies w > 0."""
+    x = wp / w
+    return 5.0 / 16.0 * Hs**2 * x**4 / w * np.exp(-1.25 * x**4)
+
+
+def _textbook_ok(lw, lS, scalars, Tp):
+    """Where the textbook forms of PM and JONSWAP are exact.
+
+    Hs, Tp (and the widths) within 1e+-30, ``1e-30 < y = omega_p / omega <
+    560^(1/4)`` (so ``exp(-1.25 y^4) >= 1e-304`` is normal and the other
+    factors are within 1e+-240) and a normal density (> 1e-286), so that
+    no product loses digits to underflow.
+    """
+    ly = _LOG_2PI - np.log(Tp) - lw                 # log y, +inf at 0
+    return (_moderate(scalars, -ly) & (ly < 0.25 * np.log(560.0))
+            & (lS > _LOG_TINY + 50.0))
 
 
 def _log_pm(lw, Hs, Tp):
@@ -37,6 +58,13 @@ def _log_pm(lw, Hs, Tp):
     t = np.minimum(lwp - lw, (_LOG_MAX - 1.0) / 4.0)    # log y
     return (np.log(5.0 / 16.0) + 2.0 * np.log(Hs) - lwp + 5.0 * t
             - 1.25 * np.exp(4.0 * t))
+
+
+def _jonswap(w, Hs, wp, gamma, sigma_a, sigma_b):
+    """DNV-RP-C205 (3.5.5.2) as written, at angular frequencies w > 0."""
+    sig = np.where(w <= wp, sigma_a, sigma_b)
+    r = np.exp(-((w - wp) ** 2) / (2.0 * sig**2 * wp**2))
+    return (1.0 - 0.287 * np.log(gamma)) * _pm(w, Hs, wp) * gamma**r
 
 
 def _log_abs_expm1(rho):
@@ -116,10 +144,14 @@ def pierson_moskowitz(omega, *, Hs, Tp, cycles=False):
     Hs, Tp = _positive("Hs", Hs), _positive("Tp", Tp)
     cycles = _flag("cycles", cycles)
     lw, x = _log_omega(omega, cycles)
-    return _exp_density(_log_pm(lw, Hs, Tp), cycles, x, dict(Hs=Hs, Tp=Tp))
+    lS = _log_pm(lw, Hs, Tp)
+    wp = 2 * np.pi / Tp
+    return _density(x, cycles, dict(Hs=Hs, Tp=Tp), lS,
+                    _textbook_ok(lw, lS, (Hs, Tp), Tp),
+                    lambda w: _pm(w, Hs, wp))
 
 
-def jonswap(omega, *, Hs, Tp, gamma=3.3, sigma_a=0.07, sigma_b=0.09,
+def jonswap(omega, *, Hs, Tp, gamma=3.3, sigma_a=_SIGMA_A, sigma_b=_SIGMA_B,
             cycles=False):
     """JONSWAP spectrum, DNV-RP-C205 section 3.5.5, one-sided.
 
@@ -187,7 +219,10 @@ def jonswap(omega, *, Hs, Tp, gamma=3.3, sigma_a=0.07, sigma_b=0.09,
     cycles = _flag("cycles", cycles)
     lw, x = _log_omega(omega, cycles)
     lS = _log_jonswap(lw, Hs, Tp, gamma, sigma_a, sigma_b)
-    return _exp_density(lS, cycles, x, dict(Hs=Hs, Tp=Tp, gamma=gamma))
+    wp = 2 * np.pi / Tp
+    return _density(x, cycles, dict(Hs=Hs, Tp=Tp, gamma=gamma), lS,
+                    _textbook_ok(lw, lS, (Hs, Tp, sigma_a, sigma_b), Tp),
+                    lambda w: _jonswap(w, Hs, wp, gamma, sigma_a, sigma_b))
 
 
 def dnv_gamma(Hs, Tp):
@@ -199,6 +234,28 @@ def dnv_gamma(Hs, Tp):
         gamma = exp(5.75 - 1.15 r)      3.6 < r < 5
         gamma = 1                       r >= 5
 
+    Parameters
+    ----------
+    Hs : float
+        Significant wave height, m.
+    Tp : float
+        Peak period, s.
+
+    Returns
+    -------
+    gamma : float
+        In [1, 5], continuous in Hs and Tp (to the rounding of DNV's
+        constants).
+
+    Raises
+    ------
+    ValueError
+        If `Hs` or `Tp` is not a finite positive number.
+
+    References
+    ----------
+    .. [1] DNV-RP-C205 (2010), section 3.5.5.5.
+
     Examples
     --------
     >>> gfs.waves.dnv_gamma(4.0, 6.0), gfs.waves.dnv_gamma(4.0, 12.0)
@@ -207,12 +264,12 @@ def dnv_gamma(Hs, Tp):
     3.158
     """
     Hs, Tp = _positive("Hs", Hs), _positive("Tp", Tp)
+    if Tp >= 5.0 * np.sqrt(Hs):                     # r >= 5 (r may overflow)
+        return 1.0
     r = Tp / np.sqrt(Hs)
     if r <= 3.6:
         return 5.0
-    if r < 5.0:
-        return float(np.exp(5.75 - 1.15 * r))
-    return 1.0
+    return float(np.exp(5.75 - 1.15 * r))
 
 
 def fossen_filter(*, Hs, Tp, gamma=1.0, damping=None):
@@ -250,6 +307,13 @@ def fossen_filter(*, Hs, Tp, gamma=1.0, damping=None):
         Continuous time, s in rad/s; ``|h(j omega)|^2`` approximates the
         one-sided density per rad/s.
 
+    Raises
+    ------
+    ValueError
+        If `Hs` or `Tp` is not a finite positive number, `gamma` is out of
+        the range of :func:`jonswap`, `damping` is not in (0, 1], or a
+        coefficient of h falls outside the range of normal float64 numbers.
+
     References
     ----------
     .. [1] T. I. Fossen, Handbook of Marine Craft Hydrodynamics and Motion
@@ -264,21 +328,36 @@ def fossen_filter(*, Hs, Tp, gamma=1.0, damping=None):
     True
     """
     Hs, Tp = _positive("Hs", Hs), _positive("Tp", Tp)
-    wp = 2 * np.pi / Tp
-    spectrum = lambda w: jonswap(w, Hs=Hs, Tp=Tp, gamma=gamma)  # noqa: E731
-    sigma2 = float(spectrum(wp))
-
-    def model(lam, w):
-        num = (2 * lam * wp) ** 2 * sigma2 * w**2
-        return num / ((wp**2 - w**2) ** 2 + (2 * lam * wp * w) ** 2)
-
+    gamma = _check_gamma(gamma)
+    if damping is not None:
+        damping = _positive("damping", damping)
+        if damping > 1.0:
+            raise ValueError(f"damping must be in (0, 1], got {damping=}")
     if damping is None:
-        w = np.linspace(5 * wp / 2000, 5 * wp, 2000)
-        S = spectrum(w)
-        damping = minimize_scalar(lambda lam: np.sum((model(lam, w) - S) ** 2),
-                                  bounds=(1e-3, 1.0), method="bounded").x
-    damping = _positive("damping", damping)
-    if damping > 1.0:
-        raise ValueError(f"damping must be in (0, 1], got {damping=}")
-    K = 2 * damping * wp * np.sqrt(sigma2)
+        # The spectrum is self-similar: S(omega) / S(omega_p) is a function
+        # of nu = omega / omega_p alone, and so is |h|^2 / sigma_w^2.  The
+        # fit is made there (the same least-squares problem for every Hs
+        # and Tp, and no overflow for extreme ones).
+        nu = np.linspace(5.0 / 2000, 5.0, 2000)
+        s = (jonswap(nu, Hs=4.0, Tp=2 * np.pi, gamma=gamma)
+             / jonswap(1.0, Hs=4.0, Tp=2 * np.pi, gamma=gamma))
+
+        def cost(lam):
+            a = (2 * lam * nu) ** 2
+            return np.sum((a / ((1 - nu**2) ** 2 + a) - s) ** 2)
+
+        damping = float(minimize_scalar(cost, bounds=(1e-3, 1.0),
+                                        method="bounded").x)
+    # Coefficients 2 lambda omega_p, omega_p^2 and K_w, in logs first.
+    lwp = _LOG_2PI - np.log(Tp)
+    l_sigma_w = 0.5 * _log_jonswap(lwp, Hs, Tp, gamma, _SIGMA_A, _SIGMA_B)
+    l_2lw = np.log(2 * damping) + lwp
+    _check_coefficients(dict(Hs=Hs, Tp=Tp, damping=damping),
+                        [l_2lw, 2 * lwp, l_2lw + l_sigma_w])
+    wp = 2 * np.pi / Tp
+    if _LOG_TINY < 2 * l_sigma_w < _LOG_MAX:      # sigma_w^2 a normal float
+        sigma_w = np.sqrt(float(jonswap(wp, Hs=Hs, Tp=Tp, gamma=gamma)))
+    else:
+        sigma_w = np.exp(l_sigma_w)
+    K = 2 * damping * wp * sigma_w
     return ct.tf([K, 0.0], [1.0, 2 * damping * wp, wp**2])

@@ -161,13 +161,64 @@ def _given(params):
     return ", ".join(f"{n}={v!r}" for n, v in params.items())
 
 
-def _exp_density(log_S, cycles, x, params, name="omega"):
-    """The density ``exp(log_S)`` per radian, or per cycle if `cycles`.
+#: The textbook expression of a density is evaluated where the parameters
+#: are within exp(+-_MODERATE) = 1e(+-30) and the dimensionless frequency
+#: below 1e30: there every intermediate of it is a normal float64 or, for
+#: a small frequency, a term that underflows beside 1 (each caller says
+#: why), so it gives the same, correctly rounded numbers it always gave.
+#: Elsewhere the density comes from its logarithm.
+_MODERATE = 69.0
 
-    Per cycle, ``S_f(f) = 2 pi S(2 pi f)`` (as
-    :func:`gfs_control.road.per_radian_to_per_cycle`), taken in logs so that
-    it cannot overflow.  Where the density exceeds the largest float64, a
-    ValueError names the parameters `params` (a dict) and the frequency.
+
+def _moderate(scalars, *logs):
+    """True where `scalars` are within exp(+-_MODERATE) and every array of
+    `logs` (logs of dimensionless quantities, -inf for 0) is below
+    _MODERATE (pass ``-log`` as well for a bound from below)."""
+    shape = np.broadcast_shapes(*(np.shape(lg) for lg in logs))
+    if any(abs(np.log(v)) >= _MODERATE for v in scalars if v is not None):
+        return np.zeros(shape, dtype=bool)
+    ok = np.ones(shape, dtype=bool)
+    for lg in logs:
+        ok &= lg < _MODERATE
+    return ok
+
+
+def _scaled_product(first, *ops):
+    """``first`` then each ``(op, x)`` of `ops` (op ``"*"`` or ``"/"``), left
+    to right, on non-negative finite arrays (positive divisors), as mantissa
+    and exponent: ``(m, e)`` with the value ``m 2^e``, ``0.5 <= m < 1`` (or
+    m = 0).
+
+    Scaling by powers of 2 is exact, so each step rounds as the plain
+    product rounds it wherever that is a normal float (the same bits), and
+    no intermediate overflows or underflows anywhere else.
+    """
+    m, e = np.frexp(first)
+    for op, x in ops:
+        mx, ex = np.frexp(x)
+        m, e = (m * mx, e + ex) if op == "*" else (m / mx, e - ex)
+        m, de = np.frexp(m)
+        e = e + de
+    return m, e
+
+
+def _from_scaled(m, e):
+    """``m 2^e`` as a float, capped at ``m 2^1024`` (>= 2^1023) where it
+    would overflow (``e > 1024`` and ``m != 0``); rounded into the
+    subnormals or to 0 below."""
+    return np.ldexp(m, np.clip(e, -1100, 1024))
+
+
+def _density(x, cycles, params, log_S, moderate, textbook, name="omega"):
+    """The density at the argument `x`, per radian or per cycle (`cycles`).
+
+    ``textbook(omega)`` (the formula as the standard writes it, per radian,
+    at angular frequencies) where `moderate`, ``exp(log_S)`` elsewhere.  Per
+    cycle, ``S_f(f) = 2 pi S(2 pi f)`` (as
+    :func:`gfs_control.road.per_radian_to_per_cycle`; in logs where the
+    density comes from its log, so that it cannot overflow).  Where the
+    density exceeds the largest float64, a ValueError names the parameters
+    `params` (a dict) and the frequency.
     """
     if cycles:
         log_S = log_S + _LOG_2PI
@@ -178,7 +229,15 @@ def _exp_density(log_S, cycles, x, params, name="omega"):
             f"{_given(params)} give a density of about "
             f"{_sci(log_S.ravel()[k])} at {name}[{k}]={x.ravel()[k]}, which "
             f"overflows float64 (largest {np.finfo(float).max:.4g})")
-    S = np.exp(log_S)
+    S = np.exp(log_S.ravel())
+    ok = moderate.ravel()
+    if np.any(ok):
+        w = x.ravel()[ok]
+        if cycles:
+            S[ok] = 2.0 * np.pi * textbook(2.0 * np.pi * w)
+        else:
+            S[ok] = textbook(w)
+    S = S.reshape(x.shape)
     return S[()] if S.ndim == 0 else S
 
 
@@ -287,14 +346,28 @@ def dryden(omega, *, sigma, L, V, component="u", standard="MIL-F-8785C",
                                              standard, cycles)
     lw, x = _log_omega(omega, cycles)
     lOm, lscale = _log_spatial(lw, V)
-    lx2 = 2.0 * (np.log(L) + lOm)                   # log (L Omega)^2
-    l1 = np.logaddexp(0.0, lx2)                     # log (1 + (L Omega)^2)
+    lx = np.log(L) + lOm                            # log L Omega
+    l1 = np.logaddexp(0.0, 2.0 * lx)                # log (1 + (L Omega)^2)
     lS = 2.0 * np.log(sigma) + np.log(L) - _LOG_PI + lscale
     if component == "u":
         lS = lS + np.log(2.0) - l1
     else:
-        lS = lS + np.logaddexp(0.0, np.log(3.0) + lx2) - 2.0 * l1
-    return _exp_density(lS, cycles, x, params)
+        lS = lS + np.logaddexp(0.0, np.log(3.0) + 2.0 * lx) - 2.0 * l1
+
+    def textbook(w):
+        # sigma, L, V within 1e+-30, L Omega < 1e30: (1 + x2)^2 < 1e241,
+        # sigma^2 L / pi > 1e-91, S > 1e-333 before the 1/V and 2 pi; a
+        # small x2 underflows beside 1.
+        Om, scale = (w, 1.0) if V is None else (w / V, 1.0 / V)
+        x2 = (L * Om) ** 2
+        if component == "u":
+            S = sigma**2 * (2.0 * L / np.pi) / (1.0 + x2)
+        else:
+            S = sigma**2 * (L / np.pi) * (1.0 + 3.0 * x2) / (1.0 + x2) ** 2
+        return scale * S
+
+    return _density(x, cycles, params, lS,
+                    _moderate((sigma, L, V), lx), textbook)
 
 
 def von_karman(omega, *, sigma, L, V, component="u", standard="MIL-F-8785C",
@@ -363,7 +436,8 @@ def von_karman(omega, *, sigma, L, V, component="u", standard="MIL-F-8785C",
                                              standard, cycles)
     lw, x = _log_omega(omega, cycles)
     lOm, lscale = _log_spatial(lw, V)
-    lx2 = 2.0 * (np.log(VON_KARMAN_A) + np.log(L) + lOm)  # log (a L Om)^2
+    lx = np.log(L) + lOm                            # log L Omega
+    lx2 = 2.0 * (np.log(VON_KARMAN_A) + lx)         # log (a L Omega)^2
     l1 = np.logaddexp(0.0, lx2)
     lS = 2.0 * np.log(sigma) + np.log(L) - _LOG_PI + lscale
     if component == "u":
@@ -371,7 +445,20 @@ def von_karman(omega, *, sigma, L, V, component="u", standard="MIL-F-8785C",
     else:
         lS = (lS + np.logaddexp(0.0, np.log(8.0 / 3.0) + lx2)
               - 11.0 / 6.0 * l1)
-    return _exp_density(lS, cycles, x, params)
+
+    def textbook(w):
+        # As dryden's: (1 + x2)^(11/6) <= 1e221.
+        Om, scale = (w, 1.0) if V is None else (w / V, 1.0 / V)
+        x2 = (VON_KARMAN_A * L * Om) ** 2
+        if component == "u":
+            S = sigma**2 * (2.0 * L / np.pi) / (1.0 + x2) ** (5.0 / 6.0)
+        else:
+            S = (sigma**2 * (L / np.pi) * (1.0 + 8.0 / 3.0 * x2)
+                 / (1.0 + x2) ** (11.0 / 6.0))
+        return scale * S
+
+    return _density(x, cycles, params, lS,
+                    _moderate((sigma, L, V), lx), textbook)
 
 
 def kaimal(omega, *, sigma, L, V, cycles=False):
@@ -439,7 +526,15 @@ def kaimal(omega, *, sigma, L, V, cycles=False):
     lT = np.log(L) - np.log(V)                      # log L / V
     lS = (2.0 * np.log(sigma) + np.log(2.0) - _LOG_PI + lT
           - 5.0 / 3.0 * np.logaddexp(0.0, np.log(3.0) - _LOG_PI + lT + lw))
-    return _exp_density(lS, cycles, x, dict(sigma=sigma, L=L, V=V))
+
+    def textbook(w):
+        # sigma, L, V within 1e+-30, L omega / V < 1e30: L w < 1e60,
+        # sigma^2 2 L / (pi V) > 1e-121, the power < 1e51.
+        return (sigma**2 * (2.0 * L / (np.pi * V))
+                / (1.0 + 3.0 * L * w / (np.pi * V)) ** (5.0 / 3.0))
+
+    return _density(x, cycles, dict(sigma=sigma, L=L, V=V), lS,
+                    _moderate((sigma, L, V), lT + lw), textbook)
 
 
 #: IEC 61400-1 ed. 3, Table B.1: sigma_k / sigma_1 and L_k / Lambda_1.
@@ -686,12 +781,15 @@ def davenport_coherence(omega, separation, *, V, decay, cycles=False):
     array([1.    , 0.4966])
     """
     V, decay = _positive("V", V), _positive("decay", decay)
-    lw, _ = _log_omega(omega, _flag("cycles", cycles))
+    cycles = _flag("cycles", cycles)
+    x = _frequencies(omega)
     d = _separations(separation)
-    # log(decay f |d| / V), -inf where f = 0 or d = 0; above _LOG_MAX the
-    # coherence is 0 in float64 (clipped so that exp cannot overflow).
-    la = np.log(decay) - _LOG_2PI - np.log(V) + lw + _log(np.abs(d))
-    return np.exp(-np.exp(np.minimum(la, _LOG_MAX)))
+    # decay f |d| / V, f = omega / (2 pi), scaled so that nothing overflows
+    # (above 2^1023 the coherence is 0 all the same).
+    f = ((x,) if cycles else (x, ("/", 2.0 * np.pi)))
+    a = _from_scaled(*_scaled_product(decay, ("*", f[0]), *f[1:],
+                                      ("*", np.abs(d)), ("/", V)))
+    return np.exp(-a)
 
 
 def _separations(separation):
@@ -811,12 +909,16 @@ def davenport_csd(omega, positions, spectrum, *, V, decay, along_wind=False):
 def _convection_phase(w, d, V, needed):
     """``omega d / V`` (shape (N, p, p)) without overflow: a ValueError where
     it exceeds the largest float64 and `needed` (Phi is not 0 there)."""
-    lx = _log(w)[:, None, None] + _log(np.abs(d))[None] - np.log(V)
-    over = (lx > _LOG_MAX) & needed
+    # 1j w d / V multiplied by 1 / V (complex division by a real); the
+    # same where 1 / V is a normal float.
+    rV = 1.0 / V
+    by_V = ("*", rV) if np.finfo(float).tiny <= rV < np.inf else ("/", V)
+    m, e = _scaled_product(w[:, None, None], ("*", np.abs(d)[None]), by_V)
+    over = (e > 1024) & (m != 0) & needed
     if np.any(over):
         k = np.flatnonzero(over.any(axis=(1, 2)))[0]
         raise ValueError(
             f"the convection phase omega (x_j - x_i) / V overflows float64 at "
             f"omega[{k}]={w[k]} with {V=}: the cross-spectra's phases cannot "
             f"be represented")
-    return np.sign(d)[None] * np.exp(np.minimum(lx, _LOG_MAX))
+    return np.sign(d)[None] * _from_scaled(m, e)

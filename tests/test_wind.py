@@ -7,6 +7,10 @@ Davenport cross-spectral matrix as a Hermitian PSD matrix with Davenport's
 coherence (Davenport, Q. J. R. Meteorol. Soc. 87, 1961).
 """
 
+import re
+from decimal import Decimal, localcontext
+from fractions import Fraction
+
 import numpy as np
 import pytest
 from scipy.integrate import quad
@@ -249,3 +253,368 @@ def test_davenport_csd_rejects_bad_arguments(kw, match):
     with pytest.raises(ValueError, match=match):
         wind.davenport_csd(np.linspace(0, 1, 5), args.pop("positions"),
                            args.pop("spectrum"), **args)
+
+
+# --- issue 21: parameters, extreme frequencies, float64 limits ---
+#
+# Reference values at extreme arguments come from the formulas above
+# evaluated in decimal arithmetic (50 digits, exponents to 1e+-999999), so
+# that nothing in the reference overflows or underflows before it is rounded
+# to float64 once.
+
+PI = Decimal("3.14159265358979323846264338327950288419716939937510")
+
+
+def _dec(x):
+    return Decimal(float(x))
+
+
+def _ref_gust(kind, component, w, sigma, L, V, cycles=False):
+    """MIL-F-8785C Dryden / von Karman (8785C scales), one-sided."""
+    with localcontext() as ctx:
+        ctx.prec = 50
+        w, s, L = _dec(w), _dec(sigma), _dec(L)
+        if cycles:
+            w = 2 * PI * w
+        Om, scale = (w, Decimal(1)) if V is None else (w / _dec(V), 1 / _dec(V))
+        if kind == "dryden":
+            x2 = (L * Om) ** 2
+            S = (s**2 * 2 * L / PI / (1 + x2) if component == "u" else
+                 s**2 * L / PI * (1 + 3 * x2) / (1 + x2) ** 2)
+        else:
+            x2 = (Decimal("1.339") * L * Om) ** 2
+            S = (s**2 * 2 * L / PI / (1 + x2) ** (Decimal(5) / 6)
+                 if component == "u" else
+                 s**2 * L / PI * (1 + Decimal(8) / 3 * x2)
+                 / (1 + x2) ** (Decimal(11) / 6))
+        S = scale * S * (2 * PI if cycles else 1)
+        return float(S) if S < Decimal(np.finfo(float).max) else np.inf
+
+
+def _ref_kaimal(w, sigma, L, V, cycles=False):
+    """IEC 61400-1 Kaimal, per rad/s (per Hz if cycles)."""
+    with localcontext() as ctx:
+        ctx.prec = 50
+        w, s, L, V = _dec(w), _dec(sigma), _dec(L), _dec(V)
+        if cycles:
+            w = 2 * PI * w
+        S = s**2 * 2 * L / (PI * V) / (1 + 3 * L * w / (PI * V)) ** (Decimal(5) / 3)
+        S = S * (2 * PI if cycles else 1)
+        return float(S) if S < Decimal(np.finfo(float).max) else np.inf
+
+
+def _ref_coherence(w, d, V, decay):
+    with localcontext() as ctx:
+        ctx.prec = 50
+        return float((-_dec(decay) * _dec(w) / (2 * PI) * abs(_dec(d))
+                      / _dec(V)).exp())
+
+
+W_EXTREME = [0.0, 1e-300, 1e-80, 1e-3, 1.0, 1e300]
+TINY = np.finfo(float).tiny
+
+
+def _assert_matches(S, ref, rtol):
+    """Equal to the reference: relative where it is a normal float, within
+    a few units of the last place of the subnormals below."""
+    S, ref = np.asarray(S), np.asarray(ref)
+    assert np.all(np.isfinite(S)) and np.all(S >= 0)
+    normal = ref >= TINY
+    np.testing.assert_allclose(S[normal], ref[normal], rtol=rtol, atol=0)
+    np.testing.assert_allclose(S[~normal], ref[~normal], rtol=0, atol=1e-321)
+
+
+def _gust_call(fn, param, value):
+    kw = dict(sigma=1.2, L=300.0, V=50.0) | {param: value}
+    return lambda **more: fn([0.5, 1.0], **(kw | more))
+
+
+def _filter_call(fn, param, value):
+    kw = dict(sigma=1.2, L=300.0, V=50.0) | {param: value}
+    return lambda **more: fn(**(kw | more))
+
+
+def _kaimal_parameters_call(param, value):
+    kw = dict(V_hub=10.0, z_hub=90.0, I_ref=0.16) | {param: value}
+    return lambda **more: wind.kaimal_parameters(kw["V_hub"], z_hub=kw["z_hub"],
+                                                 I_ref=kw["I_ref"])
+
+
+def _coherence_call(param, value):
+    kw = dict(V=10.0, decay=7.0) | {param: value}
+    return lambda **more: wind.davenport_coherence([0.1, 1.0], 5.0, **kw)
+
+
+def _csd_call(param, value):
+    kw = dict(V=10.0, decay=7.0) | {param: value}
+    return lambda **more: wind.davenport_csd([0.1, 1.0], [0.0, 5.0],
+                                             np.ones(2), **kw)
+
+
+CALLS = (
+    [(f"{fn.__name__}:{p}", lambda v, fn=fn, p=p: _gust_call(fn, p, v), p)
+     for fn in (wind.dryden, wind.von_karman, wind.kaimal)
+     for p in ("sigma", "L", "V")]
+    + [(f"{fn.__name__}:{p}", lambda v, fn=fn, p=p: _filter_call(fn, p, v), p)
+       for fn in (wind.dryden_filter, wind.von_karman_filter)
+       for p in ("sigma", "L", "V")]
+    + [(f"kaimal_parameters:{p}",
+        lambda v, p=p: _kaimal_parameters_call(p, v), p)
+       for p in ("V_hub", "z_hub", "I_ref")]
+    + [(f"davenport_coherence:{p}", lambda v, p=p: _coherence_call(p, v), p)
+       for p in ("V", "decay")]
+    + [(f"davenport_csd:{p}", lambda v, p=p: _csd_call(p, v), p)
+       for p in ("V", "decay")]
+)
+BAD_VALUES = ["3", b"3", True, False, np.True_, 1 + 0j, np.complex128(2.0),
+              np.nan, np.inf, -np.inf, 0.0, -0.0, -1.0, 5e-324 * -1,
+              [1.0], (1.0,), np.array([1.0, 2.0]), np.array([2.0]),
+              np.array(True), object()]
+
+
+@pytest.mark.parametrize("bad", BAD_VALUES, ids=repr)
+@pytest.mark.parametrize("label,call,param", CALLS, ids=[c[0] for c in CALLS])
+def test_parameters_must_be_finite_positive_real_numbers(label, call, param,
+                                                        bad):
+    # issue 21: "Strings and True are accepted as parameters".
+    with pytest.raises(ValueError, match=re.escape(
+            f"{param} must be a finite positive number, got {param}={bad!r}")):
+        call(bad)()
+
+
+@pytest.mark.parametrize("label,call,param", CALLS, ids=[c[0] for c in CALLS])
+def test_parameters_beyond_float64_and_none_are_refused(label, call, param):
+    with pytest.raises(ValueError, match=f"{param} must be a finite positive "
+                                         r"number \(a float64\)"):
+        call(10**400)()
+    if not (param == "V" and label.split(":")[0] in ("dryden", "von_karman")):
+        with pytest.raises(ValueError, match=f"got {param}=None"):
+            call(None)()
+
+
+@pytest.mark.parametrize("value", [np.float64(2.0), np.float32(2.0),
+                                   np.int64(2), 2, np.array(2.0),
+                                   Fraction(2)], ids=repr)
+def test_numpy_scalars_ints_and_0d_arrays_are_numbers(value):
+    w = np.logspace(-3, 1, 7)
+    for fn in (wind.dryden, wind.von_karman, wind.kaimal):
+        np.testing.assert_array_equal(fn(w, sigma=value, L=300.0, V=50.0),
+                                      fn(w, sigma=2.0, L=300.0, V=50.0))
+
+
+@pytest.mark.parametrize("fn,kw", [
+    (wind.dryden, dict(sigma=1.0, L=100.0, V=10.0)),
+    (wind.von_karman, dict(sigma=1.0, L=100.0, V=10.0)),
+    (wind.kaimal, dict(sigma=1.0, L=100.0, V=10.0)),
+    (wind.davenport_coherence, dict(separation=1.0, V=10.0, decay=7.0)),
+])
+@pytest.mark.parametrize("flag", ["yes", 1, 0, None, np.array([True])],
+                         ids=repr)
+def test_cycles_must_be_a_bool(fn, kw, flag):
+    with pytest.raises(ValueError, match=re.escape(
+            f"cycles must be True or False, got cycles={flag!r}")):
+        fn([0.1], cycles=flag, **kw)
+
+
+def test_along_wind_must_be_a_bool():
+    with pytest.raises(ValueError, match="along_wind must be True or False, "
+                                         "got along_wind='no'"):
+        wind.davenport_csd([0.1], [0.0, 1.0], np.ones(1), V=10.0, decay=7.0,
+                           along_wind="no")
+
+
+@pytest.mark.parametrize("omega", [["1.0"], [True, False], [1j], [[1.0], [2.0, 3.0]],
+                                   [None]], ids=repr)
+def test_frequencies_must_be_real_numbers(omega):
+    with pytest.raises(ValueError, match="omega must be an array of real "
+                                         "frequencies"):
+        wind.dryden(omega, sigma=1.0, L=100.0, V=10.0)
+
+
+@pytest.mark.parametrize("standard", STANDARDS)
+@pytest.mark.parametrize("component", COMPONENTS)
+@pytest.mark.parametrize("fn", [wind.dryden, wind.von_karman])
+def test_gust_spectra_at_extreme_frequencies(fn, component, standard):
+    # issue 21: "numpy warnings escape on valid input: Dryden and von Karman
+    # at omega = 1e300" (warnings are errors here).  S(0) is the closed form
+    # sigma^2 (2 L / pi) / V (u) or sigma^2 (L / pi) / V (v, w); at 1e-300
+    # and 1e-80 (L omega / V)^2 < 1e-150 leaves it unchanged in float64; at
+    # 1e300 the true value (< 1e-500) underflows to exactly 0.
+    kw = dict(sigma=2.0, L=533.0, V=50.0, component=component,
+              standard=standard)
+    S = fn([0.0, 1e-300, 1e-80, 1e300], **kw)
+    Lf = 533.0 * (2 if component != "u" and standard == "MIL-HDBK-1797" else 1)
+    S0 = 4.0 * (2 if component == "u" else 1) * Lf / np.pi / 50.0
+    assert S[0] == pytest.approx(S0, rel=1e-15)
+    assert S[1] == S[0] and S[2] == S[0]
+    assert S[3] == 0.0
+    assert fn(1e300, **kw) == 0.0 and np.ndim(fn(1e300, **kw)) == 0
+
+
+@pytest.mark.parametrize("cycles", [False, True])
+@pytest.mark.parametrize("component", COMPONENTS)
+@pytest.mark.parametrize("kind,fn", [("dryden", wind.dryden),
+                                     ("vk", wind.von_karman)])
+@pytest.mark.parametrize("param,value", [
+    (None, None), ("sigma", 1e-300), ("sigma", 1e200), ("L", 1e-300),
+    ("L", 1e200), ("V", 1e-300), ("V", 1e200), ("V", None)])
+def test_gust_spectra_are_right_at_extreme_arguments(kind, fn, component,
+                                                     param, value, cycles):
+    # Every omega in W_EXTREME, every parameter at 1e-300 and 1e200: the
+    # correctly rounded value (0 where it underflows), or, where it exceeds
+    # the largest float64 (sigma^2 = 1e400), a ValueError naming the
+    # parameters.
+    kw = dict(sigma=2.0, L=300.0, V=50.0)
+    if param is not None:
+        kw[param] = value
+    ref = [_ref_gust(kind, component, w, cycles=cycles, **kw)
+           for w in W_EXTREME]
+    if np.isinf(ref).any():
+        with pytest.raises(ValueError, match=re.escape(
+                f"sigma={kw['sigma']!r}, L={kw['L']!r}, V={kw['V']!r} give "
+                "a density of about") + ".*overflows float64"):
+            fn(W_EXTREME, component=component, cycles=cycles, **kw)
+        finite = np.isfinite(ref)
+        S = fn(np.array(W_EXTREME)[finite], component=component,
+               cycles=cycles, **kw)
+        ref = np.array(ref)[finite]
+    else:
+        S = fn(W_EXTREME, component=component, cycles=cycles, **kw)
+    _assert_matches(S, ref, rtol=1e-12)
+
+
+@pytest.mark.parametrize("cycles", [False, True])
+@pytest.mark.parametrize("param,value", [
+    (None, None), ("sigma", 1e-300), ("sigma", 1e200), ("L", 1e-300),
+    ("L", 1e200), ("V", 1e-300), ("V", 1e200)])
+def test_kaimal_is_right_at_extreme_arguments(param, value, cycles):
+    kw = dict(sigma=2.0, L=340.2, V=12.0)
+    if param is not None:
+        kw[param] = value
+    ref = np.array([_ref_kaimal(w, cycles=cycles, **kw) for w in W_EXTREME])
+    finite = np.isfinite(ref)
+    if not finite.all():
+        with pytest.raises(ValueError, match="overflows float64"):
+            wind.kaimal(W_EXTREME, cycles=cycles, **kw)
+    S = wind.kaimal(np.array(W_EXTREME)[finite], cycles=cycles, **kw)
+    _assert_matches(S, ref[finite], rtol=1e-12)
+
+
+def test_gust_spectra_overflow_only_where_the_density_does():
+    # issue 21: sigma = 1e200 raised a bare OverflowError.  sigma^2 = 1e400
+    # cannot be represented: S(1 rad/s) = sigma^2 (2 L / (pi V)) / (1 +
+    # (L / V)^2) = 6.3e398 is refused, naming sigma; far up the tail the same
+    # spectrum is a float64 again (at 1e100 rad/s, 2 sigma^2 V / (pi L
+    # omega^2) = 6.37e198) and is returned.
+    with pytest.raises(ValueError, match=r"sigma=1e\+200, L=100.0, V=10.0 give "
+                                         r"a density of about 6.3e\+398 at "
+                                         r"omega\[0\]=1.0, which overflows"):
+        wind.dryden([1.0], sigma=1e200, L=100.0, V=10.0)
+    # From its logarithm (log S = 457.8): to |log S| eps, 1e-13 relative.
+    S = wind.dryden(1e100, sigma=1e200, L=100.0, V=10.0)
+    assert S == pytest.approx(_ref_gust("dryden", "u", 1e100, 1e200, 100.0,
+                                        10.0), rel=2e-13)
+    assert S == pytest.approx(2 * 10.0 / (np.pi * 100.0) * 1e200, rel=2e-13)
+
+
+@pytest.mark.parametrize("fn", [wind.dryden, wind.von_karman, wind.kaimal])
+def test_no_floating_point_exception_even_when_numpy_raises(fn):
+    # Nothing overflows, divides by zero or is invalid inside (not merely
+    # silenced), and the caller's numpy error state is left as it was.
+    w = np.array(W_EXTREME)
+    with np.errstate(over="raise", divide="raise", invalid="raise"):
+        before = np.geterr()
+        for kw in (dict(sigma=1e-300, L=1e200, V=1e-300),
+                   dict(sigma=2.0, L=1e-300, V=1e200),
+                   dict(sigma=1e150, L=1e-300, V=1e-300)):
+            fn(w, **kw)
+            fn(w, cycles=True, **kw)
+        assert np.geterr() == before
+        wind.davenport_coherence(w, [[0.0], [1e300]], V=1e-300, decay=1e200)
+        wind.davenport_csd(w, [0.0, 1e-300, 1e300], np.ones(w.size), V=1e-300,
+                           decay=1e-300, along_wind=True)
+
+
+@pytest.mark.parametrize("V,decay", [(10.0, 7.0), (1e-300, 7.0), (1e200, 7.0),
+                                     (10.0, 1e-300), (10.0, 1e200),
+                                     (1e-300, 1e200)])
+@pytest.mark.parametrize("cycles", [False, True])
+def test_davenport_coherence_at_extreme_arguments(V, decay, cycles):
+    d = np.array([0.0, 1e-300, 1.0, 25.0, 1e300])
+    w = np.array(W_EXTREME)
+    g = wind.davenport_coherence(w[:, None], d[None], V=V, decay=decay,
+                                 cycles=cycles)
+    assert g.shape == (w.size, d.size)
+    ref = np.array([[_ref_coherence(2 * np.pi * x if cycles else x, s, V, decay)
+                     for s in d] for x in w])
+    if cycles:   # 2 pi x for x = 1e300 is not a float64: as 2 pi f itself
+        ref[-1] = [_ref_coherence_per_hz(1e300, s, V, decay) for s in d]
+    assert np.all(g[:, 0] == 1.0) and np.all(g[0] == 1.0)   # d = 0, f = 0
+    _assert_matches(g, ref, rtol=1e-12)
+
+
+def _ref_coherence_per_hz(f, d, V, decay):
+    with localcontext() as ctx:
+        ctx.prec = 50
+        return float((-_dec(decay) * _dec(f) * abs(_dec(d)) / _dec(V)).exp())
+
+
+@pytest.mark.parametrize("V,decay", [(1e-300, 7.0), (1e200, 1e-300),
+                                     (1e-300, 1e-300), (1e200, 1e200)])
+@pytest.mark.parametrize("along_wind", [False, True])
+def test_davenport_csd_at_extreme_arguments(V, decay, along_wind):
+    w = np.array(W_EXTREME)
+    x = np.array([0.0, 1e-300, 3.0, 1e300])
+    S = np.array([1.0, 1e-300, 2.0, 1e300, 3.0, 1e-80])
+    Phi = wind.davenport_csd(w, x, S, V=V, decay=decay, along_wind=along_wind)
+    assert np.all(np.isfinite(Phi))
+    np.testing.assert_array_equal(Phi, np.swapaxes(Phi, 1, 2).conj())
+    np.testing.assert_allclose(np.diagonal(Phi, axis1=1, axis2=2),
+                               S[:, None] * np.ones(x.size), rtol=1e-15)
+    coh = np.abs(Phi) / S[:, None, None]
+    ref = np.array([[[_ref_coherence(f, a - b, V, decay) for b in x] for a in x]
+                    for f in w])
+    np.testing.assert_allclose(coh, ref, rtol=1e-12, atol=1e-300)
+
+
+def test_davenport_csd_refuses_a_convection_phase_beyond_float64():
+    # omega d / V = 1e310 rad cannot be represented, and the coherence there
+    # is not 0 (decay f d / V = 8e-15 with decay = 5e-324): say so rather
+    # than return NaN.  Where the cross-spectrum is 0, its phase is moot.
+    with pytest.raises(ValueError, match=r"convection phase .* overflows "
+                                         r"float64 at omega\[1\]=1e\+300"):
+        wind.davenport_csd([1.0, 1e300], [0.0, 1.0], np.ones(2), V=1e-10,
+                           decay=5e-324, along_wind=True)
+    Phi = wind.davenport_csd([1.0, 1e300], [0.0, 1.0], np.ones(2), V=1e-10,
+                             decay=7.0, along_wind=True)
+    assert Phi[1, 0, 1] == 0.0 and Phi[1, 0, 0] == 1.0
+
+
+def test_reference_filters_refuse_unrepresentable_coefficients():
+    # T = L / V = 1e200 s: T^2 and T^3 (von Karman) exceed float64.  The
+    # first-order Dryden u filter has only T and is built.
+    H = wind.dryden_filter(sigma=1.0, L=1e200, V=1.0)
+    np.testing.assert_array_equal(H.den[0][0], [1e200, 1.0])
+    assert H.num[0][0][0] == pytest.approx(np.sqrt(2e200 / np.pi), rel=1e-15)
+    for fn, component in [(wind.dryden_filter, "v"),
+                          (wind.von_karman_filter, "u"),
+                          (wind.von_karman_filter, "w")]:
+        with pytest.raises(ValueError, match=r"sigma=1.0, L=1e\+200, V=1.0 "
+                                             r"give the filter a coefficient"):
+            fn(sigma=1.0, L=1e200, V=1.0, component=component)
+    # sigma = 1e200: the density overflows at low frequency, the filter's
+    # coefficients (proportional to sigma) do not.
+    H = wind.von_karman_filter(sigma=1e200, L=300.0, V=50.0, component="v")
+    np.testing.assert_allclose(
+        H.num[0][0],
+        1e200 * wind.von_karman_filter(sigma=1.0, L=300.0, V=50.0,
+                                       component="v").num[0][0], rtol=1e-15)
+
+
+def test_kaimal_parameters_overflow_is_named():
+    with pytest.raises(ValueError, match=r"sigma_1 = I_ref \(0.75 V_hub \+ 5.6\) "
+                                         r"overflows float64 for I_ref=1e\+200, "
+                                         r"V_hub=1e\+200"):
+        wind.kaimal_parameters(1e200, z_hub=90.0, I_ref=1e200)
+    s, L = wind.kaimal_parameters(1e200, z_hub=90.0, I_ref=1e-300)
+    assert s == pytest.approx(0.75e-100, rel=1e-15) and L == 8.1 * 42.0
