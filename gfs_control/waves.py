@@ -166,8 +166,8 @@ def jonswap(omega, *, Hs, Tp, gamma=3.3, sigma_a=_SIGMA_A, sigma_b=_SIGMA_B,
     ``m0`` approximately ``Hs^2 / 16`` (DNV-RP-C205 states no accuracy for
     it; measured by quadrature, ``m0 / (Hs^2/16) - 1`` is within 0.35 % for
     ``1 <= gamma <= 5`` and reaches -1.8 % at ``gamma = 7``, the top of
-    the range DNV-RP-C205 gives for gamma; -7 % at 10).  With
-    ``gamma = 1`` it is the Pierson-Moskowitz spectrum.
+    the range DNV-RP-C205 gives for gamma; -7 % at 10, -39 % at 20, -86 %
+    at 30).  With ``gamma = 1`` it is the Pierson-Moskowitz spectrum.
 
     Parameters
     ----------

@@ -407,7 +407,7 @@ def von_karman(omega, *, sigma, L, V, component="u", standard="MIL-F-8785C",
     S : ndarray
         One-sided density per rad/s (see :mod:`gfs_control.wind`);
         ``int_0^inf S d omega = sigma^2`` to the rounding of ``a = 1.339``
-        (relative 1e-5).
+        (``1 - 1.10e-5`` times sigma^2, in every unit).
 
     Raises
     ------

@@ -618,3 +618,32 @@ def test_kaimal_parameters_overflow_is_named():
         wind.kaimal_parameters(1e200, z_hub=90.0, I_ref=1e200)
     s, L = wind.kaimal_parameters(1e200, z_hub=90.0, I_ref=1e-300)
     assert s == pytest.approx(0.75e-100, rel=1e-15) and L == 8.1 * 42.0
+
+
+@pytest.mark.parametrize("cycles", [False, True], ids=["per-radian", "per-cycle"])
+@pytest.mark.parametrize("V", [60.0, None], ids=["temporal", "spatial"])
+@pytest.mark.parametrize("standard", STANDARDS)
+@pytest.mark.parametrize("component", COMPONENTS)
+@pytest.mark.parametrize("fn", [wind.dryden, wind.von_karman])
+def test_gust_variance_in_each_documented_unit(fn, component, standard, V,
+                                               cycles):
+    # The one-sided integral over the helper's own frequency argument (rad/s,
+    # Hz, rad/m or cycles/m) is sigma^2 (MIL-F-8785C 3.7.2.1): exactly for
+    # Dryden, to the rounding of a = 1.339 for von Karman (A_EXACT / 1.339 =
+    # 1 - 1.10e-5).
+    sigma, L = 1.7, 400.0
+    S = lambda w: fn(w, sigma=sigma, L=L, V=V, component=component,  # noqa: E731
+                     standard=standard, cycles=cycles)
+    corner = (1.0 if V is None else V) / L / (2 * np.pi if cycles else 1.0)
+    exact = 1.0 if fn is wind.dryden else A_EXACT / wind.VON_KARMAN_A
+    assert _variance(S, corner) == pytest.approx(sigma**2 * exact, rel=1e-9)
+
+
+@pytest.mark.parametrize("cycles", [False, True], ids=["per-rad/s", "per-Hz"])
+def test_kaimal_variance_in_each_documented_unit(cycles):
+    # IEC 61400-1 ed. 3 Annex B: int_0^inf S_k(f) df = sigma_k^2, and the
+    # same per rad/s.
+    S = lambda w: wind.kaimal(w, sigma=2.3, L=340.2, V=12.0,  # noqa: E731
+                              cycles=cycles)
+    corner = 12.0 / 340.2 / (2 * np.pi if cycles else 1.0)
+    assert _variance(S, corner) == pytest.approx(2.3**2, rel=1e-9)
