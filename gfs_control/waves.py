@@ -11,6 +11,15 @@ the peak: no rational filter matches them over many decades, and on a band
 reaching far below the peak they span hundreds of dB.
 :func:`fossen_filter` is the usual second-order linear approximation, a
 reference model near the peak.
+
+The parameters must be finite positive real numbers (a ValueError names the
+one that is not), and the spectra are evaluated as :mod:`gfs_control.wind`
+evaluates its own: as written where Hs, Tp and the widths are within
+1e+-30 and the density is a normal float64 on the near side of the
+exponential cut, from their logarithm elsewhere, so that no frequency from
+0 to the largest float64 gives NaN, an overflow or a numpy warning (0 far
+below the peak, a ValueError naming Hs where the density itself exceeds
+float64).
 """
 
 import numpy as np
@@ -125,7 +134,9 @@ def pierson_moskowitz(omega, *, Hs, Tp, cycles=False):
     Raises
     ------
     ValueError
-        For non-positive `Hs` or `Tp`, or negative or non-finite frequencies.
+        If `Hs` or `Tp` is not a finite positive number, for negative or
+        non-finite frequencies, a `cycles` that is not a bool, or where the
+        density exceeds the largest float64 (``Hs = 1e200`` near the peak).
 
     References
     ----------
@@ -194,8 +205,9 @@ def jonswap(omega, *, Hs, Tp, gamma=3.3, sigma_a=_SIGMA_A, sigma_b=_SIGMA_B,
     Raises
     ------
     ValueError
-        For non-positive `Hs`, `Tp`, `sigma_a`, `sigma_b`, a `gamma` out of
-        range, or negative or non-finite frequencies.
+        If `Hs`, `Tp`, `sigma_a` or `sigma_b` is not a finite positive
+        number, for a `gamma` out of range, negative or non-finite
+        frequencies, or where the density exceeds the largest float64.
 
     References
     ----------

@@ -32,11 +32,17 @@ Arguments and numerics
 The physical parameters (``sigma``, ``L``, ``V``, ``decay``, ...) must be
 finite positive real numbers: strings, booleans, complex numbers, arrays,
 NaN, infinities, zero and negative values raise a ValueError that names the
-parameter.  The spectra are evaluated in logarithms, so no intermediate
-overflows: any frequency from 0 to the largest float64 gives the density
-correctly rounded, 0 where it underflows, and no numpy warning.  Where the
-density itself exceeds the largest float64 (``sigma = 1e200`` makes
-``sigma^2 = 1e400``) a ValueError names the parameters and the frequency.
+parameter.
+
+Any frequency from 0 to the largest float64 gives the density without a
+numpy warning, NaN or overflow: 0 where it underflows, and a ValueError
+naming the parameters where the density itself exceeds the largest float64
+(``sigma = 1e200`` makes ``sigma^2 = 1e400``).  With the parameters within
+1e+-30 and ``L omega / V`` below 1e30 the formulas are evaluated as written
+(every intermediate is a normal float64 there); elsewhere from their
+logarithm, to about ``|log S|`` units in the last place (1e-13 relative at
+worst).  The Davenport coherence is a product, taken in mantissa and
+exponent: the textbook's rounding at any magnitude.
 """
 
 import numbers
@@ -318,8 +324,10 @@ def dryden(omega, *, sigma, L, V, component="u", standard="MIL-F-8785C",
     Raises
     ------
     ValueError
-        For a non-positive `sigma`, `L` or `V`, a negative or non-finite
-        frequency, or an unknown `component` or `standard`.
+        If `sigma`, `L` or `V` (unless None) is not a finite positive
+        number, for a negative or non-finite frequency, an unknown
+        `component` or `standard`, a `cycles` that is not a bool, or where
+        the density exceeds the largest float64.
 
     See Also
     --------
@@ -355,9 +363,9 @@ def dryden(omega, *, sigma, L, V, component="u", standard="MIL-F-8785C",
         lS = lS + np.logaddexp(0.0, np.log(3.0) + 2.0 * lx) - 2.0 * l1
 
     def textbook(w):
-        # sigma, L, V within 1e+-30, L Omega < 1e30: (1 + x2)^2 < 1e241,
-        # sigma^2 L / pi > 1e-91, S > 1e-333 before the 1/V and 2 pi; a
-        # small x2 underflows beside 1.
+        # sigma, L, V within 1e+-30 and L Omega < 1e30: x2 < 1e60, sigma^2
+        # L / pi within 1e+-91, so every intermediate is within 1e+-241 (a
+        # small x2 underflows beside 1, harmlessly).
         Om, scale = (w, 1.0) if V is None else (w / V, 1.0 / V)
         x2 = (L * Om) ** 2
         if component == "u":
@@ -447,7 +455,7 @@ def von_karman(omega, *, sigma, L, V, component="u", standard="MIL-F-8785C",
               - 11.0 / 6.0 * l1)
 
     def textbook(w):
-        # As dryden's: (1 + x2)^(11/6) <= 1e221.
+        # As dryden's: x2 < 2e60, (1 + x2)^(11/6) < 1e111.
         Om, scale = (w, 1.0) if V is None else (w / V, 1.0 / V)
         x2 = (VON_KARMAN_A * L * Om) ** 2
         if component == "u":
@@ -498,7 +506,9 @@ def kaimal(omega, *, sigma, L, V, cycles=False):
     Raises
     ------
     ValueError
-        For a non-positive `sigma`, `L` or `V`, or a bad frequency.
+        If `sigma`, `L` or `V` is not a finite positive number, for a bad
+        frequency or `cycles`, or where the density exceeds the largest
+        float64.
 
     References
     ----------
@@ -724,6 +734,14 @@ def von_karman_filter(*, sigma, L, V, component="u", standard="MIL-F-8785C"):
                  [0.1539 * T**3, 1.9754 * T**2, 2.9958 * T, 1.0])
 
 
+def _separations(separation):
+    d = _real_array(separation)
+    if d is None or not np.all(np.isfinite(d)):
+        raise ValueError(f"separation must be finite real distances, got "
+                         f"{separation=}")
+    return d
+
+
 def davenport_coherence(omega, separation, *, V, decay, cycles=False):
     """Davenport's coherence of the wind at two points a distance apart.
 
@@ -784,20 +802,12 @@ def davenport_coherence(omega, separation, *, V, decay, cycles=False):
     cycles = _flag("cycles", cycles)
     x = _frequencies(omega)
     d = _separations(separation)
-    # decay f |d| / V, f = omega / (2 pi), scaled so that nothing overflows
-    # (above 2^1023 the coherence is 0 all the same).
-    f = ((x,) if cycles else (x, ("/", 2.0 * np.pi)))
-    a = _from_scaled(*_scaled_product(decay, ("*", f[0]), *f[1:],
+    # decay f |d| / V with f = omega / (2 pi), in the textbook's order,
+    # scaled so that nothing overflows (from 2^1023 on the coherence is 0).
+    to_hz = () if cycles else (("/", 2.0 * np.pi),)
+    a = _from_scaled(*_scaled_product(x, *to_hz, ("*", decay),
                                       ("*", np.abs(d)), ("/", V)))
     return np.exp(-a)
-
-
-def _separations(separation):
-    d = _real_array(separation)
-    if d is None or not np.all(np.isfinite(d)):
-        raise ValueError(f"separation must be finite real distances, got "
-                         f"{separation=}")
-    return d
 
 
 def davenport_csd(omega, positions, spectrum, *, V, decay, along_wind=False):
