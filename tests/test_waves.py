@@ -366,3 +366,35 @@ def test_dnv_gamma_at_extreme_arguments():
     assert waves.dnv_gamma(1e-300, 1e200) == 1.0
     assert waves.dnv_gamma(1e200, 1e-300) == 5.0
     assert waves.dnv_gamma(5e-324, np.finfo(float).max) == 1.0
+
+
+def _textbook(w, Hs, Tp, gamma, cycles):
+    """DNV-RP-C205 (3.5.5.1-2) in numpy, in the order this package has
+    always evaluated it."""
+    w = 2 * np.pi * w if cycles else w
+    wp = 2 * np.pi / Tp
+    x = wp / w
+    pm = 5.0 / 16.0 * Hs**2 * x**4 / w * np.exp(-1.25 * x**4)
+    sig = np.where(w <= wp, 0.07, 0.09)
+    r = np.exp(-((w - wp) ** 2) / (2.0 * sig**2 * wp**2))
+    S = (1.0 - 0.287 * np.log(gamma)) * pm * gamma**r
+    return 2.0 * np.pi * S if cycles else S
+
+
+@pytest.mark.parametrize("cycles", [False, True])
+@pytest.mark.parametrize("gamma", [1.0, 3.3, 7.0])
+@pytest.mark.parametrize("Hs,Tp", [(4.0, 10.0), (0.5, 3.0), (15.0, 20.0)])
+def test_ordinary_arguments_give_the_numbers_they_always_gave(Hs, Tp, gamma,
+                                                              cycles):
+    # Ordinary parameters are evaluated as DNV-RP-C205 writes the spectra,
+    # bitwise as before issue 21, from the peak up and down the exponential
+    # cut to 1e-270 (fits and benchmarks depend on those bits); the
+    # logarithmic form is for extreme arguments only.
+    wp = 2 * np.pi / Tp
+    w = wp * np.logspace(np.log10(0.21), 3, 400) / (2 * np.pi if cycles else 1)
+    S = waves.jonswap(w, Hs=Hs, Tp=Tp, gamma=gamma, cycles=cycles)
+    assert S.min() < 1e-270 < S.max()
+    np.testing.assert_array_equal(S, _textbook(w, Hs, Tp, gamma, cycles))
+    if gamma == 1.0:
+        np.testing.assert_array_equal(
+            waves.pierson_moskowitz(w, Hs=Hs, Tp=Tp, cycles=cycles), S)

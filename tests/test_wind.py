@@ -647,3 +647,22 @@ def test_kaimal_variance_in_each_documented_unit(cycles):
                               cycles=cycles)
     corner = 12.0 / 340.2 / (2 * np.pi if cycles else 1.0)
     assert _variance(S, corner) == pytest.approx(2.3**2, rel=1e-9)
+
+
+@pytest.mark.parametrize("cycles", [False, True])
+@pytest.mark.parametrize("V", [60.0, None])
+@pytest.mark.parametrize("component", COMPONENTS)
+@pytest.mark.parametrize("kind,fn", [("dryden", wind.dryden),
+                                     ("vk", wind.von_karman)])
+def test_ordinary_arguments_are_within_a_few_ulps(kind, fn, component, V,
+                                                  cycles):
+    # Ordinary parameters are evaluated as the standards write them (the
+    # logarithmic form, for extreme ones, would be ~1e-14 off here).
+    w = np.logspace(-5, 3, 200)
+    S = fn(w, sigma=1.7, L=400.0, V=V, component=component, cycles=cycles)
+    ref = [_ref_gust(kind, component, x, 1.7, 400.0, V, cycles) for x in w]
+    np.testing.assert_allclose(S, ref, rtol=4e-15, atol=0)
+    if kind == "dryden" or component == "u":
+        S = wind.kaimal(w, sigma=1.7, L=400.0, V=12.0, cycles=cycles)
+        ref = [_ref_kaimal(x, 1.7, 400.0, 12.0, cycles) for x in w]
+        np.testing.assert_allclose(S, ref, rtol=4e-15, atol=0)
