@@ -101,4 +101,5 @@ html_theme_options = {
 }
 html_show_sourcelink = False
 # Pages without sub-pages: no empty navigation column, wider code.
-html_sidebars = {"user_guide": [], "equations": [], "changelog": []}
+html_sidebars = {"user_guide": [], "method": [], "results": [],
+                 "equations": [], "changelog": []}
