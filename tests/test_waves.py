@@ -266,38 +266,36 @@ def test_no_floating_point_exception_even_when_numpy_raises():
         assert np.geterr() == before
 
 
-def _call(fn, param, value):
-    if fn is waves.dnv_gamma:
-        kw = dict(Hs=4.0, Tp=10.0) | {param: value}
-        return lambda: fn(kw["Hs"], kw["Tp"])
-    kw = dict(Hs=4.0, Tp=10.0) | {param: value}
-    if fn is waves.fossen_filter:
-        return lambda: fn(**kw)
-    return lambda: fn([0.5, 1.0], **kw)
-
-
-CALLS = ([(waves.pierson_moskowitz, p) for p in ("Hs", "Tp")]
-         + [(waves.jonswap, p) for p in ("Hs", "Tp", "gamma", "sigma_a",
-                                         "sigma_b")]
-         + [(waves.dnv_gamma, p) for p in ("Hs", "Tp")]
-         + [(waves.fossen_filter, p) for p in ("Hs", "Tp", "gamma",
-                                               "damping")])
+#: Each helper with ordinary arguments: (call, its physical parameters).
+ORDINARY = {
+    "pierson_moskowitz": (
+        lambda **kw: waves.pierson_moskowitz([0.5, 1.0], **kw),
+        dict(Hs=4.0, Tp=10.0)),
+    "jonswap": (lambda **kw: waves.jonswap([0.5, 1.0], **kw),
+                dict(Hs=4.0, Tp=10.0, gamma=3.3, sigma_a=0.07, sigma_b=0.09)),
+    "dnv_gamma": (lambda Hs, Tp: waves.dnv_gamma(Hs, Tp),
+                  dict(Hs=4.0, Tp=10.0)),
+    "fossen_filter": (waves.fossen_filter,
+                      dict(Hs=4.0, Tp=10.0, gamma=3.3, damping=0.1)),
+}
+CALLS = [(name, p) for name, (_, kw) in ORDINARY.items() for p in kw]
 BAD_VALUES = ["3", True, False, np.True_, 3 + 0j, np.complex128(3.0), np.nan,
               np.inf, -np.inf, 0.0, -1.0, [3.0], np.array([3.0, 4.0]), None,
               object()]
 
 
 @pytest.mark.parametrize("bad", BAD_VALUES, ids=repr)
-@pytest.mark.parametrize("fn,param", CALLS,
-                         ids=[f"{f.__name__}:{p}" for f, p in CALLS])
-def test_parameters_must_be_finite_positive_real_numbers(fn, param, bad):
+@pytest.mark.parametrize("name,param", CALLS)
+def test_parameters_must_be_finite_positive_real_numbers(name, param, bad):
     # issue 21: "Strings and True are accepted as parameters" (True was Hs = 1
-    # m).  damping=None is its default (fitted), so it is not bad there.
-    if fn is waves.fossen_filter and param == "damping" and bad is None:
+    # m).  fossen_filter's damping=None is its default (fitted), not bad.
+    if (name, param) == ("fossen_filter", "damping") and bad is None:
+        assert ORDINARY[name][0](**(ORDINARY[name][1] | {param: None}))
         return
+    fn, kw = ORDINARY[name]
     with pytest.raises(ValueError, match=re.escape(
             f"{param} must be a finite positive number, got {param}={bad!r}")):
-        _call(fn, param, bad)()
+        fn(**(kw | {param: bad}))
 
 
 def test_cycles_must_be_a_bool():

@@ -303,11 +303,12 @@ def _ref_kaimal(w, sigma, L, V, cycles=False):
         return float(S) if S < Decimal(np.finfo(float).max) else np.inf
 
 
-def _ref_coherence(w, d, V, decay):
+def _ref_coherence(w, d, V, decay, cycles=False):
+    """Davenport: exp(-decay f |d| / V), f = w / (2 pi) (w itself if cycles)."""
     with localcontext() as ctx:
         ctx.prec = 50
-        return float((-_dec(decay) * _dec(w) / (2 * PI) * abs(_dec(d))
-                      / _dec(V)).exp())
+        f = _dec(w) if cycles else _dec(w) / (2 * PI)
+        return float((-_dec(decay) * f * abs(_dec(d)) / _dec(V)).exp())
 
 
 W_EXTREME = [0.0, 1e-300, 1e-80, 1e-3, 1.0, 1e300]
@@ -324,72 +325,61 @@ def _assert_matches(S, ref, rtol):
     np.testing.assert_allclose(S[~normal], ref[~normal], rtol=0, atol=1e-321)
 
 
-def _gust_call(fn, param, value):
-    kw = dict(sigma=1.2, L=300.0, V=50.0) | {param: value}
-    return lambda **more: fn([0.5, 1.0], **(kw | more))
+#: Each helper with ordinary arguments: (call, its physical parameters).
+ORDINARY = {
+    "dryden": (lambda **kw: wind.dryden([0.5, 1.0], **kw),
+               dict(sigma=1.2, L=300.0, V=50.0)),
+    "von_karman": (lambda **kw: wind.von_karman([0.5, 1.0], **kw),
+                   dict(sigma=1.2, L=300.0, V=50.0)),
+    "kaimal": (lambda **kw: wind.kaimal([0.5, 1.0], **kw),
+               dict(sigma=1.2, L=300.0, V=12.0)),
+    "dryden_filter": (wind.dryden_filter, dict(sigma=1.2, L=300.0, V=50.0)),
+    "von_karman_filter": (wind.von_karman_filter,
+                          dict(sigma=1.2, L=300.0, V=50.0)),
+    "kaimal_parameters": (lambda V_hub, **kw: wind.kaimal_parameters(V_hub,
+                                                                     **kw),
+                          dict(V_hub=10.0, z_hub=90.0, I_ref=0.16)),
+    "davenport_coherence": (
+        lambda **kw: wind.davenport_coherence([0.1, 1.0], 5.0, **kw),
+        dict(V=10.0, decay=7.0)),
+    "davenport_csd": (
+        lambda **kw: wind.davenport_csd([0.1, 1.0], [0.0, 5.0], np.ones(2),
+                                        **kw),
+        dict(V=10.0, decay=7.0)),
+}
+CALLS = [(name, p) for name, (_, kw) in ORDINARY.items() for p in kw]
 
 
-def _filter_call(fn, param, value):
-    kw = dict(sigma=1.2, L=300.0, V=50.0) | {param: value}
-    return lambda **more: fn(**(kw | more))
+def _call(name, param, value):
+    fn, kw = ORDINARY[name]
+    return fn(**(kw | {param: value}))
 
 
-def _kaimal_parameters_call(param, value):
-    kw = dict(V_hub=10.0, z_hub=90.0, I_ref=0.16) | {param: value}
-    return lambda **more: wind.kaimal_parameters(kw["V_hub"], z_hub=kw["z_hub"],
-                                                 I_ref=kw["I_ref"])
-
-
-def _coherence_call(param, value):
-    kw = dict(V=10.0, decay=7.0) | {param: value}
-    return lambda **more: wind.davenport_coherence([0.1, 1.0], 5.0, **kw)
-
-
-def _csd_call(param, value):
-    kw = dict(V=10.0, decay=7.0) | {param: value}
-    return lambda **more: wind.davenport_csd([0.1, 1.0], [0.0, 5.0],
-                                             np.ones(2), **kw)
-
-
-CALLS = (
-    [(f"{fn.__name__}:{p}", lambda v, fn=fn, p=p: _gust_call(fn, p, v), p)
-     for fn in (wind.dryden, wind.von_karman, wind.kaimal)
-     for p in ("sigma", "L", "V")]
-    + [(f"{fn.__name__}:{p}", lambda v, fn=fn, p=p: _filter_call(fn, p, v), p)
-       for fn in (wind.dryden_filter, wind.von_karman_filter)
-       for p in ("sigma", "L", "V")]
-    + [(f"kaimal_parameters:{p}",
-        lambda v, p=p: _kaimal_parameters_call(p, v), p)
-       for p in ("V_hub", "z_hub", "I_ref")]
-    + [(f"davenport_coherence:{p}", lambda v, p=p: _coherence_call(p, v), p)
-       for p in ("V", "decay")]
-    + [(f"davenport_csd:{p}", lambda v, p=p: _csd_call(p, v), p)
-       for p in ("V", "decay")]
-)
 BAD_VALUES = ["3", b"3", True, False, np.True_, 1 + 0j, np.complex128(2.0),
-              np.nan, np.inf, -np.inf, 0.0, -0.0, -1.0, 5e-324 * -1,
+              np.nan, np.inf, -np.inf, 0.0, -0.0, -1.0, -5e-324,
               [1.0], (1.0,), np.array([1.0, 2.0]), np.array([2.0]),
               np.array(True), object()]
 
 
 @pytest.mark.parametrize("bad", BAD_VALUES, ids=repr)
-@pytest.mark.parametrize("label,call,param", CALLS, ids=[c[0] for c in CALLS])
-def test_parameters_must_be_finite_positive_real_numbers(label, call, param,
-                                                        bad):
+@pytest.mark.parametrize("name,param", CALLS)
+def test_parameters_must_be_finite_positive_real_numbers(name, param, bad):
     # issue 21: "Strings and True are accepted as parameters".
     with pytest.raises(ValueError, match=re.escape(
             f"{param} must be a finite positive number, got {param}={bad!r}")):
-        call(bad)()
+        _call(name, param, bad)
 
 
-@pytest.mark.parametrize("label,call,param", CALLS, ids=[c[0] for c in CALLS])
-def test_parameters_beyond_float64_and_none_are_refused(label, call, param):
+@pytest.mark.parametrize("name,param", CALLS)
+def test_parameters_beyond_float64_and_none_are_refused(name, param):
     with pytest.raises(ValueError, match=f"{param} must be a finite positive "
                                          r"number \(a float64\)"):
-        call(10**400)()
-    if not (param == "V" and label.split(":")[0] in ("dryden", "von_karman")):
+        _call(name, param, 10**400)
+    if not (param == "V" and name in ("dryden", "von_karman")):
         with pytest.raises(ValueError, match=f"got {param}=None"):
-            call(None)()
+            _call(name, param, None)
+    else:                                  # V=None: the spatial spectrum
+        _call(name, param, None)
 
 
 @pytest.mark.parametrize("value", [np.float64(2.0), np.float32(2.0),
@@ -545,18 +535,10 @@ def test_davenport_coherence_at_extreme_arguments(V, decay, cycles):
     g = wind.davenport_coherence(w[:, None], d[None], V=V, decay=decay,
                                  cycles=cycles)
     assert g.shape == (w.size, d.size)
-    ref = np.array([[_ref_coherence(2 * np.pi * x if cycles else x, s, V, decay)
-                     for s in d] for x in w])
-    if cycles:   # 2 pi x for x = 1e300 is not a float64: as 2 pi f itself
-        ref[-1] = [_ref_coherence_per_hz(1e300, s, V, decay) for s in d]
+    ref = np.array([[_ref_coherence(x, s, V, decay, cycles) for s in d]
+                    for x in w])
     assert np.all(g[:, 0] == 1.0) and np.all(g[0] == 1.0)   # d = 0, f = 0
     _assert_matches(g, ref, rtol=1e-12)
-
-
-def _ref_coherence_per_hz(f, d, V, decay):
-    with localcontext() as ctx:
-        ctx.prec = 50
-        return float((-_dec(decay) * _dec(f) * abs(_dec(d)) / _dec(V)).exp())
 
 
 @pytest.mark.parametrize("V,decay", [(1e-300, 7.0), (1e200, 1e-300),
