@@ -7,6 +7,7 @@ the peak at omega_p = 2 pi / Tp, the per-Hz form, and Fossen's linear model.
 """
 
 import re
+import warnings
 from decimal import Decimal, localcontext
 
 import numpy as np
@@ -180,7 +181,9 @@ def test_pierson_moskowitz_far_below_the_peak_is_exactly_zero():
     # RuntimeWarnings (warnings are errors here); the true value at 1e-80 is
     # exp(-1.25 (0.628 / 1e-80)^4) ~ exp(-2e320) = 0.  At 1 rad/s: (5/16)
     # Hs^2 wp^4 exp(-1.25 wp^4) = 0.641329...
-    S = waves.pierson_moskowitz([1e-80, 1.0], Hs=4, Tp=10)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")      # whatever pytest is told
+        S = waves.pierson_moskowitz([1e-80, 1.0], Hs=4, Tp=10)
     assert S[0] == 0.0
     wp = 2 * np.pi / 10
     assert S[1] == pytest.approx(5 / 16 * 16 * wp**4 * np.exp(-1.25 * wp**4),
@@ -193,7 +196,9 @@ def test_pierson_moskowitz_with_a_tiny_peak_period():
     # the spectrum is 0 (exp(-1.25 (6e300)^4)); at omega_p it is (5/16)
     # Hs^2 / omega_p e^-1.25 = 2.23e-301.
     wp = 2 * np.pi / 1e-300
-    S = waves.pierson_moskowitz([1.0, wp, 1e308], Hs=4, Tp=1e-300)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        S = waves.pierson_moskowitz([1.0, wp, 1e308], Hs=4, Tp=1e-300)
     assert S[0] == 0.0
     assert S[1] == pytest.approx(5 / 16 * 16 / wp * np.exp(-1.25), rel=1e-12)
     _assert_matches(S, [_ref(w, 4.0, 1e-300) for w in (1.0, wp, 1e308)],

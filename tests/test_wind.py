@@ -8,6 +8,7 @@ coherence (Davenport, Q. J. R. Meteorol. Soc. 87, 1961).
 """
 
 import re
+import warnings
 from decimal import Decimal, localcontext
 from fractions import Fraction
 
@@ -432,7 +433,9 @@ def test_gust_spectra_at_extreme_frequencies(fn, component, standard):
     # 1e300 the true value (< 1e-500) underflows to exactly 0.
     kw = dict(sigma=2.0, L=533.0, V=50.0, component=component,
               standard=standard)
-    S = fn([0.0, 1e-300, 1e-80, 1e300], **kw)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")      # whatever pytest is told
+        S = fn([0.0, 1e-300, 1e-80, 1e300], **kw)
     Lf = 533.0 * (2 if component != "u" and standard == "MIL-HDBK-1797" else 1)
     S0 = 4.0 * (2 if component == "u" else 1) * Lf / np.pi / 50.0
     assert S[0] == pytest.approx(S0, rel=1e-15)
