@@ -438,10 +438,19 @@ def paper_recipe():
 
     Examples
     --------
+    >>> import warnings
     >>> w, S = gfs.road.road_example()
-    >>> fit = gfs.fit_spectrum(w, S, order=8, **gfs.paper_recipe())
+    >>> with warnings.catch_warnings(record=True) as caught:
+    ...     warnings.simplefilter("always")
+    ...     fit = gfs.fit_spectrum(w, S, order=8, **gfs.paper_recipe())
     >>> fit.order, fit.method, fit.reduction
     (8, 'dft', 'summand')
+
+    The bare recipe's biproper filter stands far above the top of the band
+    (no prior), and the variance check says so:
+
+    >>> print(str(caught[0].message)[:58])
+    the filter's variance over the data band, 0.0003655, is 1.
     """
     return dict(lam=0.2, basis=fir(126), method="dft", prior=None,
                 reduction="summand", refine=False, extrapolation="free")

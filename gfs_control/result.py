@@ -90,7 +90,7 @@ class SpectrumFit:
     Examples
     --------
     >>> w, S = gfs.road.road_example()
-    >>> fit = gfs.fit_spectrum(w, S, order=4)
+    >>> fit = gfs.fit_spectrum(w, S, order=4, extrapolation="flat")
     >>> isinstance(fit, gfs.SpectrumFit), fit.G_ss.nstates, fit.relative_degree
     (True, 4, 1)
     """

@@ -340,9 +340,10 @@ def road_example(cycles=False):
     >>> omega, S = gfs.road.road_example()
     >>> omega.shape, bool(np.isclose(omega[0], 2 * np.pi * 0.01))
     ((63,), True)
-    >>> fit = gfs.fit_spectrum(omega, S, order=4)
+    >>> fit = gfs.fit_spectrum(omega, S, order=4, extrapolation="flat")
     >>> n, S_n = gfs.road.road_example(cycles=True)
-    >>> fit_n = gfs.fit_spectrum(n, S_n, cycles=True, order=4)
+    >>> fit_n = gfs.fit_spectrum(n, S_n, cycles=True, order=4,
+    ...                          extrapolation="flat")
     >>> fit.noise_intensity, fit_n.noise_intensity
     (3.14159..., 0.5)
     >>> bool(np.isclose(fit.variance(), fit_n.variance(), rtol=1e-6))

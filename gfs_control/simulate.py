@@ -558,9 +558,11 @@ def simulate_profile(G, length, spacing, *, psd=None, seed=None,
     one-sided, 1 for two-sided,
     :func:`gfs_control.road.white_noise_intensity`).
 
-    With the default ``extrapolation='auto'`` a fit of a road spectrum is
-    held level below its band, so that the profile's variance is set by
-    the band's level and not by a slow drift the data never saw
+    A fit of a road spectrum with ``extrapolation='flat'`` is held level
+    below its band, so that the profile's variance is set by the band's
+    level and not by a slow drift the data never saw; the default
+    ``'auto'`` holds it there only where that costs no in-band accuracy,
+    and otherwise says how much of the variance lies below the band
     (:func:`fit_spectrum`).
 
     The PSD of the *samples* (e.g. ``scipy.signal.welch(z, fs=1/spacing)``)
@@ -616,7 +618,8 @@ def simulate_profile(G, length, spacing, *, psd=None, seed=None,
     From a fit of a road PSD given per cycle/m:
 
     >>> n = np.logspace(-2, 0.5, 40)                  # cycles/m
-    >>> fit = gfs.fit_spectrum(n, gfs.road.iso8608_psd(n, "C"), cycles=True)
+    >>> fit = gfs.fit_spectrum(n, gfs.road.iso8608_psd(n, "C"), cycles=True,
+    ...                        extrapolation="flat")
     >>> prof = gfs.simulate_profile(fit, length=500.0, spacing=0.1, seed=0)
     >>> bool(np.isclose(prof.variance, fit.variance()))
     True

@@ -15,6 +15,15 @@ import control as ct
 import gfs_control as gfs
 from ._util import max_db_error, sb10yd_filter
 
+# road spectra fitted with the defaults: the free fit is kept where holding
+# the level below the band costs in-band error, and says how much of its
+# variance lies below the band (tests/test_band.py checks those warnings)
+pytestmark = pytest.mark.filterwarnings(
+    "ignore:the filter's extrapolation sets:gfs_control.FitWarning",
+    "ignore:extrapolation='auto'. holding:gfs_control.FitWarning",
+)
+
+
 _N = np.logspace(-2, 1, 100)  # cycles/m
 
 

@@ -7,6 +7,17 @@ import control as ct
 import gfs_control as gfs
 from ._util import assert_roots_close
 
+# road spectra fitted with the defaults: the free fit is kept where holding
+# the level below the band costs in-band error, and says how much of its
+# variance lies below the band (tests/test_band.py checks those warnings)
+pytestmark = pytest.mark.filterwarnings(
+    "ignore:the filter's extrapolation sets:gfs_control.FitWarning",
+    "ignore:extrapolation='auto'. holding:gfs_control.FitWarning",
+    # the paper's bare recipe at low order (tests/test_numbers.py checks it)
+    "ignore:the filter's variance over the data band:gfs_control.FitWarning",
+)
+
+
 OMEGA = np.logspace(-2, 2, 200)  # non-uniform, log-spaced
 
 
@@ -119,9 +130,10 @@ def test_relocation_adds_the_reduced_poles_to_the_basis():
     G0 = _tf([1, 2], [1, 0.5])
     S = gfs.filter_spectrum(G0, OMEGA)
     # relocation runs when the truncated model is off by more than tol_db/10
-    fit = gfs.fit_spectrum(OMEGA, S, order=1, tol_db=1e-4)
+    # (without the refinement, whose rational start is exact here)
+    fit = gfs.fit_spectrum(OMEGA, S, order=1, tol_db=1e-4, refine=False)
     assert len(fit.basis) == 17 and any("relocated" in n for n in fit.notes)
-    assert len(gfs.fit_spectrum(OMEGA, S, order=1).basis) == 16
+    assert len(gfs.fit_spectrum(OMEGA, S, order=1, refine=False).basis) == 16
     # the added pole is the first estimate of G0's (mapped to the disc)...
     assert np.min(np.abs(fit.basis.poles - gfs.poles_to_discrete([-0.5], fit.lam))) < 1e-2
     # ...and the final filter has G0's pole

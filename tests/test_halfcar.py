@@ -7,6 +7,15 @@ import scipy.signal
 
 import gfs_control as gfs
 
+# road spectra fitted with the defaults: the free fit is kept where holding
+# the level below the band costs in-band error, and says how much of its
+# variance lies below the band (tests/test_band.py checks those warnings)
+pytestmark = pytest.mark.filterwarnings(
+    "ignore:the filter's extrapolation sets:gfs_control.FitWarning",
+    "ignore:extrapolation='auto'. holding:gfs_control.FitWarning",
+)
+
+
 
 def test_half_car_static_gains():
     car = gfs.half_car(b=1.5)

@@ -138,7 +138,8 @@ def test_automatic_order_and_result_methods():
     assert any("order" in n for n in fit.notes)
     axs = fit.plot()
     assert axs.shape == (2, 2) and axs[1, 0].get_visible()
-    assert not axs[0, 1].get_visible()
+    # the upper triangle shows the cross-spectrum's phase: no empty panel
+    assert axs[0, 1].get_visible() and axs[0, 1].lines
 
 
 def test_positivity_raise_and_lift():

@@ -8,6 +8,15 @@ from hypothesis import assume, given, settings, strategies as st, HealthCheck
 import gfs_control as gfs
 from ._util import assert_roots_close
 
+# road spectra fitted with the defaults: the free fit is kept where holding
+# the level below the band costs in-band error, and says how much of its
+# variance lies below the band (tests/test_band.py checks those warnings)
+pytestmark = pytest.mark.filterwarnings(
+    "ignore:the filter's extrapolation sets:gfs_control.FitWarning",
+    "ignore:extrapolation='auto'. holding:gfs_control.FitWarning",
+)
+
+
 OMEGA = np.logspace(-2, 2, 120)
 # derandomize: CI runs the same examples every time (no flaky failures), and
 # a failure found locally with a random seed is added as an explicit case
@@ -162,7 +171,9 @@ def test_no_fit_is_ever_unstable_or_non_minimum_phase(seed, order, noise):
 # noisy estimates are left free below the band, where the filter may rise
 @pytest.mark.filterwarnings(
     "ignore:the filter's extrapolation sets:gfs_control.FitWarning",
-    "ignore:extrapolation='auto'. holding:gfs_control.FitWarning")
+    "ignore:extrapolation='auto'. holding:gfs_control.FitWarning",
+    # an order too low, or a dB fit of chi-square scatter, misses the variance
+    "ignore:the filter's variance over the data band:gfs_control.FitWarning")
 @settings(max_examples=20, **SETTINGS)
 @given(G0=filters(), seed=st.integers(0, 2**32 - 1), order=st.integers(1, 8),
        dof=st.sampled_from([8, 16, 64]))

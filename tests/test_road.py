@@ -1,5 +1,7 @@
 """Road spectra, converters and conventions (gfs_control.road)."""
 
+import warnings
+
 import numpy as np
 import pytest
 import control as ct
@@ -155,12 +157,19 @@ def test_road_example():
 def test_road_example_variance_is_the_roads():
     # the quickstart: fitted as given, the filter's variance is the road's,
     # the cycles=True figure (7.75e-4 m^2 on the paper's 63 samples)
-    fit = gfs.fit_spectrum(*road.road_example(), order=8)
-    fit_c = gfs.fit_spectrum(*road.road_example(cycles=True), order=8,
-                             cycles=True)
-    assert fit.noise_intensity == pytest.approx(np.pi)
-    assert fit.variance() == pytest.approx(fit_c.variance(), rel=0.01)
-    assert fit_c.variance() == pytest.approx(7.75e-4, rel=0.01)
+    # the filter of either route, whatever its extrapolation
+    for kw in (dict(extrapolation="flat"), {}):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", gfs.FitWarning)
+            fit = gfs.fit_spectrum(*road.road_example(), order=8, **kw)
+            fit_c = gfs.fit_spectrum(*road.road_example(cycles=True),
+                                     order=8, cycles=True, **kw)
+        assert fit.noise_intensity == pytest.approx(np.pi)
+        assert fit.variance() == pytest.approx(fit_c.variance(), rel=0.01)
+        assert fit.variance((0.02 * np.pi, 20 * np.pi)) == pytest.approx(
+            fit_c.variance((0.01, 10.0)), rel=0.01)
+        if kw:   # held level below the band as the paper's data were
+            assert fit_c.variance() == pytest.approx(7.75e-4, rel=0.01)
 
 
 # ------------------------------------------------------- convergence factor

@@ -7,6 +7,17 @@ import control as ct
 import gfs_control as gfs
 from ._util import assert_roots_close
 
+# road spectra fitted with the defaults: the free fit is kept where holding
+# the level below the band costs in-band error, and says how much of its
+# variance lies below the band (tests/test_band.py checks those warnings)
+pytestmark = pytest.mark.filterwarnings(
+    "ignore:the filter's extrapolation sets:gfs_control.FitWarning",
+    "ignore:extrapolation='auto'. holding:gfs_control.FitWarning",
+    # the paper's bare recipe at low order (tests/test_numbers.py checks it)
+    "ignore:the filter's variance over the data band:gfs_control.FitWarning",
+)
+
+
 ROAD_W, ROAD_S = gfs.road.road_example()  # Section V: kappa=0.76e-5, N=63
 
 
@@ -21,10 +32,9 @@ def _assert_valid(fit):
 
 @pytest.mark.parametrize("order", [1, 2, 4, 8])
 def test_road_defaults(order):
-    if order == 1:   # one pole cannot hold the level and fit the band
-        with pytest.warns(gfs.FitWarning, match="flat extrapolation is"):
-            fit = gfs.fit_spectrum(ROAD_W, ROAD_S, order=order)
-    else:
+    # holding the level below the band costs in-band error at every order
+    # here: the free fit comes back, with the share of its variance below
+    with pytest.warns(gfs.FitWarning, match="would cost"):
         fit = gfs.fit_spectrum(ROAD_W, ROAD_S, order=order)
     _assert_valid(fit)
     assert fit.G_ss.nstates == order

@@ -136,8 +136,8 @@ def test_sample_at_zero_frequency():
 @pytest.mark.parametrize("k", [-17, -12, 29, 100])
 def test_road_at_any_scale_of_S(k):
     w, S = gfs.road.road_example()
-    ref = gfs.fit_spectrum(w, S, order=4)
-    fit = _no_warnings(gfs.fit_spectrum, w, S * 10.0**k, order=4)
+    ref = gfs.fit_spectrum(w, S, order=4, extrapolation="flat")
+    fit = _no_warnings(gfs.fit_spectrum, w, S * 10.0**k, order=4, extrapolation="flat")
     # the same fit, to the refinement's stopping tolerance
     np.testing.assert_allclose(fit.error_db(), ref.error_db(), atol=1e-4)
     assert_roots_close(fit.G_ss.poles(), ref.G_ss.poles(), rtol=1e-3)
@@ -146,8 +146,8 @@ def test_road_at_any_scale_of_S(k):
 @pytest.mark.parametrize("k", [-12, 12])
 def test_road_at_any_scale_of_omega(k):
     w, S = gfs.road.road_example()
-    ref = gfs.fit_spectrum(w, S, order=4)
-    fit = _no_warnings(gfs.fit_spectrum, w * 10.0**k, S, order=4)
+    ref = gfs.fit_spectrum(w, S, order=4, extrapolation="flat")
+    fit = _no_warnings(gfs.fit_spectrum, w * 10.0**k, S, order=4, extrapolation="flat")
     np.testing.assert_allclose(fit.error_db(), ref.error_db(), atol=1e-4)
     assert_roots_close(fit.G_ss.poles(), ref.G_ss.poles() * 10.0**k, rtol=1e-3)
 
@@ -165,7 +165,7 @@ def test_omega_beyond_what_a_transfer_function_holds():
 def test_lam_far_from_the_band(factor):
     w, S = gfs.road.road_example()
     lam = factor * (w[0] if factor < 1 else w[-1])
-    fit = _no_warnings(gfs.fit_spectrum, w, S, order=4, lam=lam)
+    fit = _no_warnings(gfs.fit_spectrum, w, S, order=4, lam=lam, extrapolation="flat")
     assert fit.lam == lam and max_db_error(fit.G, w, S) < 1.0
 
 
@@ -276,7 +276,8 @@ def test_concurrent_fits_leave_the_warning_filters_alone():
     w, S = gfs.road.road_example()
     out = []
     threads = [threading.Thread(
-        target=lambda: out.append(gfs.fit_spectrum(w, S, order=4).score.max_db))
+        target=lambda: out.append(gfs.fit_spectrum(
+            w, S, order=4, extrapolation="flat").score.max_db))
         for _ in range(3)]
     for t in threads:
         t.start()
@@ -285,7 +286,7 @@ def test_concurrent_fits_leave_the_warning_filters_alone():
     assert len(out) == 3 and len(set(out)) == 1
     assert warnings.filters == before
     state = np.geterr()
-    gfs.fit_spectrum(w, S, order=2)
+    gfs.fit_spectrum(w, S, order=2, extrapolation="flat")
     assert np.geterr() == state
 
 
@@ -296,7 +297,13 @@ def test_periodogram_with_its_zero_frequency_bin():
 
     x = lfilter([1.0], [1.0, -0.9], np.random.default_rng(1).standard_normal(4096))
     f, P = periodogram(x)     # P[0] ~ 1e-30: the mean was removed
-    fit = _no_warnings(gfs.fit_spectrum, 2 * np.pi * f, P, order=2)
+    # a dB fit of a raw periodogram sits at its geometric mean, e^-0.577 =
+    # 0.56 of the level of chi^2_2 samples: the variance check says so
+    with pytest.warns(gfs.FitWarning, match="integral of the samples") as rec:
+        fit = gfs.fit_spectrum(2 * np.pi * f, P, order=2)
+    assert len(rec) == 1
+    ratio = float(str(rec[0].message).split(" is ")[1].split()[0])
+    assert 0.45 < ratio < 0.7
     assert any("treated as zeros of the spectrum" in n for n in fit.notes)
     assert np.isnan(fit.error_db()[0]) or fit.S[0] < 1e-20
     assert np.nanmax(np.abs(fit.error_db()[1:])) < 40  # chi^2_2 scatter

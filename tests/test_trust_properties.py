@@ -13,6 +13,15 @@ import gfs_control as gfs
 from ._util import max_db_error
 from .test_properties import filters
 
+# road spectra fitted with the defaults: the free fit is kept where holding
+# the level below the band costs in-band error, and says how much of its
+# variance lies below the band (tests/test_band.py checks those warnings)
+pytestmark = pytest.mark.filterwarnings(
+    "ignore:the filter's extrapolation sets:gfs_control.FitWarning",
+    "ignore:extrapolation='auto'. holding:gfs_control.FitWarning",
+)
+
+
 OMEGA = np.logspace(-2, 2, 120)
 SETTINGS = dict(deadline=None, derandomize=True,
                 suppress_health_check=[HealthCheck.too_slow])
@@ -76,7 +85,9 @@ def test_auto_order_meets_tol_db(G0):
 # (any other warning is an error, by the test configuration)
 @pytest.mark.filterwarnings(
     "ignore:the filter's extrapolation sets:gfs_control.FitWarning",
-    "ignore:extrapolation='auto'. holding:gfs_control.FitWarning")
+    "ignore:extrapolation='auto'. holding:gfs_control.FitWarning",
+    # an order too low, or a dB fit of chi-square scatter, misses the variance
+    "ignore:the filter's variance over the data band:gfs_control.FitWarning")
 @settings(max_examples=15, **SETTINGS)
 @given(G0=rational(), r=st.integers(1, 6))
 def test_defaults_never_worse_than_refine_false(G0, r):
