@@ -10,6 +10,7 @@ the process pool and the dask cluster are what the time goes on.
 
 import concurrent.futures as cf
 import functools
+import multiprocessing
 import os
 import pickle
 import sys
@@ -141,14 +142,19 @@ def test_errors_raise_keeps_the_type_and_attributes(monkeypatch):
 
 
 class _DyingPool(cf.ProcessPoolExecutor):
-    """A process pool whose worker dies (os._exit) on its first task."""
+    """A process pool whose worker dies (os._exit) on its first task.  Its
+    worker is started by a fork server, not forked from this process, which
+    may be running a dask cluster's threads by then."""
+
+    def __init__(self):
+        super().__init__(1, mp_context=multiprocessing.get_context("forkserver"))
 
     def submit(self, fn, *args, **kwargs):
         return super().submit(os._exit, 1)
 
 
 def test_a_dead_worker_gives_each_item_its_own_exception():
-    with _DyingPool(1) as pool, pytest.warns(gfs.FitWarning) as record:
+    with _DyingPool() as pool, pytest.warns(gfs.FitWarning) as record:
         fits = gfs.fit_spectra(W, ROWS, executor=pool, order=1, chunksize=2)
     assert all(isinstance(f, cf.process.BrokenProcessPool) for f in fits)
     for i, fit in enumerate(fits):
@@ -159,7 +165,7 @@ def test_a_dead_worker_gives_each_item_its_own_exception():
     assert all(fits[i] is not fits[j] for i in range(5) for j in range(i))
     assert str(_failure_warnings(record)[0].message).startswith(
         "5 of 5 spectra could not be fitted: items 0, 1, 2, 3, 4;")
-    with _DyingPool(1) as pool, \
+    with _DyingPool() as pool, \
             pytest.raises(cf.process.BrokenProcessPool, match=r"^item \d: "):
         gfs.fit_spectra(W, ROWS, executor=pool, order=1, errors="raise")
 
