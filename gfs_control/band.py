@@ -27,8 +27,8 @@ from .response import band_power
 from .samples import _bottom
 from .score import log_spectrum
 
-__all__ = ["band_check", "choose_extrapolation", "flat_level_missed",
-           "variance_check"]
+# the stage's other steps stay one namespace down (gfs.band.*)
+__all__ = ["band_check"]
 
 #: ``extrapolation='flat'`` promises the spectrum within this many dB of
 #: ``S(omega_min)`` from ``omega_min / 100`` to ``omega_min``.

@@ -177,16 +177,19 @@ def fit_spectrum(omega, S, *, order=None, lam=None, basis=None, method="auto",
         ``S(omega_min)`` down to ``omega_min / 100``, the usual physical
         assumption for road and wind spectra (:func:`extend_below`: the
         samples get a level extension that every decision is scored on).
-        'auto' (default): 'flat' for samples of a spectrum that rises
-        towards the bottom of the band (slope below ``omega^-0.5``), 'free'
-        otherwise, for noisy estimates (whose lowest bins are their least
-        certain) and for ``method='dft'`` (the paper's recipe).  The
-        default is what a user of :func:`simulate_profile` expects: a
-        profile whose variance the band's level sets, not a drift from
-        below the band.  A :class:`FitWarning` says when more than half of
-        :meth:`SpectrumFit.variance` lies below the band where the filter
-        extrapolates freely and rises above the lowest samples' level
-        (:func:`band_check`), or when 'flat' misses its 3 dB;
+        'auto' (default): the samples are fitted free; where they rise
+        towards the bottom of the band (slope below ``omega^-0.5``, not a
+        noisy estimate, not ``method='dft'``) and the free filter leaves
+        ``S(omega_min)`` by more than 3 dB below it, they are fitted again
+        held level, and that fit is returned if its in-band error is at
+        most ``max(0.05 dB, 10 %)`` above the free one's; otherwise the free
+        fit is returned with a :class:`FitWarning` giving the share of its
+        variance below the band (``gfs.band.choose_extrapolation``).  A
+        :class:`FitWarning` also says when more than half of
+        :meth:`SpectrumFit.variance` lies outside the band where the filter
+        extrapolates freely (:func:`band_check`), when 'flat' misses its
+        3 dB, and when the variance over the band is more than 20 % off the
+        integral of the samples (``gfs.band.variance_check``);
         ``fit.notes`` gives the split below, in and above the band.
     floor : 'auto', None or float
         Samples below ``floor`` times the largest one are raised to that

@@ -171,7 +171,7 @@ def test_scale_invariance_with_the_flat_extrapolation():
 
 def test_simulate_profile_and_ride_study_take_the_fit():
     n, S = gfs.road.road_example(cycles=True)
-    fit = gfs.fit_spectrum(n, S, cycles=True, order=4)
+    fit = gfs.fit_spectrum(n, S, cycles=True, order=4, extrapolation="flat")
     prof = gfs.simulate_profile(fit, length=100.0, spacing=0.5, seed=0)
     assert prof.intensity == fit.noise_intensity == 0.5
     assert prof.variance == pytest.approx(fit.variance(), rel=1e-9)
@@ -181,7 +181,8 @@ def test_simulate_profile_and_ride_study_take_the_fit():
         gfs.simulate_profile(fit, 100.0, 0.5, psd="two-sided")
     # a fit per rad/m: its own intensity (pi), the same profile statistics
     # as the bare filter of the per-cycle fit with q = 1/2
-    rad = gfs.fit_spectrum(2 * np.pi * n, S / (2 * np.pi), order=4)
+    rad = gfs.fit_spectrum(2 * np.pi * n, S / (2 * np.pi), order=4,
+                           extrapolation="flat")
     assert rad.noise_intensity == np.pi
     study_fit = gfs.ride_study(fit, 20.0)
     study_rad = gfs.ride_study(rad, 20.0)
