@@ -68,6 +68,11 @@ def test_road_order_8_within_a_tenth_of_a_db(refine):
     fit = gfs.fit_spectrum(w, S, order=8, refine=refine, extrapolation="free")
     assert fit.order == 8 and fit.refined.accepted
     assert max_db_error(fit.G, w, S) < 0.1
-    # the default holds the spectrum level below the band, at a small cost
-    flat = gfs.fit_spectrum(w, S, order=8, refine=refine)
+    # held level below the band, at a small cost (the default keeps the
+    # free fit here: the level costs more than max(0.05 dB, 10 %))
+    flat = gfs.fit_spectrum(w, S, order=8, refine=refine, extrapolation="flat")
     assert flat.extrapolation == "flat" and max_db_error(flat.G, w, S) < 0.25
+    # the default: flat only where it costs at most max(0.05 dB, 10 %)
+    auto = gfs.fit_spectrum(w, S, order=8, refine=refine)
+    free_db = max_db_error(fit.G, w, S)
+    assert max_db_error(auto.G, w, S) <= free_db + max(0.05, 0.1 * free_db)
