@@ -1,5 +1,7 @@
 """Helpers shared by the tests."""
 
+import warnings
+
 import numpy as np
 
 
@@ -32,3 +34,14 @@ def max_db_error(G, omega, S):
     r = G.frequency_response(np.asarray(omega, dtype=float))
     return float(np.max(np.abs(10 * np.log10(np.abs(r.complex.ravel()) ** 2
                                              / np.asarray(S)))))
+
+
+def fit_and_warnings(*args, **kwargs):
+    """gfs.fit_spectrum, and the texts of the FitWarnings it raised."""
+    import gfs_control as gfs
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        fit = gfs.fit_spectrum(*args, **kwargs)
+    return fit, [str(c.message) for c in caught
+                 if issubclass(c.category, gfs.FitWarning)]

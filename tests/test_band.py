@@ -1,25 +1,18 @@
 """Band limits (issue 12 item 2): the extrapolation below the band, the
 variance outside it, and the exact band integral behind fit.variance(band)."""
 
-import warnings
-
 import numpy as np
 import pytest
 import control as ct
 from scipy import integrate
 
 import gfs_control as gfs
+from ._util import fit_and_warnings
 
 s = ct.tf("s")
 
 
-def _fit(*args, **kwargs):
-    """fit_spectrum, returning the FitWarnings it raised."""
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        fit = gfs.fit_spectrum(*args, **kwargs)
-    return fit, [str(c.message) for c in caught
-                 if issubclass(c.category, gfs.FitWarning)]
+_fit = fit_and_warnings
 
 
 @pytest.mark.parametrize("G", [

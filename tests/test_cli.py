@@ -7,7 +7,6 @@ import socket
 import stat
 import subprocess
 import sys
-import threading
 
 import numpy as np
 import pytest
@@ -202,20 +201,6 @@ def small_table(tmp_path):
     return path
 
 
-@pytest.fixture
-def no_replace_of_special_files(monkeypatch):
-    """os.replace refuses any target that exists and is not a regular file:
-    a regression fails the test instead of replacing a device node."""
-    replace = os.replace
-
-    def guarded(src, dst, **kwargs):
-        if os.path.lexists(dst) and not stat.S_ISREG(os.stat(dst).st_mode):
-            raise AssertionError(f"os.replace onto {dst}, not a regular file")
-        return replace(src, dst, **kwargs)
-
-    monkeypatch.setattr(os, "replace", guarded)
-
-
 @pytest.mark.skipif(not os.path.exists("/dev/full"), reason="no /dev/full")
 @pytest.mark.skipif(not hasattr(os, "geteuid") or os.geteuid() != 0,
                     reason="only root could replace /dev/full")
@@ -233,17 +218,12 @@ def test_json_to_dev_full_exits_nonzero_and_keeps_the_device(
     assert stat.S_ISCHR(after.st_mode) and after.st_rdev == before.st_rdev
 
 
-def test_json_into_a_fifo(small_table, tmp_path, capsys,
+def test_json_into_a_fifo(small_table, capsys, fifo_reader,
                           no_replace_of_special_files):
-    fifo = tmp_path / "out.json"
-    os.mkfifo(fifo)
-    received = []
-    reader = threading.Thread(target=lambda: received.append(fifo.read_text()),
-                              daemon=True)
-    reader.start()
+    fifo, read = fifo_reader
     rc = main(["fit", str(small_table), "--order", "1", "--cycles",
                "--json", str(fifo)])
-    reader.join(timeout=30)
+    received = [read().decode("utf-8")]
     assert rc == 0, capsys.readouterr().err
     assert f"Wrote {fifo}" in capsys.readouterr().out
     assert stat.S_ISFIFO(os.stat(fifo).st_mode)

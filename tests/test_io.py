@@ -4,7 +4,6 @@ import json
 import os
 import socket
 import stat
-import threading
 
 import numpy as np
 import pytest
@@ -214,35 +213,15 @@ def matrix_fit():
                             outputs=["left", "right"], name="tracks")
 
 
-@pytest.fixture
-def no_replace_of_special_files(monkeypatch):
-    """os.replace refuses any target that exists and is not a regular file,
-    so that a regression fails the test instead of replacing a device."""
-    replace = os.replace
-
-    def guarded(src, dst, **kwargs):
-        if os.path.lexists(dst) and not stat.S_ISREG(os.stat(dst).st_mode):
-            raise AssertionError(f"os.replace onto {dst}, not a regular file")
-        return replace(src, dst, **kwargs)
-
-    monkeypatch.setattr(os, "replace", guarded)
-
-
-def test_fifo_is_written_into_and_stays_a_fifo(tmp_path,
+def test_fifo_is_written_into_and_stays_a_fifo(tmp_path, fifo_reader,
                                                no_replace_of_special_files):
-    fifo = tmp_path / "pipe"
-    os.mkfifo(fifo)
-    received = []
-    reader = threading.Thread(target=lambda: received.append(fifo.read_bytes()),
-                              daemon=True)
-    reader.start()
+    fifo, read = fifo_reader
     written = gfs.save_filter(fifo, ct.tf([1], [1, 1], name="G"))
-    reader.join(timeout=30)
-    assert not reader.is_alive(), "the reader got no end of file"
+    received = read()
     assert stat.S_ISFIFO(os.stat(fifo).st_mode)
-    assert json.loads(received[0].decode("utf-8")) == written
+    assert json.loads(received.decode("utf-8")) == written
     assert written["num"] == [1.0] and written["name"] == "G"
-    assert [p.name for p in tmp_path.iterdir()] == ["pipe"]   # no temp file
+    assert [p.name for p in tmp_path.iterdir()] == [fifo.name]  # no temp file
 
 
 @pytest.mark.skipif(not os.path.exists("/dev/full"), reason="no /dev/full")

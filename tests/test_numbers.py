@@ -2,24 +2,18 @@
 units, the variance check, the band's shares, and the input checks that
 guard them (issue "Right numbers by default")."""
 
-import warnings
 
 import numpy as np
 import pytest
 import control as ct
 
 import gfs_control as gfs
+from ._util import fit_and_warnings
 
 s = ct.tf("s")
 
 
-def _fit(*args, **kwargs):
-    """fit_spectrum, returning the FitWarnings it raised."""
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        fit = gfs.fit_spectrum(*args, **kwargs)
-    return fit, [str(c.message) for c in caught
-                 if issubclass(c.category, gfs.FitWarning)]
+_fit = fit_and_warnings
 
 
 # --------------------------------------------- one unit system per helper
