@@ -40,19 +40,17 @@ def _stable_roots(coefficients):
     return s
 
 
-def rational_start(omega, S, n, r, weights=None):
+def rational_start(omega, S, n, r):
     """A stable, minimum-phase filter with n poles and n - r zeros whose
     ``|G|^2`` fits the samples as a rational function of ``omega^2``.
 
     Parameters
     ----------
     omega, S : array_like
-        Normalized samples (``S > 0`` used, ``omega`` near 1 in the middle
-        of the band).
+        Samples (those with ``S > 0`` are used); ``omega^2`` is scaled
+        to its geometric mean inside.
     n, r : int
         Number of poles and relative degree, ``0 <= r <= n``.
-    weights : array_like, optional
-        Per-sample weights of the relative error.
 
     Returns
     -------
@@ -80,7 +78,6 @@ def rational_start(omega, S, n, r, weights=None):
     m = n - r
     if n < 1 or m < 0 or w.size < n + m + 2:
         return None
-    wt = np.ones(w.size) if weights is None else np.asarray(weights)[ok]
     x = w * w
     xc = float(np.sqrt(x.min() * x.max())) or 1.0   # x near 1 mid-band
     xs = x / xc
@@ -92,7 +89,7 @@ def rational_start(omega, S, n, r, weights=None):
     with np.errstate(all="ignore"):
         for _ in range(SK_ITERATIONS):
             # (P - S Q) / (S Q_prev): the relative error, linear in P and Q
-            d = wt / (s * q_prev)
+            d = 1.0 / (s * q_prev)
             A = np.hstack([Vp * d[:, None], -(Vq[:, :n] * (s * d)[:, None])])
             b = s * d * xs ** n
             scale = np.linalg.norm(A, axis=0)
