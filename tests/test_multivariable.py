@@ -302,7 +302,8 @@ def test_siso_results_unchanged_by_the_generalizations():
     th = np.linspace(0, np.pi, 30)
     assert np.allclose(gfs.filter_spectrum(Gd, th), gfs.summand_spectrum(H, th))
     w, S = gfs.road.road_example()
-    fit = gfs.fit_spectrum(w, S, order=4, extrapolation="free")
+    with pytest.warns(gfs.FitWarning, match="of fit.variance"):  # free below
+        fit = gfs.fit_spectrum(w, S, order=4, extrapolation="free")
     assert fit.G_ss.nstates == 4 and np.max(np.abs(fit.error_db())) < 0.6
 
 
@@ -359,13 +360,15 @@ def test_fit_spectrum_dispatches_density_matrices():
 
 
 def test_siso_shapes_stay_siso():
-    # (N,) and (N, 1) are SISO fits, not p x p
+    # (N,), (N, 1) and (1, N) are one spectrum: SISO fits, not p x p
     w = np.logspace(-1, 1, 40)
     S = 1 / (1 + w ** 2)
     a = gfs.fit_spectrum(w, S, order=1)
     assert type(a) is gfs.SpectrumFit
-    with pytest.raises(ValueError, match=r"S must be a 1-D array.*\(40, 1\)"):
-        gfs.fit_spectrum(w, S[:, None], order=1)
+    for shaped in (S[:, None], S[None, :]):
+        b = gfs.fit_spectrum(w, shaped, order=1)
+        assert type(b) is gfs.SpectrumFit
+        np.testing.assert_array_equal(b.spectrum(), a.spectrum())
     with pytest.raises(ValueError, match=r"S must have shape .*\(40, 2, 3\)"):
         gfs.fit_spectrum(w, np.ones((40, 2, 3)))
 
