@@ -15,7 +15,7 @@ import numpy as np
 import control as ct
 
 from .band import band_check, variance_check
-from .rational import rational_start
+from ._rational import rational_start
 from .refine import _polynomials, _section_arrays
 from .result import SpectrumFit
 from .samples import ZERO_DB

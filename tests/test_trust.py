@@ -44,7 +44,14 @@ def test_auto_order_meets_tol_on_the_returned_filter(G0, order):
     assert fit.order == order == fit.G_ss.nstates
     err = max_db_error(fit.G, W60, S)   # python-control's own response
     assert err <= fit.score.max_db + 1e-9 and err < 0.05
-    assert_roots_close(fit.G.poles(), ct.poles(G0), rtol=1e-4)
+    # the denominator to 1e-6: a triple pole moves by the cube root of its
+    # coefficients' rounding, 1.9e-4 for an exact (5e-11 dB) filter
+    np.testing.assert_allclose(np.poly(fit.G.poles()).real,
+                               np.poly(ct.poles(G0)).real, rtol=1e-6)
+    p0 = ct.poles(G0)
+    gaps = np.abs(p0[:, None] - p0[None, :]) + np.eye(p0.size)
+    if gaps.min() > 1e-3:                                # simple poles
+        assert_roots_close(fit.G.poles(), p0, rtol=1e-4)
     # the note states the returned filter's own figure
     note = next(n for n in fit.notes if n.startswith(f"order {order}:"))
     assert "within tol_db=1.0 dB" in note
@@ -165,7 +172,13 @@ def test_omega_beyond_what_a_transfer_function_holds():
 def test_lam_far_from_the_band(factor):
     w, S = gfs.road.road_example()
     lam = factor * (w[0] if factor < 1 else w[-1])
-    fit = _no_warnings(gfs.fit_spectrum, w, S, order=4, lam=lam, extrapolation="flat")
+    if factor < 1:
+        fit = _no_warnings(gfs.fit_spectrum, w, S, order=4, lam=lam,
+                           extrapolation="flat")
+    else:   # the extension stops 6 decades below lam: none fits, so free
+        with pytest.warns(gfs.FitWarning, match="sets 77% of fit.variance"):
+            fit = gfs.fit_spectrum(w, S, order=4, lam=lam, extrapolation="flat")
+        assert fit.extrapolation == "free"
     assert fit.lam == lam and max_db_error(fit.G, w, S) < 1.0
 
 
