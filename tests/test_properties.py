@@ -152,6 +152,9 @@ def test_malformed_inputs_raise_value_error_only(case):
         gfs.fit_spectrum(w, S, **kw)
 
 
+# a low order may miss the band's variance, and say so (tests/test_numbers.py)
+@pytest.mark.filterwarnings(
+    "ignore:the filter's variance over the data band:gfs_control.FitWarning")
 @settings(max_examples=25, **SETTINGS)
 @given(seed=st.integers(0, 2**32 - 1), order=st.integers(1, 8),
        noise=st.floats(0.0, 1.0))

@@ -10,7 +10,7 @@ import control as ct
 from hypothesis import HealthCheck, given, settings, strategies as st
 
 import gfs_control as gfs
-from ._util import max_db_error
+from ._util import fit_and_warnings, max_db_error
 from .test_properties import filters
 
 # road spectra fitted with the defaults: the free fit is kept where holding
@@ -52,8 +52,12 @@ def test_scale_invariance(k, m):
     """S * 10^k and omega * 10^m give the same fit (dB error), to the
     refinement's stopping tolerance."""
     w, S = _ROAD
-    ref = gfs.fit_spectrum(w, S, order=4)
-    fit = _quiet(gfs.fit_spectrum, w * 10.0**m, S * 10.0**k, order=4)
+    ref, ref_warned = fit_and_warnings(w, S, order=4)
+    fit, warned = fit_and_warnings(w * 10.0**m, S * 10.0**k, order=4)
+    # the same decisions (the free fit kept, one below-band warning) ...
+    assert fit.extrapolation == ref.extrapolation
+    assert len(warned) == len(ref_warned) == 1 and "would cost" in warned[0]
+    # ... and the same filter
     np.testing.assert_allclose(fit.error_db(), ref.error_db(), atol=1e-4)
     np.testing.assert_allclose(np.sort(np.abs(fit.G_ss.poles())),
                                np.sort(np.abs(ref.G_ss.poles())) * 10.0**m,
