@@ -542,7 +542,7 @@ def _float_or_none(text):
         return None
 
 
-def read_spectrum(path, *, cycles=False):
+def read_spectrum(path):
     """Read two columns, frequency and spectrum, from a CSV or text table.
 
     Columns are separated by commas, semicolons or white space.  Blank
@@ -555,13 +555,15 @@ def read_spectrum(path, *, cycles=False):
     Parameters
     ----------
     path : str or os.PathLike
-    cycles : bool
-        The first column is in cycles per unit: ``omega = 2 pi n``.
 
     Returns
     -------
-    omega, S : ndarray
-        Angular frequencies and spectrum samples, in file order.
+    frequency, S : ndarray
+        The two columns as they stand, in file order: one unit system, the
+        file's.  A first column in cycles per unit (Hz, cycles/m) with S
+        per cycle per unit is fitted with ``fit_spectrum(f, S,
+        cycles=True)``; one in rad per unit with S per rad per unit as it
+        is.
 
     Raises
     ------
@@ -577,9 +579,10 @@ def read_spectrum(path, *, cycles=False):
     >>> path = os.path.join(tempfile.mkdtemp(), "S.csv")
     >>> with open(path, "w") as f:
     ...     _ = f.write("n,S  # cycles/m, m^3\\n0.5,2e-6\\n1,1e-6\\n")
-    >>> w, S = gfs.read_spectrum(path, cycles=True)
-    >>> np.allclose(w, [np.pi, 2 * np.pi]), S
-    (True, array([2.e-06, 1.e-06]))
+    >>> n, S = gfs.read_spectrum(path)
+    >>> n, S
+    (array([0.5, 1. ]), array([2.e-06, 1.e-06]))
+    >>> fit = gfs.fit_spectrum(n, S, cycles=True, order=1)
     """
     path = os.fspath(path)
     lines = _read_text(path).splitlines()
@@ -610,5 +613,4 @@ def read_spectrum(path, *, cycles=False):
         raise ValueError(f"{path}: no data rows (expected two columns: "
                           "frequency, spectrum)")
     data = np.array(rows)
-    w = data[:, 0] * (2 * np.pi if cycles else 1.0)
-    return w, data[:, 1]
+    return data[:, 0], data[:, 1]

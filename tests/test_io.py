@@ -88,8 +88,9 @@ def test_read_spectrum(tmp_path):
     w, s = gfs.read_spectrum(path)
     np.testing.assert_allclose(w, [0.1, 0.2, 0.4, 0.8])
     np.testing.assert_allclose(s, [2.0, 1.0, 0.5, 0.25])
-    w, _ = gfs.read_spectrum(path, cycles=True)
-    np.testing.assert_allclose(w, 2 * np.pi * np.array([0.1, 0.2, 0.4, 0.8]))
+    # one unit system: the columns as they stand (cycles=True is the fit's)
+    with pytest.raises(TypeError, match="cycles"):
+        gfs.read_spectrum(path, cycles=True)
 
 
 @pytest.mark.parametrize("text, match", [
