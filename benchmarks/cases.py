@@ -116,8 +116,10 @@ def make_cases(quick=False):
         _analytic("resonance", (s + 3) / (s**2 + 0.06 * s + 1), w,
                   "G0=(s+3)/(s^2+0.06s+1), zeta=0.03, N=100"),
     ]
-    omega, S = road_example()
-    cases.append(Case("road-split", omega, S, road=True,
+    # the paper's convention, |G(j 2 pi n)|^2 = S(n) with S per cycle/m, in
+    # which the published filters (33), (35), (36) are scored
+    n, S = road_example(cycles=True)
+    cases.append(Case("road-split", 2 * np.pi * n, S, road=True,
                       description="paper's split power law, N=63, "
                                   "0.01-10 cycles/m"))
     n = np.logspace(-2, 1, 100)
