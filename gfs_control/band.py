@@ -3,23 +3,22 @@
 White noise through ``fit.G`` has the variance :meth:`SpectrumFit.variance`,
 over the whole axis, while the data only cover ``[omega_min, omega_max]``.
 
-* :func:`flat_level_missed` and :func:`choose_extrapolation` decide, on the
-  returned filters, whether the spectrum is held level below the band
+* ``gfs.band.flat_level_missed`` and ``gfs.band.choose_extrapolation``
+  decide, on the returned filters, whether the spectrum is held level below the band
   (``extrapolation='auto'``): the samples are fitted free, and the flat
   extension is kept only where the free filter leaves ``S(omega_min)`` by
   more than ``FLAT_DB`` below the band and holding it costs at most
   ``max(0.05 dB, 10 %)`` of in-band error.
 * :func:`band_check` measures how much of the variance lies below and above
-  the band, how level the spectrum stays below it with
-  ``extrapolation='flat'``.  (No guess at Hz passed as rad per unit: a
-  peak at a round frequency is as likely in either unit.)
-* :func:`variance_check` compares the filter's variance over the band with
+  the band, and how level the spectrum stays below it with
+  ``extrapolation='flat'``.  (It makes no guess at Hz passed as rad per
+  unit: a peak at a round frequency is as likely in either unit.)
+* ``gfs.band.variance_check`` compares the filter's variance over the band with
   the integral of the samples.
 
 Each says so in notes and, where a figure a user takes from the filter is
 not the data's, in a :class:`FitWarning`.
 """
-
 
 import numpy as np
 
