@@ -151,25 +151,28 @@ class OrderSearch:
                 if moved[0].score < plain.score:
                     plain, moved[0] = moved[0], plain
                 rest += moved
-        rat = self._rational(n)
-        if rat is not None:
-            rest.append(Candidate(rat, scorer(rat), red, red.g_hat(n)[1]))
+        rest += [Candidate(r, scorer(r), red, red.g_hat(n)[1])
+                 for r in self._rational(n)]
         rest.sort(key=lambda c: c.score.key)
         self.tried[key] = [plain] + rest
         return self.tried[key]
 
     def _rational(self, n):
-        """The rational fit in ``omega^2`` with n poles and the prior's
-        relative degree (:func:`rational_start`), gain set by the scorer;
-        on clean samples, with a refinement and no explicit prior."""
+        """The rational fits in ``omega^2`` with n poles
+        (:func:`rational_start`), gains set by the scorer: with the prior's
+        relative degree and one less (a slope read at the top of the band
+        overstates it where a floor is about to level the spectrum off); on
+        clean samples, with a refinement and no explicit prior."""
         smp, pri = self.samples, self.prior
         if smp.noisy or pri.explicit or not self.opts.refine:
-            return None
+            return []
         data = smp.scored
-        r = rational_start(smp.w[data], smp.s[data], n, min(pri.r, n))
-        if r is None or not r.is_stable_minimum_phase():
-            return None
-        return self.scorer.fit_gain(r)
+        out = []
+        for r in range(min(pri.r, n), max(pri.r - 1, 0) - 1, -1):
+            roots = rational_start(smp.w[data], smp.s[data], n, r)
+            if roots is not None and roots.is_stable_minimum_phase():
+                out.append(self.scorer.fit_gain(roots))
+        return out
 
     def unrefined(self, n):
         """The best order-n filter before refinement."""

@@ -205,3 +205,13 @@ def test_rational_start_recovers_poles_and_zeros(G0):
                                np.sort_complex(G0.poles()), rtol=1e-6)
     np.testing.assert_allclose(np.sort_complex(r.zeros),
                                np.sort_complex(G0.zeros()), rtol=1e-6)
+
+
+def test_a_floor_about_to_level_the_spectrum_off_is_recovered():
+    # 1/(w^2 + a^2) + 1e-4 on a linear grid to 50 rad/s: the top slope
+    # (omega^-1.75) reads relative degree 1, the spectrum is biproper
+    w = np.linspace(0, 50, 512)[1:]
+    S = 1 / (w**2 + 4.0) + 1e-4
+    fit = gfs.fit_spectrum(w, S)
+    assert fit.order == 1 and np.abs(fit.error_db()).max() <= 1e-6
+    np.testing.assert_allclose(fit.G.poles(), [-2.0], rtol=1e-6)
