@@ -17,8 +17,8 @@ import slycot
 import gfs_control as gfs
 
 
-__all__ = ["Method", "all_methods", "methods_for", "score", "median_time",
-           "paired_time",
+__all__ = ["Method", "all_methods", "methods_for", "engine_method", "score",
+           "median_time", "paired_time", "paired_times", "one_blas_thread",
            "sb10yd_fit", "paper_filter_35", "paper_filter_36",
            "integrated_white_noise_filter", "convergence_factor",
            "paper_kwargs", "plain_lstsq_kwargs", "supported"]
@@ -131,12 +131,45 @@ def _paper_recipe_chi(case, order):
     return ct.ss(convergence_factor(0.3) * _paper_recipe(case, order))
 
 
-def all_methods():
-    """Every method, in table order (options the package lacks are left out)."""
+def engine_method(module, rev):
+    """The defaults of the package as it is at another git revision.
+
+    Parameters
+    ----------
+    module : module
+        That revision's package, imported beside the working tree's (for
+        example by ``ab.import_revision(rev, where)``, as ``gfs_base``).
+    rev : str
+        The revision, for the method's name ``gfs@<rev>``.
+
+    Returns
+    -------
+    Method
+        ``module.fit_spectrum(case.omega, case.S, order=r)``, timed and
+        scored like the ``gfs`` method.
+    """
+    def fit(case, order):
+        return module.fit_spectrum(case.omega, case.S, order=order).G_ss
+
+    return Method(f"gfs@{rev}", fit,
+                  description=f"the defaults of the engine at {rev}: "
+                              f"fit_spectrum(omega, S, order=r) of that "
+                              f"revision's package")
+
+
+def all_methods(extra=()):
+    """Every method, in table order (options the package lacks are left out).
+
+    Parameters
+    ----------
+    extra : sequence of Method, optional
+        Methods listed right after ``gfs`` (such as :func:`engine_method`).
+    """
     road = lambda case: case.road  # noqa: E731
     out = [
         Method("gfs", _gfs(), description="gfs.fit_spectrum(omega, S, order=r)"),
     ]
+    out += list(extra)
     # What the default refinement costs and gains, when the option exists.
     if supported(refine=False):
         out += [Method("gfs-norefine", _gfs(refine=False),
@@ -166,8 +199,10 @@ def all_methods():
     return out
 
 
-def methods_for(case):
-    return [m for m in all_methods() if m.applies(case)]
+def methods_for(case, extra=()):
+    """The methods of :func:`all_methods` (with `extra`) that apply to
+    `case`."""
+    return [m for m in all_methods(extra) if m.applies(case)]
 
 
 # --- scoring ---
@@ -240,13 +275,79 @@ def paired_time(fn, ref, repeats, min_total=0.0):
     Returns ``(t_fn, t_ref)``; `repeats` and `min_total` as in
     :func:`median_time` (for the pair).
     """
-    tf, tr, spent = [], [], 0.0
+    t_fn, (t_ref,) = paired_times(fn, [ref], repeats, min_total)
+    return t_fn, t_ref
+
+
+def paired_times(fn, refs, repeats, min_total=0.0, within=None):
+    """Median wall times of ``fn()`` and of each reference, called in turn.
+
+    Each round calls every function of `refs` in order, then `fn`, so all
+    of them see the same machine load (see :func:`paired_time`).
+
+    Parameters
+    ----------
+    fn : callable
+        The function timed against the references.
+    refs : sequence of callable
+        The references.
+    repeats, min_total
+        As in :func:`median_time`, for a whole round.
+    within : sequence of callable or None, optional
+        One per reference: None, or a function returning a context manager
+        that the reference is called in (such as :func:`one_blas_thread`'s).
+        It is entered before the clock starts and left after it stops, so
+        the reference's time does not include it.
+
+    Returns
+    -------
+    t_fn : float
+        Median time of ``fn()``, in seconds.
+    t_refs : list of float
+        Median time of each reference, in the order of `refs`.
+    """
+    refs = list(refs)
+    within = list(within) if within is not None else [None] * len(refs)
+    if len(within) != len(refs):
+        raise ValueError("within must have one entry per reference")
+    tf, tr, spent = [], [[] for _ in refs], 0.0
     while len(tf) < max(1, repeats) or spent < min_total:
-        for f, ts in ((ref, tr), (fn, tf)):
-            t = time.perf_counter()
-            f()
-            ts.append(time.perf_counter() - t)
-        spent += tf[-1] + tr[-1]
+        for f, ts, ctx in zip(refs, tr, within):
+            if ctx is None:
+                t = time.perf_counter()
+                f()
+                ts.append(time.perf_counter() - t)
+            else:
+                with ctx():
+                    t = time.perf_counter()
+                    f()
+                    ts.append(time.perf_counter() - t)
+        t = time.perf_counter()
+        fn()
+        tf.append(time.perf_counter() - t)
+        spent += tf[-1] + sum(ts[-1] for ts in tr)
         if len(tf) >= 10000:
             break
-    return float(np.median(tf)), float(np.median(tr))
+    return float(np.median(tf)), [float(np.median(ts)) for ts in tr]
+
+
+def one_blas_thread():
+    """A factory of context managers that limit BLAS to one thread.
+
+    What ``fit_spectrum`` does inside a fit (``gfs_control._blas``): one
+    ``threadpoolctl.ThreadpoolController``, built once (it scans the loaded
+    libraries, about 2 ms each time ``threadpool_limits`` is called), and
+    ``controller.limit(limits=1, user_api="blas")`` per call.
+
+    Returns
+    -------
+    callable or None
+        ``ctx()`` returns a context manager with one BLAS thread inside;
+        None if threadpoolctl is not installed.
+    """
+    try:
+        from threadpoolctl import ThreadpoolController
+    except ImportError:
+        return None
+    controller = ThreadpoolController()
+    return lambda: controller.limit(limits=1, user_api="blas")

@@ -4,13 +4,21 @@ For each case x method x order: max and RMS error in dB and the sup-norm
 absolute error of ``|G(j omega)|^2`` over the data band (against the true
 spectrum for noisy cases), whether the filter is stable and minimum phase,
 the median fit time and its ratio to SB10YD's time measured in the same
-process.  A second table compares the package with the same fit assembled
-from plain python-control pieces (:mod:`baseline`).
+process, twice: ``x_sb10yd`` against SB10YD with the BLAS threads the
+environment gives, ``x_sb10yd_1t`` against SB10YD with one BLAS thread (the
+fair comparison: ``fit_spectrum`` pins one thread inside a fit).  The
+method ``gfs@REV`` is the defaults of the package as it is at git revision
+REV (``--engine-base``, imported beside the working tree's, see
+:func:`ab.import_revision`), scored and timed like ``gfs``.  A second table
+compares the package with the same fit assembled from plain python-control
+pieces (:mod:`baseline`).
 
 Usage::
 
     python benchmarks/run.py --quick            # < 2 minutes
     python benchmarks/run.py --out DIR          # full run, results in DIR
+    python benchmarks/run.py --engine-base none # without the gfs@REV rows
+    python benchmarks/run.py --engine-base HEAD~2
 
 Writes ``results.csv``, ``results.md``, ``baseline.csv`` and ``summary.md``
 (a compact table for the README) to ``--out`` (default
@@ -24,7 +32,9 @@ import csv
 import datetime
 import os
 import platform
+import subprocess
 import sys
+import tempfile
 import time
 import warnings
 from pathlib import Path
@@ -36,17 +46,20 @@ import slycot
 
 import gfs_control as gfs
 
+from ab import import_revision
 from baseline import plain_composition
 from cases import make_cases
-from methods import (all_methods, median_time, methods_for, paired_time,
-                     plain_lstsq_kwargs, score, sb10yd_fit)
+from methods import (all_methods, engine_method, median_time, methods_for,
+                     one_blas_thread, paired_times, plain_lstsq_kwargs, score,
+                     sb10yd_fit)
 
 ORDERS = (1, 2, 4, 8)
+ENGINE_BASE = "c248204"  # the trust-region engine (gfs_control/_trf.py)
 SLOW_S = 1.0
 HERE = Path(__file__).resolve().parent
 COLUMNS = ["case", "N", "method", "order", "states", "max_db", "rms_db",
            "sup_abs", "sup_rel", "stable", "minphase", "slow_pole", "time_ms",
-           "x_sb10yd", "note"]
+           "x_sb10yd", "x_sb10yd_1t", "note"]
 
 
 def _try(fn):
@@ -71,23 +84,54 @@ def _timed(fn, repeats, min_total):
         return median_time(fn, repeats, min_total)
 
 
-def _paired(fn, ref, repeats, min_total):
+def _paired(fn, refs, repeats, min_total, within=None):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        return paired_time(fn, ref, repeats, min_total)
+        return paired_times(fn, refs, repeats, min_total, within)
 
 
-def run_case(case, orders, repeats, min_total):
-    """Rows of the main table for one case."""
-    rows, sb_time = [], {}
+def run_case(case, orders, repeats, min_total, extra=(), one_thread=None):
+    """Rows of the main table for one case.
+
+    Parameters
+    ----------
+    case : Case
+        The spectrum (see :mod:`cases`).
+    orders : tuple of int
+        Orders fitted (with the case's ``extra_orders``).
+    repeats, min_total
+        Timed repeats per fit and the least time spent on them, as in
+        :func:`methods.median_time`.
+    extra : sequence of Method, optional
+        Methods besides :func:`methods.all_methods`'s, such as
+        :func:`methods.engine_method`.
+    one_thread : callable, optional
+        :func:`methods.one_blas_thread`'s factory: SB10YD is then timed a
+        second time with one BLAS thread, and each timed row gets
+        ``x_sb10yd_1t`` besides ``x_sb10yd``.
+
+    Returns
+    -------
+    list of dict
+        One row per method and order, keys of :data:`COLUMNS`.
+    """
+    rows, sb_time, sb_time_1t = [], {}, {}
     orders = tuple(sorted(set(orders) | set(getattr(case, "extra_orders", ()))))
     mask = getattr(case, "mask", None)
     sb_fit = {}
     for r in orders:  # SB10YD first: every ratio needs its time
         f = lambda r=r: sb10yd_fit(case.omega, case.S, r)  # noqa: E731
         if _try(f)[1] is None:
-            sb_time[r], sb_fit[r] = _timed(f, repeats, min_total), f
-    for m in methods_for(case):
+            sb_fit[r] = f
+            if one_thread is None:
+                sb_time[r] = _timed(f, repeats, min_total)
+            else:  # the environment's threads and one thread, in turn
+                sb_time[r], (sb_time_1t[r],) = _paired(
+                    f, [f], repeats, min_total, [one_thread])
+    # each fit is timed in turn with SB10YD as the environment gives it and,
+    # with one_thread, with SB10YD on one BLAS thread
+    refs = [None] if one_thread is None else [None, one_thread]
+    for m in methods_for(case, extra):
         for r in (orders[:1] if m.fixed else orders):
             fit = lambda: m(case, r)  # noqa: E731
             t_first = time.perf_counter()
@@ -104,18 +148,23 @@ def run_case(case, orders, repeats, min_total):
                     # call): repeats would only cost minutes.  Otherwise
                     # it is timed alternately with SB10YD, and the ratio
                     # is that of the two medians.
-                    t_ref = sb_time.get(r)
+                    t_ref, t_ref_1t = sb_time.get(r), sb_time_1t.get(r)
                     if m.name == "sb10yd" and r in sb_time:
                         t = sb_time[r]
                     elif t_first > SLOW_S:
                         t = t_first
                     elif r in sb_fit:
-                        t, t_ref = _paired(fit, sb_fit[r], repeats, min_total)
+                        t, t_refs = _paired(fit, [sb_fit[r]] * len(refs),
+                                            repeats, min_total, refs)
+                        t_ref = t_refs[0]
+                        t_ref_1t = t_refs[1] if len(t_refs) > 1 else None
                     else:
                         t = _timed(fit, repeats, min_total)
                     row["time_ms"] = 1e3 * t
                     if t_ref:
                         row["x_sb10yd"] = t / t_ref
+                    if t_ref_1t:
+                        row["x_sb10yd_1t"] = t / t_ref_1t
             rows.append(row)
     return rows
 
@@ -160,7 +209,7 @@ def _fmt(v, col):
         return f"{v:.2e}"
     if col in ("time_ms",):
         return f"{v:.3g}"
-    if col in ("x_sb10yd", "x_plain"):
+    if col in ("x_sb10yd", "x_sb10yd_1t", "x_plain"):
         return f"{v:.3g}x"
     return str(v)
 
@@ -264,9 +313,16 @@ def summary(rows, base_rows, command, elapsed, targets=None, scored=None):
              and "time_ms" in r]
         return f"{np.median(t):.3g} ms" if t else "n/a"
 
+    engines = list(dict.fromkeys(r["method"] for r in rows
+                                 if r["method"].startswith("gfs@")))
+    sb_1t = [r["time_ms"] / r["x_sb10yd_1t"] for r in rows
+             if r["method"] == "sb10yd" and "x_sb10yd_1t" in r]
     lines += ["", f"Median fit time over all cases and orders: gfs "
-              f"{med('gfs')}, paper recipe {med('paper')}, SB10YD "
-              f"{med('sb10yd')}."]
+              f"{med('gfs')}, "
+              + "".join(f"{e} {med(e)}, " for e in engines)
+              + f"paper recipe {med('paper')}, SB10YD {med('sb10yd')}"
+              + (f" ({np.median(sb_1t):.3g} ms with one BLAS thread)"
+                 if sb_1t else "") + "."]
     lines += ratio_lines(rows)
     ref = [r for r in rows if r["case"] == "road-split"
            and r["method"] in ("eq35", "eq36", "iwn(33)") and "max_db" in r]
@@ -291,21 +347,61 @@ def summary(rows, base_rows, command, elapsed, targets=None, scored=None):
 
 def ratio_lines(rows, orders=(2, 4, 8)):
     """Time against SB10YD (same process, interleaved) over all cases at
-    `orders`: the median and the largest per-fit ratio, per method."""
+    `orders`: the median and the largest per-fit ratio, per method.
+
+    The defaults of the working tree (``gfs``) and of the engines at other
+    revisions (``gfs@REV`` rows) are given against SB10YD with the
+    environment's BLAS threads (``x_sb10yd``) and with one BLAS thread
+    (``x_sb10yd_1t``), when the rows have it; ``refine=False`` and the
+    paper recipe against the first only.
+    """
+    engines = list(dict.fromkeys(r["method"] for r in rows
+                                 if r["method"].startswith("gfs@")))
+    both = ("x_sb10yd", "x_sb10yd_1t")
+    which = ([("gfs", "defaults", both)]
+             + [(e, f"defaults of {e}", both) for e in engines]
+             + [("gfs-norefine", "refine=False", both[:1]),
+                ("paper", "paper recipe", both[:1])])
+    ref = {"x_sb10yd": "SB10YD's",
+           "x_sb10yd_1t": "SB10YD's with one BLAS thread"}
     out = []
-    for method, what in (("gfs", "defaults"), ("gfs-norefine", "refine=False"),
-                         ("paper", "paper recipe")):
-        x = [(r["x_sb10yd"], r["case"], r["order"]) for r in rows
-             if r["method"] == method and r["order"] in orders
-             and "x_sb10yd" in r]
-        if not x:
-            continue
-        top = max(x)
-        out.append(f"Time / SB10YD's, {what}, over {len(x)} fits at orders "
-                   f"{', '.join(map(str, orders))}: median "
-                   f"{np.median([v[0] for v in x]):.3g}x, max {top[0]:.3g}x "
-                   f"({top[1]} r={top[2]}).")
+    for method, what, cols in which:
+        for col in cols:
+            x = [(r[col], r["case"], r["order"]) for r in rows
+                 if r["method"] == method and r["order"] in orders
+                 and col in r]
+            if not x:
+                continue
+            top = max(x)
+            out.append(f"Time / {ref[col]}, {what}, over {len(x)} fits at "
+                       f"orders {', '.join(map(str, orders))}: median "
+                       f"{np.median([v[0] for v in x]):.3g}x, max "
+                       f"{top[0]:.3g}x ({top[1]} r={top[2]}).")
     return out
+
+
+def engine_base(rev, where, case):
+    """The method ``gfs@<rev>``: the package at git revision `rev`.
+
+    Parameters
+    ----------
+    rev : str
+        A git revision of this repository.
+    where : str or Path
+        A directory for that revision's copy (imported as ``gfs_base``, see
+        :func:`ab.import_revision`); it must outlast the run.
+    case : Case
+        A case fitted once, untimed, so that the first timed fit does not
+        pay the copy's imports and first-call costs.
+
+    Returns
+    -------
+    Method
+        See :func:`methods.engine_method`.
+    """
+    module = import_revision(rev, where)
+    _try(lambda: module.fit_spectrum(case.omega, case.S, order=2))
+    return engine_method(module, rev)
 
 
 def main(argv=None):
@@ -319,6 +415,11 @@ def main(argv=None):
     ap.add_argument("--cases", nargs="*", default=None,
                     help="case names to run (default all)")
     ap.add_argument("--orders", nargs="*", type=int, default=list(ORDERS))
+    ap.add_argument("--engine-base", default=ENGINE_BASE, metavar="REV",
+                    help="also time and score the defaults of the package at "
+                         "git revision REV, as method gfs@REV (default "
+                         f"{ENGINE_BASE}, the trust-region engine; 'none' to "
+                         "skip)")
     args = ap.parse_args(argv)
     repeats = args.repeats or (3 if args.quick else 15)
     min_total = 0.02 if args.quick else 0.2
@@ -331,9 +432,22 @@ def main(argv=None):
             ap.error(f"unknown cases {sorted(unknown)}; choose from "
                      f"{[c.name for c in cases]}")
         cases = [c for c in cases if c.name in args.cases]
+    one_thread = one_blas_thread()
+    if one_thread is None:
+        print("note: threadpoolctl is not installed; no column x_sb10yd_1t "
+              "(SB10YD with one BLAS thread)", file=sys.stderr)
+    tmp = tempfile.TemporaryDirectory()
+    extra = []
+    if args.engine_base.lower() != "none":
+        try:
+            extra.append(engine_base(args.engine_base, tmp.name, cases[0]))
+        except subprocess.CalledProcessError as exc:
+            ap.error(f"--engine-base {args.engine_base}: git archive failed: "
+                     f"{exc.stderr.decode().strip()}")
     rows = []
     for case in cases:
-        rows += run_case(case, tuple(args.orders), repeats, min_total)
+        rows += run_case(case, tuple(args.orders), repeats, min_total, extra,
+                         one_thread)
         print(f"  {case.name}: done ({time.perf_counter() - t0:.0f} s)",
               file=sys.stderr)
     road = next(c for c in make_cases() if c.name == "road-split")
@@ -349,7 +463,7 @@ def main(argv=None):
           f"`{' '.join(['python', 'benchmarks/run.py'] + (argv or sys.argv[1:]))}`"
           f" on {machine()}, {datetime.date.today().isoformat()}.", "",
           "Methods: " + "; ".join(f"`{m.name}`: {m.description}"
-                                  for m in all_methods()) + ".", "",
+                                  for m in all_methods(extra)) + ".", "",
           "Cases: " + "; ".join(f"`{c.name}`: {c.description}"
                                 for c in make_cases()) + ".", "",
           markdown(rows, COLUMNS), "", "## Plain composition baseline", "",
@@ -373,6 +487,7 @@ def main(argv=None):
     print(summ)
     print(f"wrote {args.out}/results.csv, results.md, baseline.csv, summary.md "
           f"({elapsed:.0f} s)")
+    tmp.cleanup()
 
 
 if __name__ == "__main__":
