@@ -1,14 +1,14 @@
 """How much of a fit is dense linear algebra, against SB10YD's whole fit.
 
 Every call the fit makes into LAPACK or SLICOT (``scipy.linalg``,
-``numpy.linalg``, the Riccati solver's slycot routines, ``nnls``, the
-refinement's SVD) is timed, outer calls only.  The work inside these calls is
+``numpy.linalg``, the Riccati solver's slycot routines, ``nnls``) is timed,
+outer calls only.  The work inside these calls is
 compiled already, so their sum is close to a floor for any implementation
 of the same stages with the same iteration counts.  Only close: the timed
 calls include their Python wrappers (argument checks, workspace queries),
-which compiled code would not pay, except the refinement's SVD
-(``_trf._svd``, LAPACK's ``gesdd`` called directly), whose share is printed
-separately.  SB10YD's median time over 5 calls at the same order is the
+which compiled code would not pay.  The refinement's Cholesky
+factorizations (``scipy.linalg.cho_factor``, one per Levenberg-Marquardt
+trial step) are printed separately.  SB10YD's median time over 5 calls at the same order is the
 reference.
 
 Usage::
@@ -31,7 +31,6 @@ import scipy.linalg as sla
 
 import gfs_control as gfs
 import gfs_control._riccati as riccati
-import gfs_control._trf as trf
 import gfs_control.coefficients as coefficients
 
 from cases import make_cases
@@ -87,13 +86,12 @@ def install():
         m.wrap(np.linalg, name)
     m.wrap(riccati, "_slycot")
     m.wrap(coefficients, "nnls")
-    m.wrap(trf, "_svd")
     return m
 
 
 def measure(meter, cases, orders, kwargs, repeats=3):
     """Rows ``(case, order, total s, linear algebra s, calls, SB10YD s,
-    refinement SVD s)``, the fastest of `repeats` fits."""
+    refinement Cholesky s)``, the fastest of `repeats` fits."""
     rows = []
     for c in cases:
         for order in orders:
@@ -108,7 +106,7 @@ def measure(meter, cases, orders, kwargs, repeats=3):
                     total = time.perf_counter() - t
                     if best is None or total < best[0]:
                         best = (total, meter.seconds, meter.calls,
-                                meter.by_name.get("_svd", 0.0))
+                                meter.by_name.get("cho_factor", 0.0))
                 ref = []
                 for _ in range(5):
                     t = time.perf_counter()
@@ -143,7 +141,7 @@ def main(argv=None):
           f"{np.median(linalg):.1f}x ({np.median(calls):.0f} calls); linear "
           f"algebra alone above 5x: {np.sum(linalg > 5)} fits, above 20x: "
           f"{np.sum(linalg > 20)}, above 100x: {np.sum(linalg > 100)}; the "
-          f"refinement's unwrapped SVD is a median {100 * np.median(svd):.0f} % "
+          f"refinement's Cholesky factorizations are a median {100 * np.median(svd):.0f} % "
           "of the linear algebra, and alone above 100x SB10YD in "
           f"{sum(r[6] / r[5] > 100 for r in rows)} fits")
 

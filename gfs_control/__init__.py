@@ -49,6 +49,9 @@ from .factor import *  # noqa: F401,F403
 from .placement import *  # noqa: F401,F403
 from .prior import *  # noqa: F401,F403
 from .leakage import *  # noqa: F401,F403
+from .objective import *  # noqa: F401,F403
+from .vectfit import *  # noqa: F401,F403
+from .polish import *  # noqa: F401,F403
 from .refine import *  # noqa: F401,F403
 from .samples import *  # noqa: F401,F403
 from .score import *  # noqa: F401,F403

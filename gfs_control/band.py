@@ -210,7 +210,8 @@ def variance_check(fit, samples, search):
     search : OrderSearch
         Asked, when the two differ by more than ``VARIANCE_RTOL = 20 %``,
         for the smallest higher order whose filter (as ``order=n`` would
-        return it) brings them within it.
+        return it) brings them within it, among the orders whose unrefined
+        filter is within twice that.
 
     Returns
     -------
@@ -227,7 +228,7 @@ def variance_check(fit, samples, search):
     ...     fit = gfs.fit_spectrum(w, S, order=2)
     >>> print(next(str(c.message) for c in caught
     ...            if "integral of the samples" in str(c.message)))
-    the filter's variance over the data band, 0.0567, is 0.101 times the
+    the filter's variance over the data band, 0.2615, is 0.465 times the
     integral of the samples, 0.5625 (more than 20% off); order ... would
     bring them within 20%
     """
@@ -261,14 +262,19 @@ def variance_check(fit, samples, search):
     if not np.isfinite(off) or abs(off - 1.0) <= VARIANCE_RTOL:
         return note, None
     top = search.max_order()
+    hint = (f"; no order up to {top} brings them within "
+            f"{VARIANCE_RTOL:.0%}")
+    # the orders whose unrefined filter is within twice the tolerance are
+    # the candidates (a refinement moves the variance less than that on
+    # the benchmark's wave spectra); the first whose fit, as order=n would
+    # return it, is within the tolerance is named
     for n in range(fit.order + 1, top + 1):
+        if abs(ratio(search.unrefined(n).roots) - 1.0) > 2 * VARIANCE_RTOL:
+            continue
         if abs(ratio(search.at(n).roots) - 1.0) <= VARIANCE_RTOL:
             hint = (f"; order {n} would bring them within "
                     f"{VARIANCE_RTOL:.0%}")
             break
-    else:
-        hint = (f"; no order up to {top} brings them within "
-                f"{VARIANCE_RTOL:.0%}")
     return note, (f"the filter's variance over the data band, {exact:.4g}, "
                   f"is {exact / (data * to_user):.3g} times the integral of "
                   f"the samples, {data * to_user:.4g} (more than "

@@ -29,10 +29,8 @@ import functools
 import numpy as np
 import scipy.linalg as sla
 import control as ct
-from scipy.optimize import minimize
 
-from ._trf import least_squares_trf
-from .leakage import WINDOWS, LeakageOperator, dft_bin_width
+from .leakage import WINDOWS
 from .placement import NOISY_DB, noise_level
 
 __all__ = ["RefinedFilter", "refine_filter", "filter_from_roots"]
@@ -259,14 +257,6 @@ def _section_arrays(zeros, poles, gain):
     return A, B, Cy, np.array([[Dy]])
 
 
-class _Reached(Exception):
-    """Raised inside a search whose iterate `y` is good enough."""
-
-    def __init__(self, y):
-        super().__init__()
-        self.y = np.array(y, dtype=float, copy=True)
-
-
 class RefinedFilter:
     """Result of :func:`refine_filter`.
 
@@ -353,12 +343,26 @@ def _featured(n_poles, n_zeros, omega, peaks, notches):
     return z.astype(complex), p.astype(complex)
 
 
+#: A search stops where its largest error is below this (dB): exact to
+#: rounding.
+_EXACT_DB = 1e-9
+
+
 def refine_filter(zeros, poles, gain, omega, S, *, objective="lsq",
-                  max_nfev=None, max_points=1024, starts="both",
+                  max_steps=None, max_points=1024, starts="both",
                   features=None, leakage=None, bin_width=None,
-                  detrend="constant", min_width=0.25, restart=False,
-                  target_db=None):
+                  detrend="constant", min_width=0.25, target_db=None,
+                  loss=None):
     """Lower the dB error of a stable, minimum-phase filter by local search.
+
+    Each start goes through three steps: vector fitting of ``|G|^2`` as a
+    rational function of ``omega^2`` from the start's poles
+    (:func:`vector_fit`, kept only where it scores
+    better than the start), a Levenberg-Marquardt polish of the residuals
+    (:func:`levenberg_marquardt`, in the stable,
+    minimum-phase parametrization below) and, on samples of a spectrum, a
+    Lawson phase towards the smallest largest error
+    (:func:`lawson`).
 
     Parameters
     ----------
@@ -370,28 +374,26 @@ def refine_filter(zeros, poles, gain, omega, S, *, objective="lsq",
     omega, S : array_like
         Data; samples with ``S <= 0`` are ignored.
     objective : {'lsq', 'minimax'}
-        RMS dB error (trust-region least squares), or in addition the
-        maximum dB error (SLSQP on the epigraph form, from the 'lsq' result).
-    max_nfev : int, optional
-        Bound on evaluations per start and stage; default
-        ``30 * (parameters + 1)``.
+        'lsq': the RMS dB error, followed on samples of a spectrum by a
+        short Lawson phase (8 rounds); 'minimax': the same with a longer
+        one (30 rounds) and the start at `features`.
+    max_steps : int, optional
+        Bound on the Levenberg-Marquardt steps per start; default 30.
     max_points : int
         Bin the data to at most this many points.
     starts : {'both', 'given', 'generic'}
-        'both' also starts from poles and zeros interlaced log-spaced over
-        the band (same numbers as given; real, then with the poles paired
-        into complex pairs of damping 0.5, then with pole pairs at `peaks`
-        and zero pairs at `notches`), as long as the best result so far is
-        above 1e-3 dB, and keeps the best; all starts are deterministic.
-        'given' refines the given filter only (from where it is, and
-        projected into the bounds of the generic starts if it lies outside
-        them); 'generic' tries the generic starts only (they depend on the
-        numbers of poles and zeros, not on their values), the given filter
-        being what they must improve on.
+        'given' refines the given filter; 'generic' starts from poles and
+        zeros interlaced log-spaced over the band (the same numbers as
+        given), the given filter being what it must improve on; 'both'
+        (default) does the first, then the second unless the result is
+        already within 1e-3 dB (or `target_db`), and keeps the better.
+        All starts are deterministic.
     features : callable, optional
-        Returns ``(peaks, notches)``, upper-half-plane roots for the last
-        start (e.g. :func:`find_resonances` of ``S`` and of ``1/S``); called
-        only if that start is reached.
+        Returns ``(peaks, notches)``, upper-half-plane roots for one more
+        start with pole pairs at the peaks and zero pairs at the notches
+        (e.g. :func:`find_resonances` of ``S`` and of ``1/S``); used with
+        ``objective='minimax'`` only, and called only if that start is
+        reached.
     leakage : {None, 'hann', 'hamming', 'boxcar'}
         None: `S` are samples of the spectrum.  A window name: `S` is an
         FFT-based estimate (Welch, periodogram) with that window, and the
@@ -412,16 +414,17 @@ def refine_filter(zeros, poles, gain, omega, S, *, objective="lsq",
         of a spacing keeps resonances between samples from being fitted; on
         a noisy estimate several spacings keep the fit off the noise.  One
         value per sample (of `omega`) sets it by frequency, for example
-        small only at the resonances found in a noisy estimate.
-    restart : bool
-        Restart the trust region once where it stopped, unless the fit is
-        already within 1e-3 dB (a fresh radius may leave a shallow basin).
-        Off by default: on the 73 default fits of the benchmark
-        (``benchmarks/run.py``) it changed no error.
+        small only at the resonances found in a noisy estimate; it also
+        marks the data as an estimate (no Lawson phase).
     target_db : float, optional
         Good enough: a search stops as soon as the largest error is at most
-        `target_db` (dB), and no further start is tried.  Default: every
-        search runs until it converges.
+        `target_db` (dB), and no further start is tried.
+    loss : callable, optional
+        ``loss(v) -> (r, dr/dv)``: residuals of the log spectrum ``v`` at
+        the binned samples (:class:`FilterResiduals`);
+        default the weighted dB error.  Another loss is minimized by the
+        polish alone (no vector fitting, no Lawson phase) and results are
+        compared by its sum of squares.
 
     Returns
     -------
@@ -441,6 +444,11 @@ def refine_filter(zeros, poles, gain, omega, S, *, objective="lsq",
     to noise could put one between two samples).  It is imposed by the
     change of variables ``zeta = zeta_req(wn) + exp(t)``.
 
+    Results are compared as the pipeline's :class:`Scorer` compares them:
+    by the largest dB error, then the RMS, on samples of a spectrum; by the
+    RMS, then the largest, on an estimate.  The result is the given filter
+    unchanged unless a search improves on it.
+
     Examples
     --------
     >>> w = np.logspace(-1, 1, 40)
@@ -449,6 +457,10 @@ def refine_filter(zeros, poles, gain, omega, S, *, objective="lsq",
     >>> res.accepted, bool(res.after < 1e-6), bool(np.allclose(res.poles, -1))
     (True, True, True)
     """
+    from .objective import FilterResiduals
+    from .polish import lawson, levenberg_marquardt
+    from .vectfit import vector_fit
+
     zeros = np.asarray(zeros, dtype=complex)
     poles = np.asarray(poles, dtype=complex)
     if np.any(zeros.real >= 0) or np.any(poles.real >= 0):
@@ -470,195 +482,107 @@ def refine_filter(zeros, poles, gain, omega, S, *, objective="lsq",
         raise ValueError(
             "min_width must be a positive number or one per sample, got "
             f"{min_width=!r}")
-    omega = np.asarray(omega, float)
-    w, ls, wt = _binned(omega, np.asarray(S, float), max_points)
-    w2 = w * w
-    leak = None
-    if leakage is not None:
-        if bin_width is None:
-            bin_width = dft_bin_width(omega)
-            if bin_width is None:
-                raise ValueError(
-                    f"leakage={leakage!r} needs samples on a DFT grid "
-                    "k*d (or bin_width=d); omega is not evenly spaced from 0")
-        leak = LeakageOperator(w, bin_width, leakage, detrend=detrend)
-        if not leak.index.size:
-            leak = None
-        else:
-            n2 = leak.nodes ** 2
-    wdb = wt * _DB     # residual weights, dB
-    x0, shape = _pack(zeros, poles, abs(gain))
-    nfev_max = max_nfev or 30 * (x0.size + 1)
-    wpos = w[w > 0]
-    box = (np.log(wpos.min() / 10.0), np.log(wpos.max() * 10.0),
-           np.log(10.0))
-    # the given start's box holds it too, so that it is not distorted
-    # before its score is taken (two real roots far apart make a section of
-    # large zeta); the generic starts keep the default box
-    iw0, i10, _, _, iz0 = _slots(shape)
-    lw0 = x0[np.r_[iw0, i10]]  # log natural frequencies
-    box0 = (min(box[0], float(np.min(lw0, initial=np.inf)) - 1e-6),
-            max(box[1], float(np.max(lw0, initial=-np.inf)) + 1e-6),
-            max(box[2], float(np.max(x0[iz0], initial=-np.inf)) + 1e-6))
-    # A peak or notch narrower than the sample spacing cannot be identified:
-    # the half-power width 2 zeta wn of a section must span `min_width`
-    # local spacings of the samples, zeta >= zeta_req(wn).  This is a change
-    # of variables, zeta = zeta_req(wn) + exp(t), so it holds at every
-    # iterate and the bounds stay a box.
-    lw, first = np.unique(np.log(omega[omega > 0]), return_index=True)
-    mw = (np.broadcast_to(mw, omega.shape)[omega > 0][first] if mw.ndim
-          else np.full(lw.size, float(mw)))
-    if lw.size < 2:  # one positive sample: no spacing to speak of
-        lw, mw = np.r_[lw, lw + 1.0], np.r_[mw, mw]
-    gap = mw * (np.gradient(lw) if lw.size > 1 else np.ones(1))
-    dgap = np.gradient(np.log(gap), lw) if lw.size > 2 else np.zeros(lw.size)
-    lo_zr, hi_zr = np.log(1e-4), np.log(np.sqrt(0.5))
+    if max_steps is not None and not (
+            isinstance(max_steps, (int, np.integer)) and max_steps >= 0):
+        raise ValueError(
+            f"max_steps must be a non-negative integer, got {max_steps=!r}")
+    steps = 80 if max_steps is None else int(max_steps)
+    prob = FilterResiduals(omega, S, max_points=max_points, leakage=leakage,
+                           bin_width=bin_width, detrend=detrend,
+                           min_width=min_width, loss=loss)
+    # vector fitting and Lawson's rounds are steps of the log error; another
+    # loss is minimized by the polish alone, and compared by its own cost
+    custom = loss is not None
+    rounds = 0 if (custom or not prob.clean) else (
+        30 if objective == "minimax" else 8)
+    scale = prob.weights * _DB
 
-    def zeta_req(lwn):
-        """log zeta_req at log wn, and its derivative in log wn."""
-        raw = np.log(0.5 * np.interp(lwn, lw, gap))
-        d = np.interp(lwn, lw, dgap) * (lwn > lw[0]) * (lwn < lw[-1])
-        inside = (raw > lo_zr) & (raw < hi_zr)
-        return np.minimum(np.maximum(raw, lo_zr), hi_zr), d * inside
+    def key(y, shape):
+        if custom:
+            r = prob(y, shape)[0]
+            return (float(r @ r),)
+        rms, mx = prob.rms_max(y, shape)
+        return (mx, rms) if prob.clean else (rms, mx)
 
-    def bounds(shape, box):
-        # natural frequencies within a decade of the band, damping in
-        # [zeta_req, 10]: every root lies within [w_min/200, 200 w_max]
-        nzs, nzf, nps, npf = shape
-        lo, hi = [], []
-        for ns, nf in ((nzs, nzf), (nps, npf)):
-            lo_w, hi_w, lz_hi = box
-            lo += [lo_w, np.log(1e-6)] * ns + [lo_w] * nf
-            hi += [hi_w, lz_hi] * ns + [hi_w] * nf
-        return np.r_[lo, -np.inf], np.r_[hi, np.inf]
+    # a search stops at `target_db`, or where the filter is exact to
+    # rounding (1e-9 dB); the largest error is read off the residuals
+    stop = _EXACT_DB if target_db is None else max(target_db, _EXACT_DB)
 
-    def solve(x_init, shape, box=box, search=True):
-        lo, hi = bounds(shape, box)
-        iw, _, _, _, iz = _slots(shape)
-        y_init = np.clip(x_init, lo + 1e-9, hi - 1e-9)
-        zr = np.exp(zeta_req(y_init[iw])[0])
-        y_init[iz] = np.log(np.maximum(np.exp(x_init[iz]) - zr, 1e-2 * zr))
-        y_init = np.clip(y_init, lo + 1e-9, hi - 1e-9)
-        cache = {}
+    def reached(y, shape):
+        return not custom and bool(
+            np.abs(prob.errors(y, shape)).max() <= stop)
 
-        def to_x(y):
-            x = y.astype(float)     # a copy
-            lzr, dlzr = zeta_req(y[iw])
-            zr = np.exp(lzr)
-            x[iz] = np.log(zr + np.exp(y[iz]))
-            return x, zr, dlzr
+    def search(z, p, k, box):
+        """VF, LM and Lawson from one start; the best (key, y, shape)."""
+        x, shape = _pack(z, p, k)
+        y, lo, hi = prob.start(x, shape, box)
+        best = (key(y, shape), y, shape)
+        if reached(y, shape):
+            return best
+        # vector fitting has no window model: not on a leaking estimate
+        vf = None if (custom or prob.leak is not None) else vector_fit(
+            prob.w, prob.log_samples, prob.weights, z, p)
+        if vf is not None and vf.zeros.size == z.size and np.all(
+                vf.poles.real < 0) and np.all(vf.zeros.real < 0):
+            xv, sv = _pack(vf.zeros, vf.poles, vf.gain)
+            yv, lov, hiv = prob.start(xv, sv, box)
+            kv = key(yv, sv)
+            if kv < best[0]:
+                best, lo, hi = (kv, yv, sv), lov, hiv
+        _, y, shape = best
+        if reached(y, shape):
+            return best
 
-        def ev(y):
-            key = y.tobytes()
-            if key not in cache:
-                cache.clear()
-                x, zr, dlzr = to_x(y)
-                v, J = _log_spectrum(x, shape, w2)
-                if leak is not None:  # the estimate's expectation, low bins
-                    vn, Jn = _log_spectrum(x, shape, n2)
-                    Sn = np.exp(vn - vn.max())
-                    E = leak.K @ Sn
-                    v[leak.index] = np.log(E) + vn.max()
-                    J[leak.index] = (leak.K @ (Sn[:, None] * Jn)) / E[:, None]
-                z = np.exp(x[iz])
-                Jz = J[:, iz]          # a copy (fancy indexing)
-                J[:, iz] = Jz * (np.exp(y[iz]) / z)
-                J[:, iw] += Jz * (zr * dlzr / z)
-                J *= wdb[:, None]
-                cache[key] = (wdb * (v - ls), J)
-            return cache[key]
+        def fun(u):
+            return prob(u, shape)
 
-        def reached(y):
-            return target_db is not None and bool(
-                np.abs(ev(y)[0] / wt).max() <= target_db)
+        def done(u):
+            return reached(u, shape)
 
-        def score(y):
-            e = ev(y)[0] / wt
-            if objective == "lsq":
-                return float(np.sqrt(np.average(e * e, weights=wt * wt)))
-            return float(np.max(np.abs(e)))
+        y = levenberg_marquardt(fun, y, lo, hi, max_iter=steps,
+                                done=done).y
+        if rounds and not done(y):
+            # a fixed number of rounds (no stop on the gain): the path, and
+            # so the result, is the same on any scale of omega and S
+            y = lawson(fun, lambda u: prob.errors(u, shape), scale, y, lo,
+                       hi, rounds=rounds, patience=rounds, done=done).y
+        ky = key(y, shape)
+        return (ky, y, shape) if ky < best[0] else best
 
-        # in displacements from the start: the trust region's first radius
-        # is then the same in any units of omega and S (it is the norm of
-        # the scaled starting point), and so is the path
-        def lsq(y0):
-            calls = [0]
-
-            def fun(y):
-                calls[0] += 1
-                if reached(y):  # good enough: stop the search here
-                    raise _Reached(y)
-                return ev(y)[0]
-
-            try:
-                sol = least_squares_trf(fun, lambda y: ev(y)[1], y0, lo, hi,
-                                        nfev_max)
-            except _Reached as hit:
-                return hit.y, calls[0], True, None
-            return sol.x, sol.nfev, False, sol.status
-
-        if not search or reached(y_init):
-            return x_init, score(y_init), score(y_init), 0, reached(y_init)
-        y, nfev, done, status = lsq(y_init)
-        if restart and status in (2, 3) and score(y) > 1e-3:
-            # one restart where it stopped: a fresh trust region (its first
-            # radius is set by the point) leaves a shallow basin
-            y2, nf2, done, _ = lsq(y)
-            nfev += nf2
-            if done or score(y2) < score(y):
-                y = y2
-        if objective == "minimax" and not done:
-            J1 = np.ones((w.size, 1))
-            cons = [{"type": "ineq",
-                     "fun": lambda u: u[-1] - ev(u[:-1])[0] / wt,
-                     "jac": lambda u: np.hstack([-ev(u[:-1])[1] / wt[:, None],
-                                                 J1])},
-                    {"type": "ineq",
-                     "fun": lambda u: u[-1] + ev(u[:-1])[0] / wt,
-                     "jac": lambda u: np.hstack([ev(u[:-1])[1] / wt[:, None],
-                                                 J1])}]
-            u0 = np.r_[y, np.max(np.abs(ev(y)[0] / wt))]
-            g = np.zeros(u0.size)
-            g[-1] = 1.0
-            mm = minimize(lambda u: u[-1], u0, jac=lambda u: g,
-                          method="SLSQP", constraints=cons,
-                          bounds=list(zip(np.r_[lo, 0], np.r_[hi, np.inf])),
-                          options={"maxiter": nfev_max})
-            nfev += mm.nfev
-            if np.all(np.isfinite(mm.x)) and score(mm.x[:-1]) < score(y):
-                y = mm.x[:-1]
-        return to_x(y)[0], score(y), score(y_init), nfev, done
-
-    if starts == "generic":  # the given filter is the one to improve on
-        x, after, before, nfev, done = solve(x0, shape, box0, search=False)
-    else:
-        x, after, before, nfev, done = solve(x0, shape, box0)
-    if box0 != box and starts != "generic" and after > 1e-3 and not done:
-        # the start projected into the default box is one more start
-        y, after2, _, nf2, done2 = solve(x0, shape, box)
-        nfev += nf2
-        if after2 < after:
-            x, after, done = y, after2, done2
-    generic = [(_interlaced, lambda: (None,)), (_interlaced, lambda: (0.5,))]
-    if features is not None:
-        generic.append((_featured, features))
-    for make, extra in generic:  # while not already exact
-        if starts == "given" or after <= 1e-3 or done:
+    x0, shape0 = _pack(zeros, poles, abs(gain))
+    box0 = prob.box_for(x0, shape0)
+    y0 = prob.start(x0, shape0, box0)[0]
+    before = key(y0, shape0)
+    best = (before, y0, shape0)
+    if starts != "generic":
+        best = min(best, search(zeros, poles, abs(gain), box0),
+                   key=lambda b: b[0])
+    generic = []
+    if starts != "given":
+        generic.append(lambda: _interlaced(poles.size, zeros.size, prob.w))
+        if objective == "minimax" and features is not None:
+            generic.append(features)
+    for i, make in enumerate(generic):
+        if (not custom and best[0][0] <= 1e-3) or reached(best[1], best[2]):
             break
-        args = extra()
-        if make is _featured and not (len(args[0]) or len(args[1])):
-            continue
-        z2, p2 = make(poles.size, zeros.size, w, *args)
+        if make is features:   # at the peaks and notches, if any found
+            peaks, notches = make()
+            if not (len(peaks) or len(notches)):
+                continue
+            z2, p2 = _featured(poles.size, zeros.size, prob.w, peaks,
+                               notches)
+        else:
+            z2, p2 = make()
         x2, sh2 = _pack(z2, p2, 1.0)
-        x2[-1] = 0.5 * np.mean(ls - _log_spectrum(x2, sh2, w2)[0])
-        y, after2, _, nf2, done2 = solve(x2, sh2)
-        nfev += nf2
-        if after2 < after:
-            x, after, shape, done = y, after2, sh2, done2
-    accepted = bool(np.all(np.isfinite(x)) and after < before)
+        k2 = np.exp(0.5 * np.mean(prob.log_samples - _log_spectrum(
+            x2, sh2, prob.w ** 2)[0]))
+        best = min(best, search(z2, p2, k2, prob.box), key=lambda b: b[0])
+    kbest, y, shape = best
+    accepted = bool(kbest < before and np.all(np.isfinite(y)))
     if not accepted:
-        x, after, shape = x0, before, _pack(zeros, poles, abs(gain))[1]
+        y, shape, kbest = y0, shape0, before
+    x = prob.to_x(y, shape) if accepted else x0
     z, p, k = _unpack(x, shape)
     return RefinedFilter(zeros=z, poles=p, gain=float(k), accepted=accepted,
-                         objective=objective, before=before, after=after,
-                         nfev=int(nfev))
+                         objective=objective, before=before[0],
+                         after=kbest[0], nfev=int(prob.nev))

@@ -184,20 +184,14 @@ class OrderSearch:
 
         Nothing is refined on samples of a spectrum that a start already
         meets within ``1e-3 tol_db`` (the refinement could not change a
-        table of dB errors).  Otherwise the plain start is refined and, on
-        samples of a spectrum where that still misses ``tol_db``, the best
-        other start too (the refinement is local: a better start does not
-        always lead to a better optimum; measured on the benchmark cases,
-        it pays only on fits that miss), each search stopping once within
-        ``1e-9 tol_db``; then, unless one got within ``1e-3 tol_db``, the
-        generic starts of :func:`refine_filter`, once for each number of
-        poles and zeros among the refined starts, against the first of them
-        refined.  Whatever scores best is
-        kept, so a refinement is kept only if it improves on every start.
+        table of dB errors).  Otherwise the best start is refined once,
+        from where it is and from the generic start of
+        :func:`refine_filter` (``starts='both'``), the search stopping
+        once within ``1e-9 tol_db``.  Whatever scores best is kept, so a
+        refinement is kept only if it improves on every start.
         """
         if n in self.tried:
             return self.tried[n]
-        starts = self.starts(n)
         best = self.unrefined(n)
         target = None if self.samples.noisy else 1e-3 * self.opts.tol_db
         exact = target is not None and best.score.max_db <= target
@@ -205,35 +199,11 @@ class OrderSearch:
         # (exactly rational spectra are recovered exactly)
         stop = None if target is None else 1e-6 * target
         if self.opts.refine and best.roots.order and not exact:
-            refined, generic, done = [], {}, False
-            tries = starts[:1] if self.samples.noisy else starts[:2]
-            for i, c in enumerate(tries):
-                if i and self._best(best, refined).score.max_db <= \
-                        self.opts.tol_db:
-                    break   # the second start only where the first misses
-                c3 = self._refined(c, "given", stop)
-                refined.append(c3)
-                if target is not None and c3.score.max_db <= target:
-                    done = True
-                    break
-                shape = (c.roots.poles.size, c.roots.zeros.size)
-                if c3.refined.after > 1e-3:  # refine_filter's own threshold
-                    generic.setdefault(shape, len(refined) - 1)
-                else:
-                    generic[shape] = None
-            first = refined[0].refined if refined else None
-            for k in ([] if done else
-                      [k for k in generic.values() if k is not None]):
-                # the generic starts replace a refinement they improve on
-                # by the refinement's own objective, as within one call
-                g = self._refined(refined[k], "generic", stop)
-                if g.refined.accepted:
-                    refined[k] = g
-                if target is not None and g.score.max_db <= target:
-                    break
-            best = self._best(best, refined)
+            c3 = self._refined(best, "both", stop)
+            refined = best
+            best = self._best(best, [c3])
             if not best.kept_refinement:
-                best = replace(best, refined=first)
+                best = replace(refined, refined=c3.refined)
         self.tried[n] = best
         return best
 

@@ -17,10 +17,13 @@ from ._util import max_db_error, sb10yd_filter
 
 # road spectra fitted with the defaults: the free fit is kept where holding
 # the level below the band costs in-band error, and says how much of its
-# variance lies below the band (tests/test_band.py checks those warnings)
+# variance lies below the band (tests/test_band.py checks those warnings);
+# an order-2 fit of Dodds-Robson 2.5/1.5 has 0.73 times the samples'
+# in-band variance, and says so (tests/test_numbers.py checks that warning)
 pytestmark = pytest.mark.filterwarnings(
     "ignore:the filter's extrapolation sets:gfs_control.FitWarning",
     "ignore:extrapolation='auto'. holding:gfs_control.FitWarning",
+    "ignore:the filter's variance over the data band:gfs_control.FitWarning",
 )
 
 

@@ -86,12 +86,18 @@ def test_the_quickstart_and_the_ride_study_in_the_right_units():
 @pytest.mark.parametrize("order", [2, 4])
 def test_jonswap_at_low_order_says_its_variance_is_off(order):
     # Hs = 3 m: m0 = Hs^2/16 = 0.5625 m^2 (DNV-RP-C205 3.5.5); the order-2
-    # and order-4 filters hold 0.057 and 0.061 of it over 0.2-3 rad/s
+    # and order-4 filters of the trust-region engine (c248204) held 0.057 and
+    # 0.061 of it over 0.2-3 rad/s, the present ones 0.26 and 0.65
     S = gfs.waves.jonswap(_W_SEA, Hs=3.0, Tp=9.0)
     fit, warned = _fit(_W_SEA, S, order=order)
     band = fit.variance((0.2, 3.0))
     data = np.trapezoid(S, _W_SEA)
-    assert abs(band / data - 1) > 0.2
+    # the decision: the same rule (trapezoid in log omega) on the filter's
+    # spectrum and on the samples (band_check's variance_check)
+    lw = np.log(_W_SEA)
+    ratio = (np.trapezoid(fit.spectrum(_W_SEA) * _W_SEA, lw)
+             / np.trapezoid(S * _W_SEA, lw))
+    assert abs(ratio - 1) > 0.2
     text = [t for t in warned if "integral of the samples" in t]
     assert len(text) == 1
     assert f"{band:.4g}" in text[0] and f"{data:.4g}" in text[0]

@@ -1,0 +1,152 @@
+"""The refinement engine (issue 22): vector fitting on omega^2,
+Levenberg-Marquardt and Lawson, and the swappable loss.
+
+Truth is independent of the engine: analytic spectra with known factors
+(``S = |G0(j omega)|^2``, python-control's frequency response for G0), and
+scipy's own ``least_squares`` for the polish.
+"""
+
+import numpy as np
+import pytest
+import control as ct
+from scipy.optimize import least_squares
+
+import gfs_control as gfs
+from gfs_control.objective import FilterResiduals, LogError
+from gfs_control.polish import lawson, levenberg_marquardt
+from gfs_control.refine import _pack
+from gfs_control.vectfit import vector_fit
+from ._util import assert_roots_close
+
+s = ct.tf("s")
+
+
+def _spectrum(G0, w):
+    """|G0(j w)|^2 from python-control's frequency response."""
+    return np.abs(G0(1j * w)) ** 2
+
+
+@pytest.mark.parametrize("G0", [
+    (s + 3) / (s**2 + 1.2 * s + 4),                       # relative degree 1
+    2 / ((s + 1) * (s**2 + 0.1 * s + 9)),                 # 3, sharp peak
+    (s**2 + 0.5 * s + 2) / ((s + 0.3) * (s + 7)),         # biproper
+    (s + 0.5) * (s + 20) / ((s + 1) * (s + 2) * (s + 40) * (s + 90)),
+])
+def test_vector_fit_recovers_exact_factors(G0):
+    w = np.logspace(-2, 3, 300)
+    S = _spectrum(G0, w)
+    z0, p0 = ct.zeros(G0), ct.poles(G0)
+    # start from poles and zeros a factor 3 off
+    start_p = np.where(p0.imag == 0, 3 * p0.real, p0 * 1.5).astype(complex)
+    start_z = -np.logspace(0, 1, z0.size).astype(complex)
+    vf = vector_fit(w, np.log(S), np.ones(w.size), start_z, start_p,
+                    iterations=20)
+    assert vf is not None and vf.rms_db < 1e-6
+    assert_roots_close(vf.poles, p0, rtol=1e-5)
+    assert_roots_close(vf.zeros, z0, rtol=1e-5)
+    k0 = abs(G0.num[0][0][0] / G0.den[0][0][0])
+    assert vf.gain == pytest.approx(k0, rel=1e-6)
+
+
+def test_vector_fit_needs_enough_samples_and_no_extra_zeros():
+    w = np.logspace(-1, 1, 4)
+    assert vector_fit(w, np.zeros(4), np.ones(4), [], [-1.0, -2.0, -3.0]) \
+        is None                                   # 4 samples, 3 poles
+    assert vector_fit(w, np.zeros(4), np.ones(4), [-1.0, -2.0], [-1.0]) \
+        is None                                   # more zeros than poles
+
+
+def test_levenberg_marquardt_matches_scipy_least_squares():
+    """Same minimum as scipy's trust region on a filter-fitting problem."""
+    G0 = (s + 2) / (s**2 + 0.6 * s + 1.5)
+    w = np.logspace(-1, 1.5, 120)
+    S = _spectrum(G0, w) * np.exp(0.05 * np.sin(7 * np.log(w)))  # no exact fit
+    prob = FilterResiduals(w, S)
+    x, shape = _pack(np.array([-1.0 + 0j]),
+                     np.array([-0.5 + 1.0j, -0.5 - 1.0j]), 1.0)
+    y0, lo, hi = prob.start(x, shape)
+
+    def fun(y):
+        return prob(y, shape)
+
+    ours = levenberg_marquardt(fun, y0, lo, hi, max_iter=200, rel_gain=1e-12)
+    ref = least_squares(lambda y: fun(y)[0], y0, jac=lambda y: fun(y)[1],
+                        bounds=(lo, hi), method="trf", x_scale="jac",
+                        ftol=1e-14, xtol=1e-14, gtol=1e-14)
+    assert ours.cost == pytest.approx(2 * ref.cost, rel=1e-6)
+    assert ours.steps < 60
+
+
+def test_levenberg_marquardt_stays_in_the_box_and_stops_at_a_target():
+    fun = lambda y: (y - 3.0, np.eye(2))  # noqa: E731  minimum outside the box
+    res = levenberg_marquardt(fun, np.zeros(2), np.full(2, -1.0),
+                              np.full(2, 1.0), max_iter=50)
+    assert np.allclose(res.y, 1.0) and np.all(res.y <= 1.0)
+    res = levenberg_marquardt(lambda y: (y - 3.0, np.eye(2)), np.zeros(2),
+                              np.full(2, -9.0), np.full(2, 9.0),
+                              done=lambda y: bool(np.all(y > 0.5)))
+    assert res.reason == "target" and res.steps >= 1
+
+
+def test_lawson_lowers_the_largest_error_below_the_least_squares_one():
+    """On an order-1 fit of an order-2 spectrum the RMS optimum is not the
+    minimax one: Lawson's rounds bring the largest error down."""
+    G0 = 1 / (s**2 + 0.9 * s + 1)
+    w = np.logspace(-1.5, 1.5, 200)
+    S = _spectrum(G0, w)
+    prob = FilterResiduals(w, S)
+    x, shape = _pack(np.array([], complex), np.array([-1.0 + 0j]), 1.0)
+    y0, lo, hi = prob.start(x, shape)
+
+    def fun(y):
+        return prob(y, shape)
+
+    y1 = levenberg_marquardt(fun, y0, lo, hi, max_iter=100,
+                             rel_gain=1e-12).y
+    rms1, max1 = prob.rms_max(y1, shape)
+    out = lawson(fun, lambda y: prob.errors(y, shape),
+                 prob.weights * 10 / np.log(10), y1, lo, hi, rounds=30,
+                 patience=30)
+    rms2, max2 = prob.rms_max(out.y, shape)
+    assert max2 < 0.95 * max1 and out.cost == pytest.approx(max2)
+    assert rms2 >= rms1 - 1e-9          # least squares had the smaller RMS
+
+
+def test_refine_filter_recovers_an_exact_filter_in_few_evaluations():
+    G0 = (s + 0.5) / ((s + 1) * (s**2 + 0.2 * s + 4))
+    w = np.logspace(-1.5, 1.5, 400)
+    S = _spectrum(G0, w)
+    res = gfs.refine_filter([-2.0], [-3.0, -0.3 + 1.5j, -0.3 - 1.5j], 1.0,
+                            w, S)
+    assert res.accepted and res.after < 1e-6
+    assert_roots_close(res.poles, ct.poles(G0), rtol=1e-5)
+    assert res.nfev < 100          # vector fitting lands on it
+    err = 10 * np.log10(np.abs(res.G(1j * w)) ** 2 / S)
+    assert np.max(np.abs(err)) < 1e-6
+    assert np.all(res.G.poles().real < 0) and np.all(res.G.zeros().real < 0)
+
+
+def test_refine_filter_validates_max_steps():
+    w = np.logspace(-1, 1, 20)
+    with pytest.raises(ValueError, match="max_steps"):
+        gfs.refine_filter([], [-1.0], 1.0, w, 1 / (1 + w**2), max_steps=-1)
+
+
+def test_a_swapped_loss_is_what_is_minimized():
+    """A loss that weights only the lower half of the band makes the fit
+    exact there (and only there)."""
+    G0 = 1 / (s**2 + 0.5 * s + 1)
+    w = np.logspace(-1, 1, 120)
+    S = _spectrum(G0, w) * np.where(w > 1.2, 2.0, 1.0)   # a step above 1.2
+    low = (w <= 1.2).astype(float)
+
+    class LowerHalf(LogError):
+        def __init__(self, ls):
+            super().__init__(ls, np.where(low > 0, 1.0, 1e-6))
+
+    ls = np.log(S)
+    res = gfs.refine_filter([], [-0.6 + 0.8j, -0.6 - 0.8j], 1.0, w, S,
+                            loss=LowerHalf(ls), starts="given")
+    e = 10 * np.log10(gfs.filter_spectrum(res.G, w) / S)
+    assert np.max(np.abs(e[low > 0])) < 1e-4
+    assert np.max(np.abs(e[low == 0])) > 2.5       # the step is not fitted
