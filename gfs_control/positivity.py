@@ -14,7 +14,22 @@ and the global minimum of S follows by the level-set iteration of Boyd,
 Balakrishnan, Bruinsma and Steinbuch (as used for the H-infinity norm): take
 the best value found as level, evaluate S at the midpoints of the intervals
 where it lies below, repeat.
+
+The pencil is never formed in full when a cheaper problem has the same
+eigenvalues.  When ``A`` is strictly triangular (an FIR summand, every pole
+at the origin), ``S(theta) - g = sum_k a_k cos(k theta)`` is a polynomial of
+degree n in ``x = cos(theta)``, and the crossings are the roots of that
+Chebyshev series (an n x n colleague matrix).  Otherwise, when ``R`` and
+``F = A - B C / R`` are well conditioned, eliminating ``u`` leaves the
+standard 2n x 2n symplectic eigenproblem of ``N_r^{-1} L_r`` with
+``L_r = [[F, -G], [0, I]]``, ``N_r = [[I, 0], [-Q, F^T]]``,
+``G = B B^T / R``, ``Q = C^T C / R``.  A dip of S below the level on a grid
+already decides a test (or starts the minimum) without any eigenproblem;
+only proving positivity, or that no lower point exists, needs one.
 """
+
+import hashlib
+from collections import OrderedDict
 
 import numpy as np
 import scipy.linalg as sla
@@ -24,7 +39,7 @@ from .coefficients import (lstsq_coefficients, regressor, _triangular_lstsq,
                            _lsi)
 from .exceptions import NotPositiveRealError
 from .summand import spectral_summand
-from .response import evaluator, summand_spectrum, _siso
+from .response import evaluator, _siso
 
 __all__ = ["SpectrumMinimum", "level_crossings", "spectrum_minimum",
            "is_positive_real", "lift_summand", "PositiveRealFit",
@@ -33,6 +48,16 @@ __all__ = ["SpectrumMinimum", "level_crossings", "spectrum_minimum",
 # |z| within this of 1 counts as on the circle (a tangency splits a double
 # eigenvalue by about sqrt(eps)); extra candidates are only evaluated.
 _CIRCLE_TOL = 1e-6
+
+# the 2n x 2n reduction is used only when F = A - B C / R is this well
+# conditioned (reciprocal 1-norm condition number) and the reduced matrix is
+# no larger than this factor times the pencil; otherwise the full pencil
+_RCOND_MIN = 1e-6
+_GROWTH_MAX = 1e6
+
+# level_crossings of recently seen (summand, level) pairs
+_CACHE_SIZE = 32
+_cache = OrderedDict()
 
 
 class SpectrumMinimum:
@@ -45,7 +70,8 @@ class SpectrumMinimum:
     theta : float
         Where it is attained, in [0, pi].
     crossings : ndarray
-        Angles in [0, pi] where S crosses zero (empty if S > 0).
+        Angles in [0, pi] where S crosses zero (empty if S > 0); computed
+        on first use when `summand` is given instead.
 
     The object unpacks as ``value, theta = spectrum_minimum(H)``.
 
@@ -56,8 +82,28 @@ class SpectrumMinimum:
     (-0.5, 3.14159265, 1)
     """
 
-    def __init__(self, value, theta, crossings):
-        self.value, self.theta, self.crossings = value, theta, crossings
+    def __init__(self, value, theta, crossings=None, *, summand=None):
+        if crossings is None and summand is None:
+            raise ValueError(
+                "SpectrumMinimum needs crossings or the summand to compute "
+                f"them from, got {crossings=} and {summand=}")
+        self.value, self.theta = value, theta
+        self._crossings, self._summand = crossings, summand
+
+    @property
+    def crossings(self):
+        """Angles in [0, pi] where S crosses zero (empty if S > 0).
+
+        Examples
+        --------
+        >>> H = gfs.spectral_summand(gfs.fir(1), [0.0, 0.5])   # S = cos(theta)
+        >>> gfs.spectrum_minimum(H).crossings
+        array([1.5707963...])
+        """
+        if self._crossings is None:
+            self._crossings = (level_crossings(self._summand, 0.0)
+                               if self.value <= 0 else np.zeros(0))
+        return self._crossings
 
     def __iter__(self):
         return iter((self.value, self.theta))
@@ -73,8 +119,122 @@ def _abcd(H):
                  for m in (H.A, H.B, H.C, H.D))
 
 
+def _fir_cosines(A, B, C, D):
+    """Cosine coefficients ``a`` of ``S(theta) = sum_k a_k cos(k theta)``
+    when `A` is strictly triangular (all poles at 0: ``A^n = 0`` exactly),
+    else None.
+
+    ``H(z) = D + sum_k h_k z^-k`` with the Markov parameters
+    ``h_k = C A^{k-1} B``, so ``a_0 = 2 D`` and ``a_k = 2 h_k``.
+    """
+    n = A.shape[0]
+    if not (np.all(np.triu(A) == 0) or np.all(np.tril(A) == 0)):
+        return None
+    a = np.empty(n + 1)
+    a[0] = 2.0 * D[0, 0]
+    v = B[:, 0].copy()
+    for k in range(1, n + 1):
+        a[k] = 2.0 * (C[0] @ v)
+        v = A @ v
+    return a
+
+
+def _spectrum_function(H):
+    """``theta -> S(theta)`` for arrays of angles: a Chebyshev sum (Clenshaw)
+    for an FIR summand, the Schur-form evaluator otherwise."""
+    A, B, C, D = _abcd(H)
+    a = _fir_cosines(A, B, C, D) if A.shape[0] else None
+    if a is not None:
+        return lambda t: np.polynomial.chebyshev.chebval(
+            np.cos(np.atleast_1d(np.asarray(t, dtype=float))), a)
+    ev = evaluator(H)
+    return lambda t: 2.0 * ev(
+        np.exp(1j * np.atleast_1d(np.asarray(t, dtype=float)))).real
+
+
+def _unit_circle_angles(ev):
+    """Angles in [0, pi] of the eigenvalues on the unit circle (one of each
+    conjugate pair)."""
+    ev = ev[np.isfinite(ev)]
+    on = ev[np.abs(np.abs(ev) - 1.0) < _CIRCLE_TOL]
+    # each crossing at theta gives the conjugate pair e^{+-j theta}: keep one
+    on = on[on.imag >= -_CIRCLE_TOL]
+    return np.sort(np.abs(np.angle(on)))
+
+
+def _chebyshev_crossings(a):
+    """Angles in [0, pi] where ``sum_k a_k cos(k theta) = 0``: the roots
+    ``x`` of the Chebyshev series, mapped to ``z = x + sqrt(x^2 - 1)`` (one
+    of the pair ``z, 1/z`` of the symplectic pencil) and kept when ``|z|`` is
+    within the circle tolerance of 1, as for the pencil."""
+    a = np.asarray(a, dtype=float)
+    # trailing coefficients that together change S by less than rounding
+    # (their sum bounds the change on the whole circle) only add roots far
+    # from [-1, 1] and ill-condition the colleague matrix
+    tail = np.cumsum(np.abs(a[::-1]))[::-1]
+    keep = tail > 4.0 * np.finfo(float).eps * tail[0]
+    if not np.any(keep[1:]):
+        return np.zeros(0)
+    a = a[:int(np.flatnonzero(keep)[-1]) + 1]
+    x = np.polynomial.chebyshev.chebroots(a).astype(complex)
+    x = x[np.isfinite(x)]
+    s = np.sqrt(x * x - 1.0)
+    # of z = x +- s (product 1) the larger, free of cancellation
+    z = np.where(np.abs(x + s) >= np.abs(x - s), x + s, x - s)
+    on = np.abs(z) - 1.0 < _CIRCLE_TOL
+    return np.sort(np.abs(np.angle(z[on])))
+
+
+def _symplectic(A, B, C, R):
+    """The standard 2n x 2n eigenproblem of the pencil of
+    :func:`level_crossings` with ``u`` eliminated (``R`` != 0), or None when
+    ``F = A - B C / R`` or the result is too ill conditioned for it.
+
+    ``u = -(C x + B^T w) / R`` leaves ``L_r v = z N_r v`` with
+    ``L_r = [[F, -G], [0, I]]``, ``N_r = [[I, 0], [-Q, F^T]]``,
+    ``G = B B^T / R``, ``Q = C^T C / R``; the matrix is
+    ``N_r^{-1} L_r = [[F, -G], [F^-T Q F, F^-T (I - Q G)]]``.
+    """
+    n = A.shape[0]
+    r = float(R[0, 0])
+    scale = max(np.abs(A).sum(0).max(), np.abs(B).sum(), np.abs(C).sum(),
+                abs(r))
+    if not abs(r) > _RCOND_MIN * scale:
+        return None
+    F = A - (B @ C) / r
+    G = (B @ B.T) / r
+    Q = (C.T @ C) / r
+    if not np.all(np.isfinite(F)):
+        return None
+    lu, piv = sla.lu_factor(F, check_finite=False)
+    rcond, info = sla.lapack.dgecon(lu, np.abs(F).sum(0).max(), norm="1")
+    if info != 0 or not rcond > _RCOND_MIN:
+        return None
+    rhs = np.hstack([Q @ F, np.eye(n) - Q @ G])
+    low = sla.lu_solve((lu, piv), rhs, trans=1, check_finite=False)
+    M = np.block([[F, -G], [low]])
+    if not np.abs(M).sum(0).max() <= _GROWTH_MAX * scale:
+        return None
+    return M
+
+
+def _key(A, B, C, D, level):
+    h = hashlib.blake2b(digest_size=16)
+    for m in (A, B, C, D):
+        h.update(np.ascontiguousarray(m).tobytes())
+        h.update(repr(m.shape).encode())
+    return h.hexdigest(), float(level)
+
+
 def level_crossings(H, level=0.0):
     """Angles in [0, pi] where ``2 Re H(e^{j theta}) = level``, exactly.
+
+    The unit-circle eigenvalues of the pencil in the module docstring, from
+    the smallest problem with the same eigenvalues: the roots of a Chebyshev
+    series of degree n for an FIR summand (``A`` strictly triangular), else
+    the standard 2n x 2n symplectic eigenproblem when ``R = 2 D - level``
+    and ``A - B C / R`` are well conditioned, else the (2n+1)-square pencil
+    itself.  Results for the last few summands and levels are reused.
 
     Parameters
     ----------
@@ -97,24 +257,46 @@ def level_crossings(H, level=0.0):
     n = A.shape[0]
     if n == 0:
         return np.zeros(0)
+    key = _key(A, B, C, D, level)
+    if key in _cache:
+        _cache.move_to_end(key)
+        return _cache[key].copy()
+    a = _fir_cosines(A, B, C, D)
+    if a is not None:
+        a[0] -= level
+        theta = _chebyshev_crossings(a)
+    else:
+        theta = _pencil_crossings(A, B, C, D, level)
+    _cache[key] = theta
+    while len(_cache) > _CACHE_SIZE:
+        _cache.popitem(last=False)
+    return theta.copy()
+
+
+def _pencil_crossings(A, B, C, D, level, *, reduce=True):
+    """:func:`level_crossings` from the 2n x 2n reduction (`reduce` and
+    well conditioned) or the full (2n+1)-square pencil."""
+    n = A.shape[0]
     R = 2.0 * D - level
+    M = _symplectic(A, B, C, R) if reduce else None
+    if M is not None:
+        return _unit_circle_angles(sla.eigvals(M, check_finite=False))
     Z, I = np.zeros((n, n)), np.eye(n)
     zc, z1 = np.zeros((n, 1)), np.zeros((1, n))
     Mm = np.block([[A, Z, B], [Z, I, zc], [C, B.T, R]])
     Nm = np.block([[I, Z, zc], [Z, A.T, C.T], [z1, z1, np.zeros((1, 1))]])
-    ev = sla.eigvals(Mm, Nm, check_finite=False)
-    ev = ev[np.isfinite(ev)]
-    on = ev[np.abs(np.abs(ev) - 1.0) < _CIRCLE_TOL]
-    # each crossing at theta gives the conjugate pair e^{+-j theta}: keep one
-    on = on[on.imag >= -_CIRCLE_TOL]
-    return np.sort(np.abs(np.angle(on)))
+    return _unit_circle_angles(sla.eigvals(Mm, Nm, check_finite=False))
 
 
 def spectrum_minimum(H, *, rtol=1e-10, maxiter=60):
     """Global minimum of ``S(theta) = 2 Re H(e^{j theta})`` on the circle.
 
-    Exact up to rounding (level-set iteration on the pencil of
-    :func:`level_crossings`, then a local polish), not a sampled estimate.
+    Exact up to rounding (level-set iteration on the crossings of
+    :func:`level_crossings`, with a local polish), not a sampled estimate.
+    The best point of a grid, polished, is the first level; each exact
+    level set then either brackets a lower point (polished, the next level)
+    or proves there is none, so a minimum that the grid finds costs one
+    eigenproblem.
 
     Parameters
     ----------
@@ -129,6 +311,7 @@ def spectrum_minimum(H, *, rtol=1e-10, maxiter=60):
     Returns
     -------
     SpectrumMinimum
+        Its `crossings` are computed on first use.
 
     Examples
     --------
@@ -137,20 +320,34 @@ def spectrum_minimum(H, *, rtol=1e-10, maxiter=60):
     >>> round(value, 12), round(theta, 8)
     (0.5, 3.14159265)
     """
-    A, B, C, D = _abcd(H)
+    H = _siso(H, "H", "discrete")
+    A = np.atleast_2d(np.asarray(H.A, dtype=float))
     n = A.shape[0]
-    ev = evaluator(H)
-
-    def spec(t):
-        return 2.0 * ev(np.exp(1j * np.atleast_1d(t))).real
-
-    grid = np.linspace(0.0, np.pi, 16 * (n + 1) + 1)
-    if n:
-        grid = np.union1d(grid, np.abs(np.angle(np.linalg.eigvals(A))))
+    spec = _spectrum_function(H)
+    grid = _grid(A)
     vals = spec(grid)
     k = int(np.argmin(vals))
     best, where = float(vals[k]), float(grid[k])
     scale = max(np.max(np.abs(vals)), np.finfo(float).tiny)
+    noise = 64.0 * np.finfo(float).eps * scale
+    h = np.pi / (16 * (n + 1))
+
+    def polish(best, where):
+        # a grid of 33 points zoomed 16 times a round, to 1e-12 rad, around
+        # the best point; a point replaces it only if lower by more than
+        # rounding, so that a flat minimum at an end stays at 0 or pi
+        lo, hi = max(0.0, where - h), min(np.pi, where + h)
+        while hi - lo > 1e-12:
+            t = np.linspace(lo, hi, 33)
+            v = spec(t)
+            j = int(np.argmin(v))
+            if v[j] < best - noise:
+                best, where = float(v[j]), float(t[j])
+            step = (hi - lo) / 32.0
+            lo, hi = max(lo, t[j] - step), min(hi, t[j] + step)
+        return best, where
+
+    best, where = polish(best, where)
     for _ in range(maxiter if n else 0):
         cross = level_crossings(H, best)
         pts = np.unique(np.r_[0.0, cross, np.pi])
@@ -160,38 +357,34 @@ def spectrum_minimum(H, *, rtol=1e-10, maxiter=60):
         mv = spec(mids)
         j = int(np.argmin(mv))
         if mv[j] < best - rtol * scale:
-            best, where = float(mv[j]), float(mids[j])
+            best, where = polish(float(mv[j]), float(mids[j]))
         else:
             break
-    # Local polish around the best point (the level sets bracket it): a
-    # grid of 33 points zoomed 16 times a round, to 1e-12 rad (one
-    # vectorized evaluation a round, where a scalar search took ~30); a
-    # point replaces the best only if lower by more than rounding, so that
-    # a flat minimum at an end stays at theta = 0 or pi
-    h = np.pi / (16 * (n + 1))
-    lo, hi = max(0.0, where - h), min(np.pi, where + h)
-    noise = 64.0 * np.finfo(float).eps * scale
-    while hi - lo > 1e-12:
-        t = np.linspace(lo, hi, 33)
-        v = spec(t)
-        j = int(np.argmin(v))
-        if v[j] < best - noise:
-            best, where = float(v[j]), float(t[j])
-        step = (hi - lo) / 32.0
-        lo, hi = max(lo, t[j] - step), min(hi, t[j] + step)
     ends = spec(np.array([0.0, np.pi]))
     for t, v in zip((0.0, np.pi), ends):
         if v < best:
             best, where = float(v), t
-    crossings = level_crossings(H, 0.0) if best <= 0 else np.zeros(0)
-    return SpectrumMinimum(best, where, crossings)
+    return SpectrumMinimum(best, where, summand=H)
+
+
+def _grid(A):
+    """Angles where a test samples S first: a uniform grid with 16 points
+    per state and the angles of the poles (none but 0 for an FIR
+    summand)."""
+    n = A.shape[0]
+    grid = np.linspace(0.0, np.pi, 16 * (n + 1) + 1)
+    if n and not (np.all(np.triu(A) == 0) or np.all(np.tril(A) == 0)):
+        grid = np.union1d(grid, np.abs(np.angle(np.linalg.eigvals(A))))
+    return grid
 
 
 def is_positive_real(H, *, floor=0.0):
     """True if ``2 Re H(e^{j theta}) > floor`` for every theta (exact test).
 
-    One pencil (:func:`level_crossings` at the level `floor`): no crossing
-    on the circle and one value above `floor` prove it by continuity.
+    One eigenproblem (:func:`level_crossings` at the level `floor`): no
+    crossing on the circle and one value above `floor` prove it by
+    continuity.  A sample at or below `floor` on the grid of 16 points per
+    state and at the angles of the poles disproves it without one.
 
     Examples
     --------
@@ -201,15 +394,11 @@ def is_positive_real(H, *, floor=0.0):
     False
     """
     H = _siso(H, "H", "discrete")
-    A = np.asarray(H.A, dtype=float)
-    n = A.shape[0]
-    # the pencil proves it; values at the ends, at the angles of the poles
-    # and on a grid can only disprove it, and catch a pencil whose
+    A = np.atleast_2d(np.asarray(H.A, dtype=float))
+    # the eigenproblem proves it; values at the ends, at the angles of the
+    # poles and on a grid can only disprove it, and catch a pencil whose
     # eigenvalues are too ill-conditioned to land on the circle
-    grid = np.linspace(0.0, np.pi, 16 * (n + 1) + 1)
-    if n:
-        grid = np.union1d(grid, np.abs(np.angle(np.linalg.eigvals(A))))
-    if np.any(summand_spectrum(H, grid) <= floor):
+    if np.any(_spectrum_function(H)(_grid(A)) <= floor):
         return False
     return bool(level_crossings(H, floor).size == 0)
 
@@ -370,7 +559,7 @@ def enforce_positive_real(basis, theta, S, floor, *, weights=None,
             break
         H = spectral_summand(basis, c)
         cross = level_crossings(H, margin)
-        if cross.size == 0 and summand_spectrum(H, [0.0])[0] > margin:
+        if cross.size == 0 and _spectrum_function(H)(0.0)[0] > margin:
             return PositiveRealFit(c, H, None, rounds, "constrained")
         # constrain the crossings and the middle of every interval between
         pts = np.unique(np.r_[0.0, cross, np.pi])
