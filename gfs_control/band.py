@@ -209,9 +209,9 @@ def variance_check(fit, samples, search):
     samples : Samples
     search : OrderSearch
         Asked, when the two differ by more than ``VARIANCE_RTOL = 20 %``,
-        for the smallest higher order whose filter (as ``order=n`` would
-        return it) brings them within it, among the orders whose unrefined
-        filter is within twice that.
+        for the smallest higher order, up to twice the fit's and two more,
+        whose filter (as ``order=n`` would return it) brings them within
+        it, among the orders whose unrefined filter is within twice that.
 
     Returns
     -------
@@ -228,7 +228,7 @@ def variance_check(fit, samples, search):
     ...     fit = gfs.fit_spectrum(w, S, order=2)
     >>> print(next(str(c.message) for c in caught
     ...            if "integral of the samples" in str(c.message)))
-    the filter's variance over the data band, 0.2615, is 0.465 times the
+    the filter's variance over the data band, 0.3904, is 0.694 times the
     integral of the samples, 0.5625 (more than 20% off); order ... would
     bring them within 20%
     """
@@ -261,13 +261,14 @@ def variance_check(fit, samples, search):
             f"integral of the samples {data * to_user:.4g}")
     if not np.isfinite(off) or abs(off - 1.0) <= VARIANCE_RTOL:
         return note, None
-    top = search.max_order()
+    # orders up to twice the fit's (and two more) are tried; those whose
+    # unrefined filter is within twice the tolerance are the candidates (a
+    # refinement moves the variance less than that on the benchmark's wave
+    # spectra), and the first whose fit, as order=n would return it, is
+    # within the tolerance is named
+    top = min(search.max_order(), 2 * fit.order + 2)
     hint = (f"; no order up to {top} brings them within "
             f"{VARIANCE_RTOL:.0%}")
-    # the orders whose unrefined filter is within twice the tolerance are
-    # the candidates (a refinement moves the variance less than that on
-    # the benchmark's wave spectra); the first whose fit, as order=n would
-    # return it, is within the tolerance is named
     for n in range(fit.order + 1, top + 1):
         if abs(ratio(search.unrefined(n).roots) - 1.0) > 2 * VARIANCE_RTOL:
             continue

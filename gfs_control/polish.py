@@ -30,7 +30,7 @@ Examples
 """
 
 import numpy as np
-import scipy.linalg as sla
+from scipy.linalg.lapack import dposv as _posv
 
 __all__ = ["PolishResult", "levenberg_marquardt", "lawson"]
 
@@ -107,13 +107,14 @@ def levenberg_marquardt(fun, y, lo, hi, *, max_iter=30, rel_gain=1e-3,
         dA = np.maximum(dA, 1e-12 * max(dA.max(initial=0.0), 1e-300))
         moved = False
         for _ in range(8):
-            try:
-                c = sla.cho_factor(Af + mu * np.diag(dA), check_finite=False)
-                step = np.zeros(y.size)
-                step[free] = -sla.cho_solve(c, gf, check_finite=False)
-            except (np.linalg.LinAlgError, ValueError):
+            # Cholesky solve of the damped normal equations (LAPACK dposv
+            # directly: scipy's wrappers cost more than the p x p solve)
+            _, sol, info = _posv(Af + mu * np.diag(dA), gf)
+            if info != 0 or not np.all(np.isfinite(sol)):
                 mu *= 10.0
                 continue
+            step = np.zeros(y.size)
+            step[free] = -sol
             y2 = np.clip(y + step, lo, hi)
             r2, J2 = fun(y2)
             if weights is not None:

@@ -9,13 +9,18 @@ stored as logarithms.  A second-order polynomial with positive coefficients
 is Hurwitz, so no iterate can leave the set of stable, minimum-phase filters,
 whatever the optimizer does.
 
-``objective='lsq'`` minimizes the RMS dB error (bounded trust-region least
-squares, ``scipy.optimize.least_squares``); ``'minimax'`` then minimizes the
-largest error over the epigraph form with SLSQP.  Both have a bounded number
-of iterations, start from the given filter and from a deterministic generic
-start, and the result is kept only if it lowers the objective.  With more
-than ``max_points`` samples the data are averaged in log-spaced frequency
-bins first.
+Each start goes through three steps (issue 22): vector fitting of
+``|G|^2`` as a rational function of ``omega^2`` (:func:`vector_fit`, 5-8
+linear least-squares solves), a Levenberg-Marquardt polish of the dB
+residuals in the parametrization above (:func:`levenberg_marquardt`, tens
+of steps), and on samples of a spectrum Lawson's reweighting towards the
+smallest largest error (:func:`lawson`); ``objective='minimax'`` has a
+longer Lawson phase.  The starts are the given filter and a deterministic
+generic one, and the result is kept only if it improves on the given
+filter.  With more than ``max_points`` samples the data are averaged in
+log-spaced frequency bins first.  What is minimized is a part of its own
+(:class:`FilterResiduals` with a loss such as :class:`LogError`), so that
+another objective can take the place of the dB error.
 
 Two options make it fit estimates rather than samples of a spectrum:
 ``leakage`` compares the filter's spectrum seen through an FFT window with
@@ -378,7 +383,7 @@ def refine_filter(zeros, poles, gain, omega, S, *, objective="lsq",
         short Lawson phase (8 rounds); 'minimax': the same with a longer
         one (30 rounds) and the start at `features`.
     max_steps : int, optional
-        Bound on the Levenberg-Marquardt steps per start; default 30.
+        Bound on the Levenberg-Marquardt steps per start; default 80.
     max_points : int
         Bin the data to at most this many points.
     starts : {'both', 'given', 'generic'}
@@ -539,7 +544,12 @@ def refine_filter(zeros, poles, gain, omega, S, *, objective="lsq",
         def done(u):
             return reached(u, shape)
 
+        # on samples of a spectrum the least-squares fit is converged (its
+        # valleys are flat: a looser stop leaves the start of the Lawson
+        # rounds, and so the result, to rounding); on an estimate the stop
+        # at a 0.1 % gain over 6 steps keeps the fit off the noise
         y = levenberg_marquardt(fun, y, lo, hi, max_iter=steps,
+                                rel_gain=1e-6 if prob.clean else 1e-3,
                                 done=done).y
         if rounds and not done(y):
             # a fixed number of rounds (no stop on the gain): the path, and

@@ -184,14 +184,17 @@ class OrderSearch:
 
         Nothing is refined on samples of a spectrum that a start already
         meets within ``1e-3 tol_db`` (the refinement could not change a
-        table of dB errors).  Otherwise the best start is refined once,
-        from where it is and from the generic start of
-        :func:`refine_filter` (``starts='both'``), the search stopping
-        once within ``1e-9 tol_db``.  Whatever scores best is kept, so a
-        refinement is kept only if it improves on every start.
+        table of dB errors).  Otherwise the plain start (the detected
+        relative degree, :meth:`starts`) is refined (:func:`refine_filter`
+        with ``starts='given'``); where that misses ``tol_db``, the best
+        other start too; then, unless within 1e-3 dB, the generic start
+        against the better of them (``starts='generic'``).  Each search
+        stops once within ``1e-9 tol_db``.  Whatever scores best is
+        kept, so a refinement is kept only if it improves on every start.
         """
         if n in self.tried:
             return self.tried[n]
+        starts = self.starts(n)
         best = self.unrefined(n)
         target = None if self.samples.noisy else 1e-3 * self.opts.tol_db
         exact = target is not None and best.score.max_db <= target
@@ -199,11 +202,19 @@ class OrderSearch:
         # (exactly rational spectra are recovered exactly)
         stop = None if target is None else 1e-6 * target
         if self.opts.refine and best.roots.order and not exact:
-            c3 = self._refined(best, "both", stop)
-            refined = best
-            best = self._best(best, [c3])
+            tol = self.opts.tol_db
+            refined = [self._refined(starts[0], "given", stop)]
+            if self.tol_error(refined[0]) > tol and len(starts) > 1:
+                refined.append(self._refined(starts[1], "given", stop))
+            top = min(refined, key=lambda c: c.score.key)
+            if top.refined.after > 1e-3:     # refine_filter's own threshold
+                g = self._refined(top, "generic", stop)
+                if g.refined.accepted:
+                    refined.append(g)
+            first = refined[0].refined
+            best = self._best(best, refined)
             if not best.kept_refinement:
-                best = replace(refined, refined=c3.refined)
+                best = replace(best, refined=first)
         self.tried[n] = best
         return best
 

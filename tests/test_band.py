@@ -79,18 +79,20 @@ def test_flat_extrapolation_on_the_road_example():
 
 @pytest.mark.parametrize("order, free_db", [(2, 1.46), (4, 0.49), (8, 0.04)])
 def test_auto_on_the_road_follows_the_in_band_cost(order, free_db):
-    # the paper's road at or below 1.46/0.49/0.04 dB (issue 21).  Holding it
-    # level below the band is kept only where that costs at most
+    # the paper's road fitted free at or below 1.46/0.49/0.04 dB (issue 21).
+    # Holding it level below the band is kept only where that costs at most
     # max(0.05 dB, 10 %) in the band over the free fit (r = 2: 1.25 against
-    # 1.14 dB); otherwise (r = 4/8: 0.44/0.08 against 0.32/0.03) the free
-    # fit is returned, with the share of its variance below the band
+    # 1.15 dB; r = 8: 0.071 against 0.027); otherwise (r = 4: 0.44 against
+    # 0.35) the free fit is returned, with the share of its variance below
+    # the band
     n, S = gfs.road.road_example(cycles=True)
     fit, warned = _fit(n, S, cycles=True, order=order)
     free, _ = _fit(n, S, cycles=True, order=order, extrapolation="free")
     flat, _ = _fit(n, S, cycles=True, order=order, extrapolation="flat")
     e_free, e_flat = (np.abs(f.error_db()).max() for f in (free, flat))
-    assert np.abs(fit.error_db()).max() <= free_db + 0.005
+    assert e_free <= free_db + 0.005        # the free figures of issue 21
     allowed = max(0.05, 0.1 * e_free)
+    assert np.abs(fit.error_db()).max() <= e_free + allowed
     if e_flat - e_free <= allowed:
         assert fit.extrapolation == "flat" and not warned
         np.testing.assert_allclose(fit.error_db(), flat.error_db(), atol=1e-9)

@@ -87,7 +87,8 @@ def test_the_quickstart_and_the_ride_study_in_the_right_units():
 def test_jonswap_at_low_order_says_its_variance_is_off(order):
     # Hs = 3 m: m0 = Hs^2/16 = 0.5625 m^2 (DNV-RP-C205 3.5.5); the order-2
     # and order-4 filters of the trust-region engine (c248204) held 0.057 and
-    # 0.061 of it over 0.2-3 rad/s, the present ones 0.26 and 0.65
+    # 0.061 of it over 0.2-3 rad/s; the present ones are nearer, and still
+    # more than 20 % off
     S = gfs.waves.jonswap(_W_SEA, Hs=3.0, Tp=9.0)
     fit, warned = _fit(_W_SEA, S, order=order)
     band = fit.variance((0.2, 3.0))

@@ -1,5 +1,7 @@
 """Fits that never fail silently (issue 3): positivity, S(inf) = 0, noise, input."""
 
+import warnings
+
 import numpy as np
 import pytest
 import control as ct
@@ -32,10 +34,17 @@ def _assert_valid(fit):
 
 @pytest.mark.parametrize("order", [1, 2, 4, 8])
 def test_road_defaults(order):
-    # holding the level below the band costs in-band error at every order
-    # here: the free fit comes back, with the share of its variance below
-    with pytest.warns(gfs.FitWarning, match="would cost"):
+    # whichever extrapolation the band rule keeps, what it says is one of
+    # the documented band warnings (tests/test_band.py checks their figures)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
         fit = gfs.fit_spectrum(ROAD_W, ROAD_S, order=order)
+    known = ("extrapolation='auto': holding", "the flat extrapolation is",
+             "the filter's variance over the data band",
+             "the filter's extrapolation sets")
+    for c in caught:
+        assert issubclass(c.category, gfs.FitWarning), c.message
+        assert str(c.message).startswith(known), c.message
     _assert_valid(fit)
     assert fit.G_ss.nstates == order
     assert fit.relative_degree == 1  # slope -2.2 at the top of the band

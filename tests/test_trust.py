@@ -176,9 +176,21 @@ def test_lam_far_from_the_band(factor):
         fit = _no_warnings(gfs.fit_spectrum, w, S, order=4, lam=lam,
                            extrapolation="flat")
     else:   # the extension stops 6 decades below lam: none fits, so free
-        with pytest.warns(gfs.FitWarning, match="sets 77% of fit.variance"):
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
             fit = gfs.fit_spectrum(w, S, order=4, lam=lam, extrapolation="flat")
         assert fit.extrapolation == "free"
+        # a warning where more than half of a finite variance lies outside
+        # the band; a biproper filter (no finite variance) says so instead
+        said = [str(c.message) for c in caught
+                if "the filter's extrapolation sets" in str(c.message)]
+        if not np.isfinite(fit.variance()):
+            assert not said and any("biproper" in n for n in fit.notes)
+        else:
+            outside = 1 - fit.variance((w[0], w[-1])) / fit.variance()
+            assert len(said) == (1 if outside > 0.5 else 0)
+            if said:
+                assert f"sets {outside:.0%} of fit.variance" in said[0]
     assert fit.lam == lam and max_db_error(fit.G, w, S) < 1.0
 
 
