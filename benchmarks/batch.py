@@ -20,6 +20,8 @@ Usage::
 
     python benchmarks/batch.py [--spectra 40] [--workers 2] [--repeat 3]
                                [--order N] [--chunksize C] [--no-dask]
+                               [--batch {road,kaimal}]
+    python benchmarks/batch.py --batch kaimal --spectra 200 --order 4 --no-dask
 
 ``throughput_table(...)`` gives the same table as Markdown, for
 ``benchmarks/run.py``.
@@ -62,6 +64,23 @@ def survey(n_spectra=40):
     return omega, np.array(rows), labels
 
 
+def kaimal_batch(n_spectra=200):
+    """``(omega, S_rows, labels)``: `n_spectra` Kaimal spectra of IEC
+    61400-1 (:func:`gfs_control.wind.kaimal`) on one grid, N = 256 over
+    0.01-10 rad/s: hub wind speeds 5-25 m/s and integral scales 100-400 m in
+    turn (issue 22's batch)."""
+    omega = np.logspace(-2, 1, 256)
+    rng = np.random.default_rng(22)    # a local generator: no global seed
+    V = rng.uniform(5.0, 25.0, n_spectra)
+    L = rng.uniform(100.0, 400.0, n_spectra)
+    rows = np.array([gfs.wind.kaimal(omega, sigma=1.0, L=l, V=v)
+                     for v, l in zip(V, L)])
+    return omega, rows, [f"kaimal-V{v:.1f}-L{l:.0f}" for v, l in zip(V, L)]
+
+
+BATCHES = {"road": survey, "kaimal": kaimal_batch}
+
+
 def _identical(fits, ref):
     """Number of fits whose transfer function equals the serial one exactly."""
     same = 0
@@ -75,13 +94,14 @@ def _identical(fits, ref):
 
 
 def measure(n_spectra=40, workers=2, repeat=3, order=None, dask=True,
-            chunksize=None):
+            chunksize=None, batch="road"):
     """Rows ``{'where', 'startup_s', 'best_s', 'median_s', 'fits_per_s',
     'ratio', 'identical', 'n'}`` for serial, the pool and (if installed)
     dask.  The runs take turns (serial, pool, dask, serial, ...), so that a
     machine that slows down slows all of them; `ratio` is the median over
-    the rounds of serial time / time in the same round."""
-    omega, S_rows, _ = survey(n_spectra)
+    the rounds of serial time / time in the same round.  `batch` is 'road'
+    (:func:`survey`) or 'kaimal' (:func:`kaimal_batch`)."""
+    omega, S_rows, _ = BATCHES[batch](n_spectra)
     kw = dict(order=order, progress=False)
     par = dict(kw, chunksize=chunksize)
     with contextlib.ExitStack() as stack:
@@ -130,7 +150,7 @@ def measure(n_spectra=40, workers=2, repeat=3, order=None, dask=True,
     return rows
 
 
-def format_table(rows, order=None):
+def format_table(rows, order=None, batch="road"):
     head = ("| where | start-up s | batch s (best / median) | fits/s (best) | "
             "× serial (median of rounds) | filters identical to serial |\n"
             "|---|---|---|---|---|---|\n")
@@ -145,9 +165,10 @@ def format_table(rows, order=None):
             f"{r['identical']} of {r['n']} |")
     n = rows[0]["n"]
     what = "order=None (automatic)" if order is None else f"order={order}"
-    return (f"{n} Welch road estimates (ISO 8608 A-H, N = 512), "
-            f"`fit_spectra` defaults, {what}:\n\n" + head + "\n".join(lines)
-            + "\n")
+    data = ("Welch road estimates (ISO 8608 A-H, N = 512)" if batch == "road"
+            else "Kaimal spectra (IEC 61400-1, N = 256)")
+    return (f"{n} {data}, `fit_spectra` defaults, {what}:\n\n" + head
+            + "\n".join(lines) + "\n")
 
 
 def throughput_table(n_spectra=40, workers=2, repeat=3, order=None, dask=True,
@@ -166,14 +187,17 @@ def main(argv=None):
     ap.add_argument("--chunksize", type=int, default=None,
                     help="spectra per task (default: fit_spectra's)")
     ap.add_argument("--no-dask", action="store_true")
+    ap.add_argument("--batch", choices=sorted(BATCHES), default="road",
+                    help="the spectra: Welch road estimates (default) or "
+                    "Kaimal spectra (use --spectra 200 --order 4)")
     args = ap.parse_args(argv)
     # Welch estimates are left free below their band, and each fit says so
     # in a FitWarning (kept in its notes); the table is about throughput
     warnings.filterwarnings("ignore", category=gfs.FitWarning)
     threads = _env.describe()   # before dask, whose nanny sets thread variables
     rows = measure(args.spectra, args.workers, args.repeat, args.order,
-                   not args.no_dask, args.chunksize)
-    print(format_table(rows, args.order))
+                   not args.no_dask, args.chunksize, args.batch)
+    print(format_table(rows, args.order, args.batch))
     print(f"{platform.system()} {platform.machine()}, "
           f"{__import__('os').cpu_count()} CPUs, Python "
           f"{platform.python_version()}, numpy {np.__version__}, "

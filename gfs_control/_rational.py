@@ -37,8 +37,9 @@ def rational_start(omega, S, n, r):
     -------
     Roots or None
         Unit gain (the caller's measure sets it, :meth:`Scorer.fit_gain`);
-        None if the vector fit fails (no iterate positive at every sample)
-        or there are too few samples.
+        None if the vector fit fails (no iterate positive at every sample),
+        puts a zero more than a thousand times above the band (the data
+        then have a higher relative degree), or there are too few samples.
 
     Examples
     --------
@@ -67,4 +68,6 @@ def rational_start(omega, S, n, r):
     if vf is None or vf.zeros.size != m or not (
             np.all(vf.poles.real < 0) and np.all(vf.zeros.real < 0)):
         return None
+    if np.any(np.abs(vf.zeros) > 1e3 * w.max()):
+        return None   # a zero far above the band: the data ask for r + 1
     return Roots(vf.zeros, vf.poles, 1.0)
