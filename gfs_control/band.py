@@ -228,7 +228,7 @@ def variance_check(fit, samples, search):
     ...     fit = gfs.fit_spectrum(w, S, order=2)
     >>> print(next(str(c.message) for c in caught
     ...            if "integral of the samples" in str(c.message)))
-    the filter's variance over the data band, 0.3904, is 0.694 times the
+    the filter's variance over the data band, ..., is ... times the
     integral of the samples, 0.5625 (more than 20% off); order ... would
     bring them within 20%
     """

@@ -14,7 +14,7 @@ that tens of steps suffice:
   `max_iter` steps.
 - :func:`lawson` moves towards the smallest largest error (Lawson's
   iteratively reweighted least squares): each round multiplies a sample's
-  weight by its absolute error and takes one or two LM steps; it keeps the
+  weight by its absolute error and takes one LM step; it keeps the
   iterate with the smallest largest error.
 
 Examples
@@ -147,7 +147,7 @@ def levenberg_marquardt(fun, y, lo, hi, *, max_iter=30, rel_gain=1e-3,
 
 
 def lawson(fun, errors, scale, y, lo, hi, *, rounds=8, patience=3,
-           done=None):
+           done=None, keep="best"):
     """Lawson's reweighting towards the smallest largest error.
 
     Parameters
@@ -163,18 +163,26 @@ def lawson(fun, errors, scale, y, lo, hi, *, rounds=8, patience=3,
     y, lo, hi : ndarray
         Start and bounds.
     rounds : int
-        Most rounds (one reweighting and at most two LM steps each).
+        Most rounds (one reweighting and one LM step each).
     patience : int
         Stop after this many rounds without a lower largest error.
     done : callable, optional
         ``done(y) -> bool``: stop when true.
+    keep : {'best', 'last'}
+        Return the iterate with the smallest largest error, or the last one
+        where it is better than the start and within 10 % of the best (a
+        continuous function of the data, where picking the best of nearly
+        equal iterates is not: the result then does not depend on
+        rounding); otherwise the best.
 
     Returns
     -------
     PolishResult
-        With the best iterate; its ``cost`` is that largest error.
+        With the iterate kept; its ``cost`` is its largest error.
     """
-    e = errors(y)
+    if keep not in ("best", "last"):
+        raise ValueError(f"keep must be 'best' or 'last', got {keep=!r}")
+    y0, e = y, errors(y)
     best_y, best = y, float(np.max(np.abs(e)))
     scale = np.maximum(np.abs(scale), 1e-300)
     v = np.full(e.size, 1.0 / e.size)
@@ -185,7 +193,7 @@ def lawson(fun, errors, scale, y, lo, hi, *, rounds=8, patience=3,
         v /= v.sum()
         # weights on the errors, relative to the residuals' own weights
         wts = np.sqrt(v * e.size) / scale
-        y = levenberg_marquardt(fun, y, lo, hi, max_iter=2, rel_gain=0.0,
+        y = levenberg_marquardt(fun, y, lo, hi, max_iter=1, rel_gain=0.0,
                                 window=100, weights=wts).y
         e = errors(y)
         m = float(np.max(np.abs(e)))
@@ -197,4 +205,9 @@ def lawson(fun, errors, scale, y, lo, hi, *, rounds=8, patience=3,
             return PolishResult(best_y, best, k, "target")
         if since >= patience:
             return PolishResult(best_y, best, k, "gain")
+    if keep == "last":
+        last = float(np.max(np.abs(e)))
+        start = float(np.max(np.abs(errors(y0))))
+        if last < start and last <= 1.1 * best:
+            return PolishResult(y, last, k, "steps")
     return PolishResult(best_y, best, k, "steps")

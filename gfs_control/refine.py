@@ -380,7 +380,7 @@ def refine_filter(zeros, poles, gain, omega, S, *, objective="lsq",
         Data; samples with ``S <= 0`` are ignored.
     objective : {'lsq', 'minimax'}
         'lsq': the RMS dB error, followed on samples of a spectrum by a
-        short Lawson phase (8 rounds); 'minimax': the same with a longer
+        short Lawson phase (16 rounds); 'minimax': the same with a longer
         one (30 rounds) and the start at `features`.
     max_steps : int, optional
         Bound on the Levenberg-Marquardt steps per start; default 80.
@@ -499,7 +499,7 @@ def refine_filter(zeros, poles, gain, omega, S, *, objective="lsq",
     # loss is minimized by the polish alone, and compared by its own cost
     custom = loss is not None
     rounds = 0 if (custom or not prob.clean) else (
-        30 if objective == "minimax" else 8)
+        30 if objective == "minimax" else 16)
     scale = prob.weights * _DB
 
     def key(y, shape):
@@ -555,7 +555,8 @@ def refine_filter(zeros, poles, gain, omega, S, *, objective="lsq",
             # a fixed number of rounds (no stop on the gain): the path, and
             # so the result, is the same on any scale of omega and S
             y = lawson(fun, lambda u: prob.errors(u, shape), scale, y, lo,
-                       hi, rounds=rounds, patience=rounds, done=done).y
+                       hi, rounds=rounds, patience=rounds, done=done,
+                       keep="last").y
         ky = key(y, shape)
         return (ky, y, shape) if ky < best[0] else best
 

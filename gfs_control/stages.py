@@ -682,11 +682,10 @@ def refine_stage(start, samples, prior, opts, leakage, features, *,
                       f"{found.size} resonance(s) found" if found.size
                       else ""))
     window, bin_width, detrend = leakage
-    # neither the start at the peaks and notches (`features`) nor a restart
-    # of the trust region changed any error of the benchmark's 73 default
-    # fits, and without them those fits take two thirds of the time: neither
-    # is tried for the RMS error; the minimax refinement keeps the featured
-    # start (without it resonance-noisy r=4 went from 1.06 to 1.13 dB)
+    # the start at the peaks and notches (`features`) changed no error of
+    # the benchmark's default fits (measured with the trust-region engine of
+    # c248204): only the minimax refinement tries it (without it
+    # resonance-noisy r=4 went from 1.06 to 1.13 dB there)
     res = refine_filter(z0, p0, k0, w[pos], target[pos],
                         objective=opts.refine,
                         features=features if opts.refine == "minimax" else None,
