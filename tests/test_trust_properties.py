@@ -57,11 +57,8 @@ def test_scale_invariance(k, m):
     # the same decisions (the free fit kept, one below-band warning) ...
     assert fit.extrapolation == ref.extrapolation
     assert len(warned) == len(ref_warned) == 1 and "would cost" in warned[0]
-    # ... and the same filter, to the engine's stop (Levenberg-Marquardt
-    # stops at a 1e-6 relative gain of its cost over 6 steps: 1.3e-4 dB
-    # apart at worst over these examples; the trust region, to 1e-8, met
-    # 1e-4)
-    np.testing.assert_allclose(fit.error_db(), ref.error_db(), atol=1e-3)
+    # ... and the same filter
+    np.testing.assert_allclose(fit.error_db(), ref.error_db(), atol=1e-4)
     np.testing.assert_allclose(np.sort(np.abs(fit.G_ss.poles())),
                                np.sort(np.abs(ref.G_ss.poles())) * 10.0**m,
                                rtol=1e-3)
