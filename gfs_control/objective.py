@@ -28,6 +28,7 @@ True
 import numpy as np
 
 from .leakage import LeakageOperator, dft_bin_width
+from .placement import noise_level
 
 __all__ = ["LogError", "FilterResiduals"]
 
@@ -95,6 +96,8 @@ class FilterResiduals:
     clean : bool
         True for samples of a spectrum: no estimate's window, one
         `min_width` for all (an estimate gets one per sample).
+    noise_db : float
+        :func:`noise_level` of the binned samples.
     nev : int
         Residual evaluations so far.
     """
@@ -127,6 +130,8 @@ class FilterResiduals:
                     np.log(10.0))
         mw = np.asarray(min_width, dtype=float)
         self.clean = self.leak is None and mw.ndim == 0
+        pos = w > 0
+        self.noise_db = float(noise_level(w[pos], np.exp(ls[pos])))
         lw, first = np.unique(np.log(omega[omega > 0]), return_index=True)
         mw = (np.broadcast_to(mw, omega.shape)[omega > 0][first] if mw.ndim
               else np.full(lw.size, float(mw)))

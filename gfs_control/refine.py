@@ -352,6 +352,11 @@ def _featured(n_poles, n_zeros, omega, peaks, notches):
 #: rounding.
 _EXACT_DB = 1e-9
 
+#: No Lawson rounds on samples whose :func:`noise_level` exceeds this (dB):
+#: the benchmark's spectra are at most 0.011 dB, samples with 5 %
+#: multiplicative noise about 0.2 dB.
+LAWSON_NOISE_DB = 0.05
+
 
 def refine_filter(zeros, poles, gain, omega, S, *, objective="lsq",
                   max_steps=None, max_points=1024, starts="both",
@@ -379,9 +384,11 @@ def refine_filter(zeros, poles, gain, omega, S, *, objective="lsq",
     omega, S : array_like
         Data; samples with ``S <= 0`` are ignored.
     objective : {'lsq', 'minimax'}
-        'lsq': the RMS dB error, followed on samples of a spectrum by a
-        short Lawson phase (16 rounds); 'minimax': the same with a longer
-        one (30 rounds) and the start at `features`.
+        'lsq': the RMS dB error, followed on samples of a spectrum (no
+        estimate's window, a :func:`noise_level` of at most
+        ``LAWSON_NOISE_DB = 0.05`` dB) by a short Lawson phase (16 rounds);
+        'minimax': the same with a longer one (30 rounds) and the start at
+        `features`.
     max_steps : int, optional
         Bound on the Levenberg-Marquardt steps per start; default 80.
     max_points : int
@@ -498,7 +505,10 @@ def refine_filter(zeros, poles, gain, omega, S, *, objective="lsq",
     # vector fitting and Lawson's rounds are steps of the log error; another
     # loss is minimized by the polish alone, and compared by its own cost
     custom = loss is not None
-    rounds = 0 if (custom or not prob.clean) else (
+    # (Lawson's rounds chase the largest error: not on samples with noise,
+    # even below the pipeline's NOISY_DB, where that error is the noise's)
+    rounds = 0 if (custom or not prob.clean
+                   or prob.noise_db > LAWSON_NOISE_DB) else (
         30 if objective == "minimax" else 16)
     scale = prob.weights * _DB
 
