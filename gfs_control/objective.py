@@ -83,7 +83,7 @@ class FilterResiduals:
         ``zeta = zeta_req(wn) + exp(t)``.
     loss : callable, optional
         ``loss(v) -> (r, dr/dv)`` for the log spectrum ``v`` at the binned
-        frequencies :attr:`w`; default :class:`LogError` of the binned
+        frequencies ``w``; default :class:`LogError` of the binned
         samples.
 
     Attributes
@@ -201,7 +201,7 @@ class FilterResiduals:
         return x, zr, dlzr
 
     def log_spectrum(self, y, shape):
-        """``v`` (the model's log spectrum at :attr:`w`, through the window
+        """``v`` (the model's log spectrum at ``w``, through the window
         at an estimate's lowest bins) and ``dv/dy``."""
         from .refine import _log_spectrum, _slots
         iw, _, _, _, iz = _slots(shape)
@@ -231,7 +231,7 @@ class FilterResiduals:
         return self._cache[1]
 
     def errors(self, y, shape):
-        """dB errors ``10 log10(model / S)`` at :attr:`w` (unweighted)."""
+        """dB errors ``10 log10(model / S)`` at ``w`` (unweighted)."""
         if self.loss_is_log_error:   # the residuals are weighted dB errors
             return self(y, shape)[0] / self.loss.weights
         v = self.log_spectrum(y, shape)[0]
