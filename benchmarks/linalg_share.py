@@ -6,9 +6,9 @@ outer calls only.  The work inside these calls is
 compiled already, so their sum is close to a floor for any implementation
 of the same stages with the same iteration counts.  Only close: the timed
 calls include their Python wrappers (argument checks, workspace queries),
-which compiled code would not pay.  The refinement's Cholesky
-factorizations (``scipy.linalg.cho_factor``, one per Levenberg-Marquardt
-trial step) are printed separately.  SB10YD's median time over 5 calls at the same order is the
+which compiled code would not pay.  The refinement's Cholesky solves
+(LAPACK ``dposv`` called directly, ``gfs_control.polish._posv``, one per
+Levenberg-Marquardt trial step) are printed separately.  SB10YD's median time over 5 calls at the same order is the
 reference.
 
 Usage::
@@ -32,6 +32,7 @@ import scipy.linalg as sla
 import gfs_control as gfs
 import gfs_control._riccati as riccati
 import gfs_control.coefficients as coefficients
+import gfs_control.polish as polish
 
 from cases import make_cases
 from methods import sb10yd_fit
@@ -86,6 +87,7 @@ def install():
         m.wrap(np.linalg, name)
     m.wrap(riccati, "_slycot")
     m.wrap(coefficients, "nnls")
+    m.wrap(polish, "_posv")
     return m
 
 
@@ -106,7 +108,7 @@ def measure(meter, cases, orders, kwargs, repeats=3):
                     total = time.perf_counter() - t
                     if best is None or total < best[0]:
                         best = (total, meter.seconds, meter.calls,
-                                meter.by_name.get("cho_factor", 0.0))
+                                meter.by_name.get("_posv", 0.0))
                 ref = []
                 for _ in range(5):
                     t = time.perf_counter()
