@@ -29,6 +29,7 @@ only proving positivity, or that no lower point exists, needs one.
 """
 
 import hashlib
+import threading
 from collections import OrderedDict
 
 import numpy as np
@@ -55,9 +56,11 @@ _CIRCLE_TOL = 1e-6
 _RCOND_MIN = 1e-6
 _GROWTH_MAX = 1e6
 
-# level_crossings of recently seen (summand, level) pairs
+# level_crossings of recently seen (summand, level) pairs, behind a lock:
+# fits may run in threads (fit_spectra with a thread pool)
 _CACHE_SIZE = 32
 _cache = OrderedDict()
+_cache_lock = threading.Lock()
 
 
 class SpectrumMinimum:
@@ -258,18 +261,20 @@ def level_crossings(H, level=0.0):
     if n == 0:
         return np.zeros(0)
     key = _key(A, B, C, D, level)
-    if key in _cache:
-        _cache.move_to_end(key)
-        return _cache[key].copy()
+    with _cache_lock:
+        if key in _cache:
+            _cache.move_to_end(key)
+            return _cache[key].copy()
     a = _fir_cosines(A, B, C, D)
     if a is not None:
         a[0] -= level
         theta = _chebyshev_crossings(a)
     else:
         theta = _pencil_crossings(A, B, C, D, level)
-    _cache[key] = theta
-    while len(_cache) > _CACHE_SIZE:
-        _cache.popitem(last=False)
+    with _cache_lock:
+        _cache[key] = theta
+        while len(_cache) > _CACHE_SIZE:
+            _cache.popitem(last=False)
     return theta.copy()
 
 
