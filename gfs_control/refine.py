@@ -536,7 +536,7 @@ def refine_filter(zeros, poles, gain, omega, S, *, objective="lsq",
             return best
         # vector fitting has no window model: not on a leaking estimate
         vf = None if (custom or prob.leak is not None) else vector_fit(
-            prob.w, prob.log_samples, prob.weights, z, p)
+            prob.w, prob.log_samples, prob.weights, z, p, iterations=5)
         if vf is not None and vf.zeros.size == z.size and np.all(
                 vf.poles.real < 0) and np.all(vf.zeros.real < 0):
             xv, sv = _pack(vf.zeros, vf.poles, vf.gain)
