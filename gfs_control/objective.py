@@ -111,7 +111,6 @@ class FilterResiduals:
         self.w, self.log_samples, self.weights = w, ls, wt
         self._w2 = w * w
         self.loss = LogError(ls, wt) if loss is None else loss
-        self.loss_is_log_error = loss is None
         self.leak = None
         if leakage is not None:
             if bin_width is None:
@@ -232,7 +231,7 @@ class FilterResiduals:
 
     def errors(self, y, shape):
         """dB errors ``10 log10(model / S)`` at ``w`` (unweighted)."""
-        if self.loss_is_log_error:   # the residuals are weighted dB errors
+        if isinstance(self.loss, LogError):   # residuals: weighted dB errors
             return self(y, shape)[0] / self.loss.weights
         v = self.log_spectrum(y, shape)[0]
         return _DB * (v - self.log_samples)

@@ -47,7 +47,8 @@ class PolishResult:
     steps : int
         Accepted steps (LM) or rounds (Lawson).
     reason : str
-        Why it stopped: 'gain', 'target', 'steps' or 'stuck'.
+        Why it stopped: 'gain', 'target', 'steps' or 'stuck' ('target' or
+        'steps' for :func:`lawson`).
     """
 
     def __init__(self, y, cost, steps, reason):
@@ -146,8 +147,8 @@ def levenberg_marquardt(fun, y, lo, hi, *, max_iter=30, rel_gain=1e-3,
     return PolishResult(y, cost, steps, reason)
 
 
-def lawson(fun, errors, scale, y, lo, hi, *, rounds=8, patience=3,
-           done=None, keep="best"):
+def lawson(fun, errors, scale, y, lo, hi, *, rounds=8, done=None,
+           keep="best"):
     """Lawson's reweighting towards the smallest largest error.
 
     Parameters
@@ -164,8 +165,6 @@ def lawson(fun, errors, scale, y, lo, hi, *, rounds=8, patience=3,
         Start and bounds.
     rounds : int
         Most rounds (one reweighting and one LM step each).
-    patience : int
-        Stop after this many rounds without a lower largest error.
     done : callable, optional
         ``done(y) -> bool``: stop when true.
     keep : {'best', 'last'}
@@ -182,11 +181,12 @@ def lawson(fun, errors, scale, y, lo, hi, *, rounds=8, patience=3,
     """
     if keep not in ("best", "last"):
         raise ValueError(f"keep must be 'best' or 'last', got {keep=!r}")
-    y0, e = y, errors(y)
+    e = errors(y)
     best_y, best = y, float(np.max(np.abs(e)))
+    start = best
     scale = np.maximum(np.abs(scale), 1e-300)
     v = np.full(e.size, 1.0 / e.size)
-    since, k = 0, 0
+    k = 0
     for k in range(1, rounds + 1):
         v = v * np.abs(e)
         v = np.maximum(v / max(v.sum(), 1e-300), 1e-6 / e.size)
@@ -198,16 +198,11 @@ def lawson(fun, errors, scale, y, lo, hi, *, rounds=8, patience=3,
         e = errors(y)
         m = float(np.max(np.abs(e)))
         if m < best:
-            best_y, best, since = y, m, 0
-        else:
-            since += 1
+            best_y, best = y, m
         if done is not None and done(best_y):
             return PolishResult(best_y, best, k, "target")
-        if since >= patience:
-            return PolishResult(best_y, best, k, "gain")
     if keep == "last":
         last = float(np.max(np.abs(e)))
-        start = float(np.max(np.abs(errors(y0))))
         if last < start and last <= 1.1 * best:
             return PolishResult(y, last, k, "steps")
     return PolishResult(best_y, best, k, "steps")

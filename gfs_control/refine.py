@@ -565,7 +565,7 @@ def refine_filter(zeros, poles, gain, omega, S, *, objective="lsq",
             # a fixed number of rounds (no stop on the gain): the path, and
             # so the result, is the same on any scale of omega and S
             y = lawson(fun, lambda u: prob.errors(u, shape), scale, y, lo,
-                       hi, rounds=rounds, patience=rounds, done=done,
+                       hi, rounds=rounds, done=done,
                        keep="last").y
         ky = key(y, shape)
         return (ky, y, shape) if ky < best[0] else best

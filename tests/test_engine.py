@@ -105,8 +105,7 @@ def test_lawson_lowers_the_largest_error_below_the_least_squares_one():
                              rel_gain=1e-12).y
     rms1, max1 = prob.rms_max(y1, shape)
     out = lawson(fun, lambda y: prob.errors(y, shape),
-                 prob.weights * 10 / np.log(10), y1, lo, hi, rounds=30,
-                 patience=30)
+                 prob.weights * 10 / np.log(10), y1, lo, hi, rounds=30)
     rms2, max2 = prob.rms_max(out.y, shape)
     assert max2 < 0.95 * max1 and out.cost == pytest.approx(max2)
     assert rms2 >= rms1 - 1e-9          # least squares had the smaller RMS
