@@ -70,6 +70,7 @@ from .simulate import *  # noqa: F401,F403
 from .quartercar import *  # noqa: F401,F403
 from . import wind, waves  # noqa: F401
 from .multivariable import *  # noqa: F401,F403
+from .records import *  # noqa: F401,F403
 
 # The head of __all__, in this order: the entry point, its result, then the
 # other main functions.  Names that are not defined (yet) are skipped.
