@@ -420,7 +420,16 @@ def main(argv=None):
                          "git revision REV, as method gfs@REV (default "
                          f"{ENGINE_BASE}, the trust-region engine; 'none' to "
                          "skip)")
+    ap.add_argument("--estimates", action="store_true",
+                    help="run the Welch-estimate family instead "
+                         "(benchmarks/estimates.py, 5 seeds, 2 with "
+                         "--quick) and print its tables")
     args = ap.parse_args(argv)
+    if args.estimates:
+        import estimates
+        print(estimates.run(2 if args.quick else 5, args.cases, args.out,
+                            args.engine_base)[1])
+        return
     repeats = args.repeats or (3 if args.quick else 15)
     min_total = 0.02 if args.quick else 0.2
     t0 = time.perf_counter()
