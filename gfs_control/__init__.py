@@ -11,6 +11,9 @@ fit_spectrum
 SpectrumFit
     The result: ``fit.G`` (the filter), ``fit.error_db()``, ``fit.plot()``,
     ``fit.notes`` (what the fit did beyond the plain algorithm).
+fit_signal
+    The same from a time series: its Welch estimate, with the degrees of
+    freedom of the window and the overlap, fitted by its likelihood.
 fit_spectra
     Many spectra at once, serially or on an executor (a process pool, a
     dask cluster); a list of fits in input order, failures in place.
@@ -59,6 +62,8 @@ from .stages import *  # noqa: F401,F403
 from .result import *  # noqa: F401,F403
 from .band import *  # noqa: F401,F403
 from .selection import *  # noqa: F401,F403
+from .likelihood import *  # noqa: F401,F403
+from .evidence import *  # noqa: F401,F403
 from .fitting import *  # noqa: F401,F403
 from .batch import *  # noqa: F401,F403
 
@@ -75,7 +80,8 @@ from .records import *  # noqa: F401,F403
 # The head of __all__, in this order: the entry point, its result, then the
 # other main functions.  Names that are not defined (yet) are skipped.
 _MAIN = (
-    "fit_spectrum", "SpectrumFit", "fit_spectra", "fit_matrix_spectrum",
+    "fit_spectrum", "SpectrumFit", "fit_signal", "fit_spectra",
+    "fit_matrix_spectrum",
     "MatrixSpectrumFit", "shaping_filter",
     "paper_recipe", "FitWarning", "NotPositiveRealError", "filter_spectrum",
     "simulate_profile", "RoadProfile", "ride_study", "RideStudy", "quarter_car",

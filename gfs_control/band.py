@@ -207,8 +207,10 @@ def variance_check(fit, samples, search):
     ----------
     fit : SpectrumFit
     samples : Samples
-    search : OrderSearch
-        Asked, when the two differ by more than ``VARIANCE_RTOL = 20 %``,
+    search : OrderSearch or LikelihoodSearch
+        Asked, when the two differ by more than ``VARIANCE_RTOL = 20 %``
+        (on an estimate of known degrees of freedom, or three standard
+        errors of its integral if more),
         for the smallest higher order, up to twice the fit's and two more,
         whose filter (as ``order=n`` would return it) brings them within
         it, among the orders whose unrefined filter is within twice that.
@@ -237,6 +239,10 @@ def variance_check(fit, samples, search):
     # the window at the lowest bins of an estimate whose leakage is modelled
     scorer = (search.scorer if not samples.n_below
               else search.scorer.restricted(samples.data))
+    if search.lines:    # the continuous spectrum only (evidence.py)
+        keep = np.ones(samples.w.size, dtype=bool)
+        keep[search.line_samples()] = False
+        scorer = search.scorer.restricted(samples.data & keep)
     keep = scorer.omega[scorer.ok] > 0
     w_n, s_n = scorer.omega[scorer.ok][keep], scorer.S[scorer.ok][keep]
     if w_n.size < 2:
@@ -258,8 +264,21 @@ def variance_check(fit, samples, search):
     exact = float(band_power(*fit._sections, [w_n[0], w_n[-1]])[0]) * to_user
     off = ratio(fit._roots)
     note = (f"variance over the data band {exact:.4g} (fit.variance(band)), "
-            f"integral of the samples {data * to_user:.4g}")
-    if not np.isfinite(off) or abs(off - 1.0) <= VARIANCE_RTOL:
+            f"integral of the samples {data * to_user:.4g}"
+            + (" without the lines' bins" if search.lines else ""))
+    # an estimate's integral is itself uncertain: its standard error, from
+    # the filter's expectation E_k with chi2_nu scatter (correlated bins
+    # counted gamma times), sqrt(gamma sum (c_k E_k)^2 2 / nu_k)
+    rtol = VARIANCE_RTOL
+    if scorer.dof is not None:
+        c = np.gradient(lw) * w_n if w_n.size > 1 else w_n
+        with np.errstate(over="ignore", under="ignore"):
+            E = np.exp(scorer.model(fit._roots)[keep])
+        nu = scorer.dof[keep]
+        sd = np.sqrt(search.gamma * np.sum((c * E) ** 2 * 2.0 / nu)) / data
+        rtol = max(rtol, 3.0 * float(sd))
+        note += f" (±{sd:.0%}, one standard error of the estimate's)"
+    if not np.isfinite(off) or abs(off - 1.0) <= rtol:
         return note, None
     # orders up to twice the fit's (and two more) are tried; those whose
     # unrefined filter is within twice the tolerance are the candidates (a
@@ -268,15 +287,15 @@ def variance_check(fit, samples, search):
     # within the tolerance is named
     top = min(search.max_order(), 2 * fit.order + 2)
     hint = (f"; no order up to {top} brings them within "
-            f"{VARIANCE_RTOL:.0%}")
+            f"{rtol:.0%}")
     for n in range(fit.order + 1, top + 1):
-        if abs(ratio(search.unrefined(n).roots) - 1.0) > 2 * VARIANCE_RTOL:
+        if abs(ratio(search.unrefined(n).roots) - 1.0) > 2 * rtol:
             continue
-        if abs(ratio(search.at(n).roots) - 1.0) <= VARIANCE_RTOL:
+        if abs(ratio(search.at(n).roots) - 1.0) <= rtol:
             hint = (f"; order {n} would bring them within "
-                    f"{VARIANCE_RTOL:.0%}")
+                    f"{rtol:.0%}")
             break
     return note, (f"the filter's variance over the data band, {exact:.4g}, "
                   f"is {exact / (data * to_user):.3g} times the integral of "
                   f"the samples, {data * to_user:.4g} (more than "
-                  f"{VARIANCE_RTOL:.0%} off)" + hint)
+                  f"{rtol:.0%} off)" + hint)

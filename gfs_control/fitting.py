@@ -10,12 +10,15 @@ and builds the :class:`SpectrumFit`.
 """
 
 import warnings
+from dataclasses import replace
 
 import numpy as np
 
 from ._blas import single_blas_thread
 from .band import choose_extrapolation, flat_level_missed
 from .basis import fir
+from .evidence import LikelihoodSearch
+from .likelihood import dof_from_noise
 from .exceptions import FitWarning, NotPositiveRealError
 from .prior import prior_choices
 from .result import SpectrumFit  # noqa: F401 (documented here)
@@ -40,7 +43,7 @@ def fit_spectrum(omega, S, *, order=None, lam=None, basis=None, method="auto",
                  leakage="auto", detrend="constant", n_grid=None,
                  interpolation="linear", s_pi=0.0, cycles=False,
                  onesided=True, extrapolation="auto", floor="auto",
-                 inputs=None, outputs=None, name=None):
+                 dof=None, inputs=None, outputs=None, name=None):
     """Fit a stable, minimum-phase shaping filter to power spectrum samples.
 
     Akcay & Turkay's Algorithm 3: ``theta = 2 arctan(omega/lam)`` (27); the
@@ -77,11 +80,15 @@ def fit_spectrum(omega, S, *, order=None, lam=None, basis=None, method="auto",
     order : int, optional
         Order of the filter (of the fitted factor when an explicit `prior`
         is given: ``G = prior * G_hat`` then has ``order + prior order``
-        states).  Default: the smallest order whose returned filter
-        (relative degree, relocation and refinement included) is within
-        `tol_db` of the samples (on noisy samples: whose RMS error exceeds
-        that of the full-order estimate by at most `tol_db`); if no order
-        is, the best one found, with a :class:`FitWarning`.
+        states).  Default: on samples of a spectrum, the smallest order
+        whose returned filter (relative degree, relocation and refinement
+        included) is within `tol_db` of the samples; if no order is, the
+        best one found, with a :class:`FitWarning`.  On an estimate (see
+        `dof`), the order of the smallest BIC of its likelihood, with a
+        :class:`FitWarning` if even the largest order tried fails the
+        goodness-of-fit test at 1 %; a given order above the smallest BIC
+        over the orders up to it is lowered to that order, with a note (a
+        higher order would fit the estimate's noise).
     lam : float, optional
         Scaling of the bilinear map; default :func:`default_lam`, the
         geometric mean of the positive frequencies.
@@ -204,6 +211,22 @@ def fit_spectrum(omega, S, *, order=None, lam=None, basis=None, method="auto",
         :func:`apply_floor`).  None: no floor.  ``fit.floor`` gives the
         level used and a note says how many samples it raised;
         ``fit.score`` is measured above it.
+    dof : float or array_like, optional
+        The samples are an estimate (Welch, periodogram) with this many
+        equivalent degrees of freedom per sample (one number, or one per
+        sample: the DC and Nyquist bins of a Welch estimate have half):
+        ``S_k`` is ``S(omega_k) chi2_nu / nu``.  The filter is then fitted
+        by maximum likelihood (the Whittle deviance, through the window at
+        the lowest bins as `leakage` says), and ``order=None`` is the
+        order, and relative degree, of the smallest BIC
+        (:mod:`gfs_control.likelihood`, :class:`LikelihoodSearch`); a
+        spectral line is left out of the fit and named.  Default: on noisy
+        samples (:func:`noise_level` above ``NOISY_DB``) ``nu`` is read off
+        their scatter (:func:`dof_from_noise`) and the notes say so; on
+        samples of a spectrum, None.  :func:`fit_signal` computes ``nu``
+        from the window and the overlap.  Only with the default
+        refinement and prior (``refine=False`` or an explicit prior keep
+        the GFS filter and ``tol_db``).
     inputs, outputs, name : str, optional
         Names of the input signal, the output signal and the system, given
         to ``fit.G`` and ``fit.G_ss`` as python-control's ``ct.tf``/``ct.ss``
@@ -273,7 +296,7 @@ def fit_spectrum(omega, S, *, order=None, lam=None, basis=None, method="auto",
                                           leakage=leakage, detrend=detrend,
                                           s_pi=s_pi, relocate=relocate,
                                           extrapolation=extrapolation,
-                                          floor=floor))
+                                          floor=floor, dof=dof))
         opts = check_options(order=order, lam=lam, basis=basis, method=method,
                              weighting=weighting, prior=prior,
                              positivity=positivity, reduction=reduction,
@@ -283,8 +306,8 @@ def fit_spectrum(omega, S, *, order=None, lam=None, basis=None, method="auto",
                              cycles=cycles, onesided=onesided,
                              extrapolation=extrapolation, floor=floor)
         names = _names(inputs=inputs, outputs=outputs, name=name)
-        smp = apply_floor(prepare_samples(_radians(omega, opts.cycles), S),
-                          opts.floor)
+        smp = apply_floor(_with_dof(prepare_samples(
+            _radians(omega, opts.cycles), S, dof), opts), opts.floor)
         lam_n = check_lam(opts.lam, smp)
         flat = extend_below(smp, opts.extrapolation, lam_n)
         if opts.extrapolation == "flat":
@@ -299,6 +322,19 @@ def fit_spectrum(omega, S, *, order=None, lam=None, basis=None, method="auto",
         return fit
 
 
+def _with_dof(smp, opts):
+    """Noisy samples without `dof`: ``nu`` read off their scatter
+    (:func:`dof_from_noise`, with the window `leakage` names or would
+    assume), for the likelihood fit."""
+    if smp.dof is not None or not smp.noisy or not opts.refine or (
+            opts.prior is not None and not isinstance(opts.prior, str)):
+        return smp
+    window = (opts.leakage if opts.leakage != "auto" else
+              "hann" if smp.bin_width is not None else None)
+    nu = dof_from_noise(smp.noise_db, window)
+    return replace(smp, dof=np.full(smp.w.size, nu), dof_estimated=True)
+
+
 def _fit_samples(smp, opts, lam_n, names):
     """The stages after the samples: one search per plausible prior, the
     better one finished (:func:`finish`); the fit and its warning texts."""
@@ -306,6 +342,10 @@ def _fit_samples(smp, opts, lam_n, names):
     # between relative degrees, or on a noisy estimate within two of its
     # standard errors of another), the better returned
     choices = prior_choices(smp, opts.prior, lam_n)
+    if _by_likelihood(smp, opts, choices[0]):
+        # the likelihood search tries relative degrees 1, 2 and the one
+        # read at the top of the band itself
+        choices = choices[:1]
     searches, errors = [], []
     for pri in choices:
         try:
@@ -357,7 +397,7 @@ def _radians(omega, cycles):
 
 _SISO_DEFAULTS = dict(reduction="auto", refine="auto", leakage="auto",
                      detrend="constant", s_pi=0.0, relocate=True,
-                     extrapolation="auto", floor="auto")
+                     extrapolation="auto", floor="auto", dof=None)
 # what a p x p fit also accepts besides the default (its own behaviour)
 _MATRIX_ALSO = dict(reduction=("stochastic",), refine=(False,),
                     extrapolation=("free",), relocate=(False,),
@@ -419,15 +459,27 @@ def _search(smp, opts, lam_n, pri):
     red = factor_and_reduce(est, pr, opts.reduction, opts.positivity,
                             smp.w_scale, smp.s_scale)
     leak = _leakage(opts, smp, pri)
+    by_likelihood = _by_likelihood(smp, opts, pri)
     scorer = Scorer(smp.w, smp.s, noisy=smp.noisy, leakage=leak[0],
-                    bin_width=leak[1], detrend=leak[2])
-    search = OrderSearch(red, smp, pri, opts, scorer, leak,
-                         can_relocate=(opts.basis is None and opts.relocate
-                                       and opts.method == "lstsq"
-                                       and opts.reduction == "stochastic"))
+                    bin_width=leak[1], detrend=leak[2],
+                    dof=smp.dof if by_likelihood else None)
+    if by_likelihood:
+        search = LikelihoodSearch(red, smp, pri, opts, scorer, leak)
+    else:
+        search = OrderSearch(red, smp, pri, opts, scorer, leak,
+                             can_relocate=(opts.basis is None and opts.relocate
+                                           and opts.method == "lstsq"
+                                           and opts.reduction == "stochastic"))
     search.run()
     search.notes = notes
     return search
+
+
+def _by_likelihood(smp, opts, pri):
+    """True if an estimate is fitted by its likelihood (:mod:`.evidence`):
+    degrees of freedom known or read off, the default refinement, no
+    explicit prior."""
+    return smp.dof is not None and bool(opts.refine) and not pri.explicit
 
 
 def paper_recipe():

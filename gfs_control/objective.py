@@ -199,12 +199,11 @@ class FilterResiduals:
         x[iz] = np.log(zr + np.exp(y[iz]))
         return x, zr, dlzr
 
-    def log_spectrum(self, y, shape):
-        """``v`` (the model's log spectrum at ``w``, through the window
-        at an estimate's lowest bins) and ``dv/dy``."""
-        from .refine import _log_spectrum, _slots
-        iw, _, _, _, iz = _slots(shape)
-        x, zr, dlzr = self._to_x(y, shape)
+    def log_expectation(self, x, shape):
+        """``v`` (the model's log spectrum at ``w``, through the window at
+        an estimate's lowest bins) and ``dv/dx`` in the log parameters
+        `x` (``gfs_control.refine._pack``)."""
+        from .refine import _log_spectrum
         v, J = _log_spectrum(x, shape, self._w2)
         leak = self.leak
         if leak is not None:  # the estimate's expectation, low bins
@@ -213,6 +212,14 @@ class FilterResiduals:
             E = leak.K @ Sn
             v[leak.index] = np.log(E) + vn.max()
             J[leak.index] = (leak.K @ (Sn[:, None] * Jn)) / E[:, None]
+        return v, J
+
+    def log_spectrum(self, y, shape):
+        """``v`` (:meth:`log_expectation`) and ``dv/dy``."""
+        from .refine import _slots
+        iw, _, _, _, iz = _slots(shape)
+        x, zr, dlzr = self._to_x(y, shape)
+        v, J = self.log_expectation(x, shape)
         z = np.exp(x[iz])
         Jz = J[:, iz]          # a copy (fancy indexing)
         J[:, iz] = Jz * (np.exp(y[iz]) / z)

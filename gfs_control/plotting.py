@@ -163,7 +163,11 @@ def plot_fit(fit, *, ax=None, omega=None, cycles=None, label=None,
     Returns
     -------
     axes : ndarray of 2 Axes
-        ``[spectrum axes, error axes]``.  A fit with a floor
+        ``[spectrum axes, error axes]``.  A fit to an estimate (``dof``)
+        also shades where the spectrum lies given each sample (95 %, from
+        ``chi2_nu``), the filter's noise band
+        (:meth:`SpectrumFit.spectrum_band`) and marks spectral lines left
+        out of the fit (dotted).  A fit with a floor
         (``fit.floor``) draws it as a dashed line, shows the error above it
         only, and its spectrum axis runs from two decades below the floor to one
         above the largest sample.
@@ -210,11 +214,22 @@ def plot_fit(fit, *, ax=None, omega=None, cycles=None, label=None,
     if label is None:
         label = f"order {fit.order}"
 
+    estimate = getattr(fit, "_likelihood", None) is not None
     if show_data:
         pos = fit.S > 0  # noisy samples may be <= 0: not on a log axis
         ax_s.loglog(fit.omega[pos] * scale, fit.S[pos], "o", ms=3,
                     color="0.4", label="data")
+        if estimate:     # where the spectrum lies, 95 %, from each bin
+            lo, hi = _chi2_band(fit.S[pos], np.asarray(fit.dof)[pos])
+            ax_s.fill_between(fit.omega[pos] * scale, lo, hi, color="0.4",
+                              alpha=0.15, lw=0, label="data: 95 % band")
     (line,) = ax_s.loglog(w * scale, fit.spectrum(w), label=label)
+    if estimate:
+        lo, hi = fit.spectrum_band(w)
+        ax_s.fill_between(w * scale, lo, hi, color=line.get_color(),
+                          alpha=0.3, lw=0, label=f"{label}: 95 % noise band")
+        for f in getattr(fit, "lines", ()):
+            ax_s.axvline(f * scale, color="0.5", ls=":", lw=1.0)
     err = fit.error_db()
     floor = getattr(fit, "floor", None)
     if floor is not None:       # fitted and measured above it only
@@ -240,6 +255,14 @@ def plot_fit(fit, *, ax=None, omega=None, cycles=None, label=None,
     for a in (ax_s, ax_e):
         a.grid(True, which="both", alpha=0.3)
     return np.array([ax_s, ax_e], dtype=object)
+
+
+def _chi2_band(P, dof, level=0.95):
+    """Where the spectrum lies, given estimates ``P ~ S chi2_nu / nu``."""
+    from scipy.stats import chi2
+
+    a = (1.0 - level) / 2.0
+    return P * dof / chi2.isf(a, dof), P * dof / chi2.ppf(a, dof)
 
 
 def bode_filter(G, omega=None, *, ax=None, data=None, cycles=None,

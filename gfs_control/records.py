@@ -5,7 +5,7 @@
 ``scipy.signal.csd``), attaches to every bin its equivalent degrees of
 freedom (:func:`welch_dof`, exact for the window and the overlap) and fits
 the estimate with :func:`fit_spectrum`.  :func:`welch_estimate` gives the
-estimate alone, as an :class:`Estimate` with its chi-squared band.
+estimate alone, as an :class:`WelchEstimate` with its chi-squared band.
 
 Convention: ``Phi[k, i, j] = scipy.signal.csd(x[j], x[i])[1][k]``
 (``csd(x, y)`` averages ``conj(X) Y``), so ``Phi_ij = sum_k G_ik conj(G_jk)``
@@ -22,7 +22,7 @@ from scipy.stats import chi2
 from .fitting import fit_spectrum
 from .leakage import WINDOWS
 
-__all__ = ["Estimate", "welch_dof", "welch_bin_dof", "welch_estimate",
+__all__ = ["WelchEstimate", "welch_dof", "welch_bin_dof", "welch_estimate",
            "fit_signal"]
 
 _DETRENDS = ("constant", "linear", None)
@@ -94,7 +94,7 @@ def welch_bin_dof(frequency, fs, dof):
 
 
 @dataclass(frozen=True, eq=False, repr=False)
-class Estimate:
+class WelchEstimate:
     """A Welch estimate of a record's density, with its statistics.
 
     Returned by :func:`welch_estimate`.
@@ -181,7 +181,7 @@ class Estimate:
 
     def __repr__(self):
         shape = "x".join(map(str, self.values.shape[1:])) or "1"
-        return (f"<Estimate {shape} {self.window!r} window, "
+        return (f"<WelchEstimate {shape} {self.window!r} window, "
                 f"nperseg={self.nperseg}, noverlap={self.noverlap}, "
                 f"{self.n_segments} segments, {self.frequency.size} bins, "
                 f"nu={self.dof[0]:.4g}>")
@@ -216,7 +216,7 @@ def welch_estimate(x, fs=1.0, *, nperseg=None, window="hann", noverlap=None,
 
     Returns
     -------
-    Estimate
+    WelchEstimate
 
     Raises
     ------
@@ -274,7 +274,7 @@ def welch_estimate(x, fs=1.0, *, nperseg=None, window="hann", noverlap=None,
         values[-1] *= 2.0
     K = (T - noverlap) // (nperseg - noverlap)
     dof = welch_bin_dof(f[1:], fs, welch_dof(w, nperseg, noverlap, K))
-    return Estimate(frequency=f[1:], values=values, dof=dof, window=window,
+    return WelchEstimate(frequency=f[1:], values=values, dof=dof, window=window,
                     nperseg=nperseg, noverlap=noverlap, detrend=detrend, fs=fs,
                     n_segments=K, variance=variance)
 
@@ -305,7 +305,7 @@ def fit_signal(x, fs=1.0, *, nperseg=None, window="hann", noverlap=None,
     Returns
     -------
     SpectrumFit or MatrixSpectrumFit
-        With two more attributes: ``estimate`` (the :class:`Estimate`) and
+        With two more attributes: ``estimate`` (the :class:`WelchEstimate`) and
         ``record_variance`` (its variance, to compare with
         ``fit.variance()``); a note in ``fit.notes`` describes the estimate.
 

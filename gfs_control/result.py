@@ -313,6 +313,64 @@ class SpectrumFit:
         out = summand_spectrum(H, omega_to_theta(w, self.lam))
         return out if self.prior is None else out * filter_spectrum(self.prior, w)
 
+    def spectrum_band(self, omega=None, level=0.95):
+        """Noise band of ``|G(j omega)|^2`` for a fit to an estimate.
+
+        From the Fisher information of the Whittle likelihood at the
+        returned filter (``gfs.likelihood.log_spectrum_sd``): the
+        standard deviation ``sd`` of ``ln |G|^2``, the band
+        ``|G|^2 exp(+-z sd)`` with ``z`` the normal quantile of `level`.
+        It covers the estimation noise of the filter, not the bias of the
+        model: where no filter of the order can follow the spectrum, the
+        truth may lie outside.
+
+        Parameters
+        ----------
+        omega : array_like, optional
+            Frequencies, rad per unit (default: the samples).
+        level : float
+            Two-sided coverage, in (0, 1).
+
+        Returns
+        -------
+        lower, upper : ndarray
+
+        Raises
+        ------
+        ValueError
+            If the fit was not made on an estimate (``dof``), or for a
+            bad `level`.
+
+        Examples
+        --------
+        >>> rng = np.random.default_rng(0)
+        >>> w = np.arange(1, 257) * 0.05
+        >>> S = gfs.filter_spectrum(ct.tf([1], [1, 1]), w)
+        >>> P = S * rng.chisquare(20, w.size) / 20
+        >>> fit = gfs.fit_spectrum(w, P, dof=20, order=1)
+        >>> lo, hi = fit.spectrum_band()
+        >>> float(np.mean((lo <= S) & (S <= hi))) > 0.8
+        True
+        """
+        from scipy.stats import norm
+        from .evidence import log_spectrum_band
+
+        if getattr(self, "_likelihood", None) is None:
+            raise ValueError(
+                "spectrum_band needs a fit to an estimate (fit_spectrum "
+                "with dof=, or fit_signal); this fit was made on samples "
+                "of a spectrum")
+        if isinstance(level, (bool, np.bool_)) or not (
+                isinstance(level, (int, float, np.floating))
+                and 0 < level < 1):
+            raise ValueError(f"level must be a number in (0, 1), got {level=!r}")
+        w = self.omega if omega is None else np.asarray(omega, dtype=float)
+        sd = log_spectrum_band(self._roots, self._likelihood,
+                               w / self.w_scale)
+        z = float(norm.ppf(0.5 + level / 2.0))
+        S = self.spectrum(w)
+        return S * np.exp(-z * sd), S * np.exp(z * sd)
+
     def plot(self, **kwargs):
         """Data and fitted spectrum, error in dB beneath; see :func:`plot_fit`.
 

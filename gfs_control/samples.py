@@ -195,12 +195,14 @@ class Samples:
     below_level: float | None = None
     floor_level: float | None = None
     n_floored: int = 0
+    dof: np.ndarray | None = None
+    dof_estimated: bool = False
 
     @property
     def noisy(self):
-        """True if the samples look like a noisy estimate
-        (``noise_db > NOISY_DB``)."""
-        return self.noise_db > NOISY_DB
+        """True if the samples are an estimate: degrees of freedom given
+        (`dof`), or a noise level above ``NOISY_DB``."""
+        return self.dof is not None or self.noise_db > NOISY_DB
 
     @property
     def data(self):
@@ -227,7 +229,7 @@ class Samples:
         return self.s > 0
 
 
-def prepare_samples(omega, S):
+def prepare_samples(omega, S, dof=None):
     """Validate, sort and normalize spectrum samples (a fit's first stage).
 
     Parameters
@@ -238,6 +240,9 @@ def prepare_samples(omega, S):
     S : array_like, shape (N,)
         Spectrum samples; the real part is used (eq. 7), samples ``<= 0``
         are noise and carry no weight, at least one must be positive.
+    dof : float or array_like, optional
+        Equivalent degrees of freedom of an estimate: one positive number,
+        or one per sample (sorted with them).
 
     Returns
     -------
@@ -255,6 +260,7 @@ def prepare_samples(omega, S):
     ...
     ValueError: omega and S must have the same length, got len(omega)=2 and len(S)=1
     """
+    nu = _dof_sorted(omega, S, dof)
     w, s = _validated(omega, S)
     sp = s > 0
     ls = np.log(s[sp])
@@ -268,7 +274,37 @@ def prepare_samples(omega, S):
     pos = (wn > 0) & (sn > 0)
     return Samples(omega=w, S=s, w_scale=w_scale, s_scale=s_scale, w=wn, s=sn,
                    noise_db=noise_level(wn[pos], sn[pos]),
-                   bin_width=dft_bin_width(wn), n_zeroed=int(zero.sum()))
+                   bin_width=dft_bin_width(wn), n_zeroed=int(zero.sum()),
+                   dof=nu)
+
+
+def _dof_sorted(omega, S, dof):
+    """`dof` validated, one per sample, in the order `_validated` sorts
+    the samples (masked ones dropped); None stays None."""
+    if dof is None:
+        return None
+    n = np.size(omega)
+    try:
+        nu = np.asarray(dof, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError("dof must be a positive number or one per sample, "
+                         f"got {dof=!r}") from None
+    if isinstance(dof, (bool, np.bool_)) or nu.ndim > 1 or (
+            nu.ndim == 1 and nu.size != n):
+        raise ValueError(
+            "dof must be a positive number or an array of one per sample "
+            f"(length {n}), got "
+            + (f"{dof=!r}" if nu.ndim == 0 else f"shape {nu.shape}"))
+    if not np.all(np.isfinite(nu) & (nu > 0)):
+        bad = np.flatnonzero(~(np.isfinite(nu) & (nu > 0)).ravel())[0]
+        raise ValueError("dof must be finite and positive, found "
+                         f"{nu.ravel()[bad]!r} at index {int(bad)}")
+    nu = np.broadcast_to(nu, (n,)).copy()
+    if np.ma.isMaskedArray(omega) or np.ma.isMaskedArray(S):
+        nu = nu[~_unmasked(omega, S)[2]]
+        omega = _unmasked(omega, S)[0]
+    order = np.argsort(np.asarray(omega, dtype=float), kind="stable")
+    return nu[order]
 
 
 def _bottom(samples):
@@ -344,8 +380,11 @@ def extend_below(samples, extrapolation, lam=None):
     w_ext = np.geomspace(bottom, w_min / 2.0, _FLAT_POINTS)
     w = np.r_[samples.w[:i], w_ext, samples.w[i:]]
     s = np.r_[samples.s[:i], np.full(w_ext.size, level), samples.s[i:]]
+    dof = samples.dof
+    if dof is not None:     # the level counts like a median bin
+        dof = np.r_[dof[:i], np.full(w_ext.size, np.median(dof)), dof[i:]]
     return replace(samples, w=w, s=s, n_below=int(w_ext.size),
-                   below_level=level)
+                   below_level=level, dof=dof)
 
 
 def _steepest(samples, level):

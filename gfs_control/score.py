@@ -19,6 +19,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .likelihood import whittle_deviance
+
 __all__ = ["Roots", "Score", "Scorer", "log_spectrum", "log_weights"]
 
 _DB = 10.0 / np.log(10.0)
@@ -140,13 +142,18 @@ class Score:
     key : tuple
         What decisions compare: ``(max_db, rms_db)`` on samples of a
         spectrum, ``(rms_db, max_db)`` on a noisy estimate, where the
-        largest error is set by the noise.
+        largest error is set by the noise; ``(deviance, rms_db)`` on an
+        estimate of known degrees of freedom.
+    deviance : float or None
+        The Whittle deviance (:func:`whittle_deviance`) on an estimate of
+        known degrees of freedom (``Scorer(dof=)``), else None.
     """
 
     max_db: float
     rms_db: float
     error_db: np.ndarray = field(repr=False)
     key: tuple = field(repr=False)
+    deviance: float | None = None
 
     def __lt__(self, other):
         return self.key < other.key
@@ -168,6 +175,10 @@ class Scorer:
         :class:`LeakageOperator`), with `bin_width` and `detrend`.
     weights : array_like, optional
         Weights of the RMS error (default: :func:`log_weights`).
+    dof : array_like, optional
+        The equivalent degrees of freedom of an estimate, one per sample:
+        candidates are then compared by their Whittle deviance
+        (:mod:`gfs_control.likelihood`), the estimate's likelihood.
 
     Examples
     --------
@@ -179,10 +190,13 @@ class Scorer:
     """
 
     def __init__(self, omega, S, *, noisy=False, leakage=None, bin_width=None,
-                 detrend="constant", weights=None):
+                 detrend="constant", weights=None, dof=None):
         self.omega = np.asarray(omega, dtype=float)
         self.S = np.asarray(S, dtype=float)
         self.ok = self.S > 0
+        self.dof = (None if dof is None else
+                    np.broadcast_to(np.asarray(dof, dtype=float),
+                                    self.S.shape)[self.ok])
         self.log_s = np.log(self.S[self.ok])
         self.noisy = bool(noisy)
         self.leakage = None
@@ -196,12 +210,17 @@ class Scorer:
         self.weights = np.asarray(wt, dtype=float) ** 2
         self._options = dict(noisy=noisy, leakage=leakage,
                              bin_width=bin_width, detrend=detrend)
+        self._dof = dof
 
     def restricted(self, mask):
         """The same measure on the samples ``omega[mask]`` only (the data
         without an extrapolation, say), with default weights."""
         mask = np.asarray(mask, dtype=bool)
-        return Scorer(self.omega[mask], self.S[mask], **self._options)
+        dof = (None if self._dof is None else
+               np.broadcast_to(np.asarray(self._dof, dtype=float),
+                               self.S.shape)[mask])
+        return Scorer(self.omega[mask], self.S[mask], dof=dof,
+                      **self._options)
 
     def model(self, roots):
         """``ln`` of what the samples estimate, for this filter."""
@@ -222,6 +241,11 @@ class Scorer:
         err[self.ok] = e
         mx = float(np.max(np.abs(e)))
         rms = float(np.sqrt(np.average(e * e, weights=self.weights)))
+        if self.dof is not None:
+            dev = (whittle_deviance(self.log_s, self.log_s + e / _DB,
+                                    self.dof) if np.all(np.isfinite(e))
+                   else np.inf)
+            return Score(mx, rms, err, (dev, rms), dev)
         key = (rms, mx) if self.noisy else (mx, rms)
         return Score(mx, rms, err, key)
 
@@ -243,8 +267,12 @@ class Scorer:
         e = self(roots).error_db[self.ok]
         if not np.all(np.isfinite(e)):
             return roots
-        shift = (float(np.average(e, weights=self.weights)) if self.noisy
-                 else 0.5 * float(e.max() + e.min()))
+        if self.dof is not None:   # the likelihood's gain: mean u = 1
+            u = np.exp(-e / _DB)
+            shift = -_DB * np.log(np.sum(self.dof * u) / np.sum(self.dof))
+        else:
+            shift = (float(np.average(e, weights=self.weights)) if self.noisy
+                     else 0.5 * float(e.max() + e.min()))
         return Roots(roots.zeros, roots.poles,
                      roots.gain * 10.0 ** (-shift / 20.0))
 

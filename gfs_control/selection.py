@@ -102,6 +102,7 @@ class OrderSearch:
         target = prior.s_fit if prior.explicit else samples.s
         self.features = resonance_finder(samples.w, target)
         self.full_rms = None
+        self.lines, self.p_value = [], None   # (an estimate's, evidence.py)
         if samples.noisy:
             full = assemble(lambda m: reduced.g_hat(m)[0], prior,
                             reduced.nmax, scorer)[0]
@@ -245,6 +246,21 @@ class OrderSearch:
         self.best = self._run()
         return self.best
 
+    def order_note(self, order):
+        """What the automatic order is, for the notes (None for a given
+        order)."""
+        if self.opts.order is not None:
+            return None
+        tol_err = self.tol_error(self.best)
+        if self.missed:
+            return f"order {order}: {self.missed}"
+        if self.samples.noisy:
+            return (f"order {order}: the smallest whose RMS error is "
+                    f"within tol_db={self.opts.tol_db} dB of the full-order "
+                    f"estimate's ({tol_err:.3g} dB above it)")
+        return (f"order {order}: the smallest within tol_db="
+                f"{self.opts.tol_db} dB of the samples ({tol_err:.3g} dB)")
+
     def rank(self):
         """Sort key between searches of different priors: with
         ``order=None`` one that meets ``tol_db`` first, then the smaller
@@ -343,20 +359,33 @@ def finish(samples, opts, lam, search, names=None):
                    f"{search.leakage[1] * ws:.4g} rad/unit)")
     extra = prior.roots.order if prior.explicit else 0
     order = cand.roots.order - extra
-    if opts.order is not None and order < opts.order:
+    if (opts.order is not None and order < opts.order
+            and search.p_value is None):   # (an estimate's note says why)
         out.append(f"order {opts.order} lowered to {order}: the rank of "
                    "the factor, without pole-zero pairs that cancel")
-    if opts.order is None:
-        tol_err = search.tol_error(cand)
-        if search.missed:
-            out.append(f"order {order}: {search.missed}")
-        elif samples.noisy:
-            out.append(f"order {order}: the smallest whose RMS error is "
-                       f"within tol_db={opts.tol_db} dB of the full-order "
-                       f"estimate's ({tol_err:.3g} dB above it)")
-        else:
-            out.append(f"order {order}: the smallest within tol_db="
-                       f"{opts.tol_db} dB of the samples ({tol_err:.3g} dB)")
+    text = search.order_note(order)
+    if text:
+        out.append(text)
+    if samples.dof_estimated:
+        out.append(f"ν = {samples.dof[0]:.3g} degrees of freedom per sample, "
+                   "estimated from the scatter of the samples (noise level "
+                   f"{samples.noise_db:.2g} dB, gfs.likelihood.dof_from_noise)"
+                   "; pass dof= if it is known")
+    lines = _line_frequencies(search, ws)
+    line_text = None
+    if lines.size:
+        line_text = (f"{lines.size} spectral line(s) at omega = "
+                     + ", ".join(f"{f:.4g}" for f in lines)
+                     + (" rad/unit" if not opts.cycles else
+                        " rad/unit (" + ", ".join(
+                            f"{f / (2 * np.pi):.4g}" for f in lines)
+                        + " cycles/unit)")
+                     + " stand far above the continuum (gfs.likelihood."
+                     "spectral_lines) and are left out of the fit: the "
+                     "filter models the continuous spectrum only (max "
+                     f"|error| {_without_lines(search, samples):.3g} dB "
+                     "without their bins)")
+        out.append(line_text)
     out += _hints(samples, prior)
     if samples.n_zeroed:
         out.append(f"{samples.n_zeroed} sample(s) more than {ZERO_DB:.0f} dB "
@@ -404,7 +433,25 @@ def finish(samples, opts, lam, search, names=None):
     band_notes, outside = band_check(fit, samples)
     var_note, var_off = variance_check(fit, samples, search)
     out[measured:measured] = band_notes + ([var_note] if var_note else [])
-    return fit, [text for text in (search.missed, var_off, outside) if text]
+    fit.dof = None if search.p_value is None else samples.dof
+    fit.p_value, fit.lines = search.p_value, lines
+    fit._likelihood = (None if search.p_value is None else
+                       (search.w, search.dof, search.gamma, search.leakage))
+    return fit, [text for text in (search.missed, var_off, outside,
+                                   line_text) if text]
+
+
+def _without_lines(search, samples):
+    """Largest dB error of the returned filter off the lines' bins."""
+    keep = samples.scored.copy()
+    keep[search.line_samples()] = False
+    return search.scorer.restricted(keep)(search.best.roots).max_db
+
+
+def _line_frequencies(search, w_scale):
+    """Centre frequencies (user's units) of the lines a search left out."""
+    return np.array([float(search.w[b][np.argmax(search.s[b])]) * w_scale
+                     for b in search.lines])
 
 
 #: The odd-power hint ("pass S**2") is given for top-of-band slopes less

@@ -667,20 +667,8 @@ def refine_stage(start, samples, prior, opts, leakage, features, *,
     min_width = 0.25
     notes = []
     if samples.noisy:
-        # no narrow peak or notch on noise, except at the resonances
-        # that stand ten noise levels out of the estimate
-        found = np.r_[features()[0], features()[1]]
-        width = noisy_min_width(int(np.count_nonzero(pos & (w > 0))))
-        min_width = np.full(w.size, width)
-        for q in found:
-            near = np.abs(np.log(np.where(w > 0, w, 1.0) / abs(q))) \
-                <= 0.2 * np.log(10.0)
-            min_width[near & (w > 0)] = 0.25
-        notes.append("noisy samples: peaks and notches of the refined "
-                     f"filter span at least {width:g} sample spacings" +
-                     (f", except within a fifth of a decade of the "
-                      f"{found.size} resonance(s) found" if found.size
-                      else ""))
+        min_width, note = noisy_widths(w, pos, features)
+        notes.append(note)
     window, bin_width, detrend = leakage
     # the start at the peaks and notches (`features`) changed no error of
     # the benchmark's default fits (measured with the trust-region engine of
@@ -723,6 +711,29 @@ def noisy_min_width(n):
     (16.0, 8.0)
     """
     return float(min(NOISY_MIN_WIDTH, n / 8.0))
+
+
+def noisy_widths(w, pos, features):
+    """Narrowest peak or notch, in sample spacings, at each of the noisy
+    samples `w` (``pos``: those that count), and a note saying so.
+
+    No narrow peak or notch on noise (:func:`noisy_min_width`), except
+    within a fifth of a decade of the resonances that stand ten noise
+    levels out of the estimate (``features()``, :func:`resonance_finder`),
+    where a quarter of a spacing is allowed.
+    """
+    found = np.r_[features()[0], features()[1]]
+    width = noisy_min_width(int(np.count_nonzero(pos & (w > 0))))
+    min_width = np.full(w.size, width)
+    for q in found:
+        near = np.abs(np.log(np.where(w > 0, w, 1.0) / abs(q))) \
+            <= 0.2 * np.log(10.0)
+        min_width[near & (w > 0)] = 0.25
+    return min_width, ("noisy samples: peaks and notches of the refined "
+                       f"filter span at least {width:g} sample spacings" +
+                       (f", except within a fifth of a decade of the "
+                        f"{found.size} resonance(s) found" if found.size
+                        else ""))
 
 
 def resonance_finder(w, target):

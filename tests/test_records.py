@@ -93,7 +93,7 @@ def test_welch_bin_dof_odd_segment_has_no_nyquist_bin():
     np.testing.assert_array_equal(nu, 10.0)
 
 
-# ------------------------------------------------------------------ Estimate
+# --------------------------------------------------------------- WelchEstimate
 
 def test_estimate_is_scipy_welch_without_dc():
     rng = np.random.default_rng(3)

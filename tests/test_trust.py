@@ -322,13 +322,18 @@ def test_periodogram_with_its_zero_frequency_bin():
 
     x = lfilter([1.0], [1.0, -0.9], np.random.default_rng(1).standard_normal(4096))
     f, P = periodogram(x)     # P[0] ~ 1e-30: the mean was removed
-    # a dB fit of a raw periodogram sits at its geometric mean, e^-0.577 =
-    # 0.56 of the level of chi^2_2 samples: the variance check says so
-    with pytest.warns(gfs.FitWarning, match="integral of the samples") as rec:
-        fit = gfs.fit_spectrum(2 * np.pi * f, P, order=2)
-    assert len(rec) == 1
-    ratio = float(str(rec[0].message).split(" is ")[1].split()[0])
-    assert 0.45 < ratio < 0.7
+    # a raw periodogram is an estimate with nu = 2 (read off its scatter):
+    # fitted by its likelihood, not at the geometric mean of its chi^2_2
+    # samples (e^-0.577 = 0.56 of their level, where a dB fit sat), so the
+    # variance over the band agrees with the integral of the samples
+    fit = _no_warnings(gfs.fit_spectrum, 2 * np.pi * f, P, order=2)
+    assert any("estimated from the scatter" in n for n in fit.notes)
+    assert 1.0 < fit.dof[0] < 3.5
+    keep = f > 0
+    w = 2 * np.pi * f[keep]
+    ratio = (np.trapezoid(fit.spectrum(w) * w, np.log(w))
+             / np.trapezoid(P[keep] * w, np.log(w)))
+    assert 0.8 < ratio < 1.2, ratio
     assert any("treated as zeros of the spectrum" in n for n in fit.notes)
     assert np.isnan(fit.error_db()[0]) or fit.S[0] < 1e-20
     assert np.nanmax(np.abs(fit.error_db()[1:])) < 40  # chi^2_2 scatter
