@@ -467,6 +467,11 @@ def one(task):
                 row["order_ok"] = int(order) == d["true_order"]
             try:
                 row.update(scores(G, d))
+                if method == "new" and d["S_true"] is not None:
+                    # the 95 % noise band of |G|^2 against the truth
+                    lo, hi = fit.spectrum_band(TWO_PI * f, level=0.95)
+                    T = d["S_true"](f)
+                    row["coverage"] = float(np.mean((lo <= T) & (T <= hi)))
             except Exception as exc:
                 row["error"] = (row["error"] + f" score: {exc}")[:200]
         rows.append(row)
@@ -606,6 +611,12 @@ def summary(rows, base, wall_total):
         tb = _arr(auto[base], "cpu_s")
         lines.append((f"median / worst time ({base}, CPU s)",
                       f"{_s(tb, 'median'):.2f} / {_s(tb, 'max'):.2f}", "", None))
+    cov = _arr([q for q in known if "coverage" in q], "coverage")
+    if cov.size:
+        lines.append(("95 % band's coverage of the truth, rational cases "
+                      "(new, mean)", f"{_s(cov, 'mean'):.3f} "
+                      f"(min {_s(cov, 'min'):.2f})", "0.9-1.0",
+                      0.9 <= _s(cov, 'mean') <= 1.0))
     worse, total = [], 0
     for c in dict.fromkeys(q["case"] for q in sim):
         for r in ORDERS:

@@ -138,13 +138,21 @@ class LikelihoodSearch:
         return sorted(d for d in {1, 2, self.prior.r or 0} if d <= n)
 
     def _starts(self, n, d):
+        """Starts for order n, relative degree d: the GFS filter of that
+        relative degree (else the best one, roots adapted), the fits of
+        order n - 1 a pole (and a zero) added, and poles and zeros
+        interlaced over the band where no lower order was fitted."""
         m = n - d
-        out = [_adapted(c.roots, m, n, self.w) for c in self._gfs(n)]
-        for key in ((n - 1, d), (n - 1, d - 1)):
-            if key in self.tried:
-                out.append(_adapted(self.tried[key].roots, m, n, self.w))
-        z, p = _interlaced(n, m, self.w)
-        out.append(Roots(z, p, 1.0))
+        gfs = self._gfs(n)
+        same = [c for c in gfs if c.roots.relative_degree == d]
+        best = min(same or gfs, key=lambda c: c.score.key)
+        out = [_adapted(best.roots, m, n, self.w)]
+        nested = [self.tried[k] for k in ((n - 1, d), (n - 1, d - 1))
+                  if k in self.tried]
+        out += [_adapted(c.roots, m, n, self.w) for c in nested]
+        if not nested:
+            z, p = _interlaced(n, m, self.w)
+            out.append(Roots(z, p, 1.0))
         return out
 
     def _polished(self, roots, steps):

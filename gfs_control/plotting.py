@@ -214,7 +214,7 @@ def plot_fit(fit, *, ax=None, omega=None, cycles=None, label=None,
     if label is None:
         label = f"order {fit.order}"
 
-    estimate = getattr(fit, "_likelihood", None) is not None
+    estimate = fit._likelihood is not None
     if show_data:
         pos = fit.S > 0  # noisy samples may be <= 0: not on a log axis
         ax_s.loglog(fit.omega[pos] * scale, fit.S[pos], "o", ms=3,
@@ -228,7 +228,7 @@ def plot_fit(fit, *, ax=None, omega=None, cycles=None, label=None,
         lo, hi = fit.spectrum_band(w)
         ax_s.fill_between(w * scale, lo, hi, color=line.get_color(),
                           alpha=0.3, lw=0, label=f"{label}: 95 % noise band")
-        for f in getattr(fit, "lines", ()):
+        for f in fit.lines:
             ax_s.axvline(f * scale, color="0.5", ls=":", lw=1.0)
     err = fit.error_db()
     floor = getattr(fit, "floor", None)

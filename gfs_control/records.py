@@ -21,6 +21,7 @@ from scipy.stats import chi2
 
 from .fitting import fit_spectrum
 from .leakage import WINDOWS
+from .stages import _integer
 
 __all__ = ["WelchEstimate", "welch_dof", "welch_bin_dof", "welch_estimate",
            "fit_signal"]
@@ -64,7 +65,7 @@ def welch_dof(window, nperseg, noverlap, n_segments):
     20.0
     """
     nperseg, noverlap = _segments(nperseg, noverlap)
-    K = _positive_int(n_segments, "n_segments")
+    K = _integer("n_segments", n_segments, 1)
     w = _window(window, nperseg)
     D = nperseg - noverlap
     j = np.arange(1, K)
@@ -408,20 +409,10 @@ def _fs(fs):
     return value
 
 
-def _positive_int(value, name):
-    try:
-        n = operator.index(value)
-    except TypeError:
-        raise ValueError(f"{name} must be an integer, got {name}={value!r}") from None
-    if n < 1:
-        raise ValueError(f"{name} must be positive, got {name}={value!r}")
-    return n
-
-
 def _segments(nperseg, noverlap):
     """(nperseg, noverlap) checked: ``2 <= nperseg``, ``0 <= noverlap <
     nperseg``, default ``nperseg // 2``."""
-    nperseg = _positive_int(nperseg, "nperseg")
+    nperseg = _integer("nperseg", nperseg, 1)
     if nperseg < 2:
         raise ValueError(f"nperseg must be at least 2, got {nperseg=!r}")
     if noverlap is None:

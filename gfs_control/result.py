@@ -80,6 +80,17 @@ class SpectrumFit:
         The level, in the units of `S`, to which samples below it were
         raised (``floor=`` of :func:`fit_spectrum`); `score` and the final
         note are measured above it.  None: no floor.
+    dof : ndarray or None
+        On an estimate (``fit_spectrum(dof=)``, :func:`fit_signal`, or
+        noisy samples whose degrees of freedom were read off their scatter):
+        ``nu`` per sample, in the order of `omega`.  None on samples of a
+        spectrum.
+    p_value : float or None
+        On an estimate, the goodness of fit of the returned filter
+        (``gfs.likelihood.goodness_of_fit``).
+    lines : ndarray
+        Frequencies (rad per unit) of the spectral lines left out of the
+        fit to an estimate; empty if none.
     w_scale, s_scale : float
         The powers of two the fit was normalized by (:mod:`.samples`): the
         fit itself ran on ``omega / w_scale`` and ``S / s_scale``.
@@ -94,6 +105,12 @@ class SpectrumFit:
     >>> isinstance(fit, gfs.SpectrumFit), fit.G_ss.nstates, fit.relative_degree
     (True, 4, 1)
     """
+
+    # what a fit to samples of a spectrum (or a p x p fit) has of these
+    dof = None
+    p_value = None
+    lines = np.zeros(0)
+    _likelihood = None
 
     def __init__(self, **fields):
         self.__dict__.update(fields)
@@ -355,7 +372,7 @@ class SpectrumFit:
         from scipy.stats import norm
         from .evidence import log_spectrum_band
 
-        if getattr(self, "_likelihood", None) is None:
+        if self._likelihood is None:
             raise ValueError(
                 "spectrum_band needs a fit to an estimate (fit_spectrum "
                 "with dof=, or fit_signal); this fit was made on samples "

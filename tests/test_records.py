@@ -352,7 +352,7 @@ def test_fit_signal_sets_cycles_onesided_and_dof_itself(name):
 
 
 def test_bad_dof_and_level():
-    with pytest.raises(ValueError, match="n_segments must be positive"):
+    with pytest.raises(ValueError, match="n_segments must be a positive integer, got n_segments=0"):
         gfs.welch_dof("hann", 64, 32, 0)
     with pytest.raises(ValueError, match="noverlap must satisfy"):
         gfs.welch_dof("hann", 64, 64, 3)
