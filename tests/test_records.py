@@ -9,7 +9,6 @@ circulant synthesis of a continuous 2 x 2 filter, no aliasing); and
 ``scipy.signal.coherence`` of the same record.
 """
 
-import inspect
 
 import numpy as np
 import pytest
@@ -20,7 +19,6 @@ import gfs_control as gfs
 import gfs_control.records as records
 
 TWO_PI = 2 * np.pi
-HAS_DOF = "dof" in inspect.signature(gfs.fit_spectrum).parameters
 
 
 def _prototype_dof(nperseg, nseg):
@@ -294,11 +292,12 @@ def _newcomer_record(fs, n, seed):
     return np.fft.fft(np.sqrt(s1 * fs / M) * Z).real[:n]
 
 
-@pytest.mark.skipif(not HAS_DOF, reason="needs fit_spectrum(..., dof=), the "
-                    "Whittle fit of estimates, not yet in gfs_control.fitting")
 @pytest.mark.parametrize("L", [1024, 4096])
-def test_newcomer_record_gives_order_3_and_its_variance(L):
-    x = _newcomer_record(50.0, 100_000, seed=2)
+@pytest.mark.parametrize("seed", range(5))
+def test_newcomer_record_gives_order_3_and_its_variance(L, seed):
+    """Issue 23's newcomer: order 3 on every seed, the variance within 5 %
+    of the record's."""
+    x = _newcomer_record(50.0, 100_000, seed=seed)
     fit = gfs.fit_signal(x, 50.0, nperseg=L)
     assert fit.order == 3, fit.notes
     assert fit.variance() == pytest.approx(fit.record_variance, rel=0.05)
