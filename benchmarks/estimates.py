@@ -536,18 +536,20 @@ def case_table(rows, name, base):
             f"{_f(t, '{:.2f}', 'median')} | {_f(t, '{:.2f}', 'max')} | "
             f"{sum(bool(q['fitwarning']) for q in a)}/{len(a)} | "
             f"{sum(bool(q['error']) for q in a)} |")
-    out += ["", "| r | mean max dB new | " + (f"{base} | " if base else "")
-            + "SB10YD | new > SB10YD | orders new |", "|---|---|"
-            + ("---|" if base else "") + "---|---|---|"]
+    out += ["", "| r | method | mean max dB | worst max dB | mean RMS dB | "
+            "mean \\|ln var\\| | orders | new > SB10YD |",
+            "|---|---|---|---|---|---|---|---|"]
     for r in ORDERS:
-        n = _arr(_sel(rs, method="new", r=r), "max_db")
-        on = ",".join(str(q.get("order", "x")) for q in
-                      sorted(_sel(rs, method="new", r=r), key=lambda q: q["seed"]))
         s = _arr(_sel(rs, method="sb10yd", r=r), "max_db")
-        b = _arr(_sel(rs, method=base, r=r), "max_db") if base else None
-        flag = "**yes**" if n.size and s.size and n.mean() > s.mean() else ""
-        out.append(f"| {r} | {_f(n)} | " + (f"{_f(b)} | " if base else "")
-                   + f"{_f(s)} | {flag} | {on} |")
+        for m in meths + ["sb10yd"]:
+            a = sorted(_sel(rs, method=m, r=r), key=lambda q: q["seed"])
+            mx = _arr(a, "max_db")
+            orders = ",".join(str(q.get("order", "x")) for q in a)
+            flag = ("**yes**" if m == "new" and mx.size and s.size
+                    and mx.mean() > s.mean() else "")
+            out.append(f"| {r} | {m} | {_f(mx)} | {_f(mx, how='max')} | "
+                       f"{_f(_arr(a, 'rms_db'))} | "
+                       f"{_f(_arr(a, 'ln_var'), '{:.3f}')} | {orders} | {flag} |")
     if name == CO2:
         out += ["", "Annual frequency named (FitWarning, notes, fit.lines):", ""]
         for m in meths:
