@@ -190,3 +190,14 @@ def test_no_warning_escapes_a_likelihood_fit():
     with warnings.catch_warnings():
         warnings.simplefilter("error")      # numpy's RuntimeWarnings too
         gfs.fit_spectrum(W, P, dof=8)
+
+
+def test_an_estimate_no_filter_explains_gives_a_fit_warning():
+    # the scatter of chi2_20 samples given as nu = 2000: at every order the
+    # deviance is far beyond its distribution, and the fit says so
+    S, P = _estimate(G2, 20, 0)
+    with pytest.warns(gfs.FitWarning, match=r"goodness of fit .* p = .*"
+                      r"no filter of this family explains") as rec:
+        fit = gfs.fit_spectrum(W, P, dof=2000)
+    assert len(rec) == 1 and fit.p_value < 1e-10
+    assert any("goodness of fit p" in n for n in fit.notes)
