@@ -172,7 +172,7 @@ class LikelihoodSearch:
 
     def fit(self, n, d):
         """The maximum-likelihood candidate of order n, relative degree d:
-        every start polished for :data:`SCREEN_STEPS` steps, the best of
+        every start polished for ``SCREEN_STEPS`` steps, the best of
         them to convergence."""
         key = (n, d)
         if key not in self.tried:

@@ -207,7 +207,7 @@ def spectral_lines(log_samples, dof, omega=None, *, lobe=2, reach=12):
     between the median ``ln P`` of each side, in ``ln omega`` (default: the
     bin number), corrected by the median of ``ln(chi2_nu / nu)``.  Bin k is a
     line bin if ``P_k`` over that level lies beyond the ``chi2_nu / nu``
-    quantile of ``1 - LINE_ALPHA / N`` and at least :data:`LINE_DB` dB up.
+    quantile of ``1 - LINE_ALPHA / N`` and at least ``LINE_DB`` dB up.
     Neighbouring line bins form one line, widened by the main lobe
     (`lobe` bins either side).  A bin needs three neighbours on each side
     (none at the ends of the band).  Whether a line is a periodic component or a

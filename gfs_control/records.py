@@ -152,7 +152,7 @@ class WelchEstimate:
         """Confidence interval of the true density at every bin.
 
         ``values nu / chi2_nu(1 - a/2)`` to ``values nu / chi2_nu(a/2)``
-        with ``a = 1 - level`` and ``nu`` = :attr:`dof`: the interval that
+        with ``a = 1 - level`` and ``nu`` = ``dof``: the interval that
         holds the true density with probability `level` if the bin is
         ``S chi2_nu / nu``.  For p channels, of the auto-spectra (the
         diagonal), shape (N, p).
