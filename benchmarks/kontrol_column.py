@@ -14,7 +14,7 @@ kontrol takes frequencies in Hz and the amplitude ``sqrt(S)``; its
 transfer function is in rad/s, so ``|H(j omega)|^2`` is scored against S
 as every other method is (:func:`methods.score`, max |dB| where the case is
 scored).  The numbers of zeros: ``order - r`` with r the relative degree
-:func:`gfs.relative_degree` reads (kontrol's ``clean`` step only with
+:func:`gfs.algorithm.relative_degree` reads (kontrol's ``clean`` step only with
 zeros, as its documentation asks for all-pole fits).  gfs (defaults) and
 SB10YD are fitted in the same run.  Prints a Markdown table.
 """
@@ -34,7 +34,7 @@ from methods import sb10yd_fit, score
 def kontrol_fit(omega, S, order):
     import kontrol.curvefit as cf
 
-    r = gfs.relative_degree(omega, S)[0]
+    r = gfs.algorithm.relative_degree(omega, S)[0]
     nzero = max(order - r, 0)
     return cf.spectrum_fit(omega / (2 * np.pi), np.sqrt(S), nzero, order,
                            clean=nzero > 0)

@@ -171,7 +171,7 @@ def run_case(case, orders, repeats, min_total, extra=(), one_thread=None):
 
 def run_baseline(case, repeats, order=2, M=30):
     """Package vs plain python-control composition, same fit (issue 5)."""
-    lam = gfs.default_lam(case.omega)
+    lam = gfs.algorithm.default_lam(case.omega)
     basis = gfs.fir(M)
     kw = plain_lstsq_kwargs(lam, basis)
     pkg = lambda: gfs.fit_spectrum(case.omega, case.S, order=order,  # noqa

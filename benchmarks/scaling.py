@@ -4,7 +4,7 @@ Each scaling point runs in a fresh subprocess so that its peak resident
 memory (``resource.getrusage(RUSAGE_SELF).ru_maxrss``) is its own; Python
 and numpy allocations are also traced with ``tracemalloc`` in a separate
 (untimed) call.  Two times are recorded per point: the coefficient step
-alone (``gfs.lstsq_coefficients`` / ``gfs.dft_coefficients``, the part that
+alone (``gfs.algorithm.lstsq_coefficients`` / ``gfs.algorithm.dft_coefficients``, the part that
 depends on N) and the whole ``gfs.fit_spectrum`` to order 4.  The slope of
 log time against log N (resp. log M) is fitted over the largest points.
 
@@ -68,13 +68,13 @@ def _fit_call(path, N, M, config="plain", order=4):
     w, S = spectrum(N)
     basis = _basis(path, M)
     method = "dft" if path == "dft" else "lstsq"
-    lam = gfs.default_lam(w)
-    theta = gfs.omega_to_theta(w, lam)
+    lam = gfs.algorithm.default_lam(w)
+    theta = gfs.algorithm.omega_to_theta(w, lam)
     kw = _options(config, lam, basis, method)
     if path == "dft":
-        coef = lambda: gfs.dft_coefficients(theta, S, M)  # noqa: E731
+        coef = lambda: gfs.algorithm.dft_coefficients(theta, S, M)  # noqa: E731
     else:
-        coef = lambda: gfs.lstsq_coefficients(basis, theta, S)  # noqa: E731
+        coef = lambda: gfs.algorithm.lstsq_coefficients(basis, theta, S)  # noqa: E731
     fit = lambda: gfs.fit_spectrum(w, S, order=order, **kw)  # noqa: E731
     return coef, fit
 
@@ -206,7 +206,7 @@ def target_plain(repeats=50):
     from methods import plain_lstsq_kwargs
 
     w, S = _road()
-    lam, basis = gfs.default_lam(w), gfs.fir(30)
+    lam, basis = gfs.algorithm.default_lam(w), gfs.fir(30)
     kw = plain_lstsq_kwargs(lam, basis)
     pkg = lambda: gfs.fit_spectrum(w, S, order=2, **kw)  # noqa: E731
     plain = lambda: plain_composition(w, S, 2, lam, basis)  # noqa: E731

@@ -31,80 +31,39 @@ simulate_profile, ride_study
 plot_fit, bode_filter, save_filter, load_filter, read_spectrum
     Plots, filter files and spectrum tables.
 
-Building blocks of the pipeline (bilinear map, orthonormal bases,
-coefficients, summand, reduction, positivity, spectral factor, priors,
-refinement, leakage) follow in ``__all__``; road, wind and wave spectra are in
-the namespaces ``gfs_control.road``, ``gfs_control.wind`` and
-``gfs_control.waves``.
+fir, laguerre, kautz, takenaka_malmquist
+    The orthonormal bases, for ``basis=``.
+
+Namespaces
+----------
+algorithm
+    The building blocks of the pipeline, by step (bilinear map, bases,
+    coefficients, summand, reduction, positivity, spectral factor, priors,
+    refinement, likelihood, decisions): ``gfs.algorithm.prepare_samples``.
+vehicles
+    The quarter car and the half car.
+road, wind, waves
+    Road, wind and wave spectra.
 """
 
-from types import ModuleType as _ModuleType
-
-from .exceptions import *  # noqa: F401,F403
-from .bilinear import *  # noqa: F401,F403
-from .basis import *  # noqa: F401,F403
-from .response import *  # noqa: F401,F403
-from .coefficients import *  # noqa: F401,F403
-from .summand import *  # noqa: F401,F403
-from .reduction import *  # noqa: F401,F403
-from .positivity import *  # noqa: F401,F403
-from .factor import *  # noqa: F401,F403
-from .placement import *  # noqa: F401,F403
-from .prior import *  # noqa: F401,F403
-from .leakage import *  # noqa: F401,F403
-from .objective import *  # noqa: F401,F403
-from .vectfit import *  # noqa: F401,F403
-from .polish import *  # noqa: F401,F403
-from .refine import *  # noqa: F401,F403
-from .samples import *  # noqa: F401,F403
-from .score import *  # noqa: F401,F403
-from .stages import *  # noqa: F401,F403
-from .result import *  # noqa: F401,F403
-from .band import *  # noqa: F401,F403
-from .selection import *  # noqa: F401,F403
-from .likelihood import *  # noqa: F401,F403
-from .evidence import *  # noqa: F401,F403
-from .fitting import *  # noqa: F401,F403
-from .batch import *  # noqa: F401,F403
+from ._face import FACE as _FACE
+from .exceptions import FitWarning, NotPositiveRealError
+from .basis import fir, kautz, laguerre, takenaka_malmquist
+from .response import filter_spectrum
+from .result import SpectrumFit
+from .fitting import fit_spectrum, paper_recipe, shaping_filter
+from .batch import fit_spectra
+from .records import fit_signal, welch_estimate
+from .plotting import bode_filter, plot_fit, plot_hsv
+from .filter_io import FilterInfo, load_filter, read_spectrum, save_filter
+from .simulate import RoadProfile, discretize_noise, simulate_profile
+from .quartercar import RideStudy, ride_study
+from .multivariable import MatrixSpectrumFit, fit_matrix_spectrum
+from . import algorithm, vehicles, road, wind, waves  # noqa: F401
 
 __version__ = "0.1.0"
-from .plotting import *  # noqa: F401,F403
-from .filter_io import *  # noqa: F401,F403
-from . import road  # noqa: F401
-from .simulate import *  # noqa: F401,F403
-from .quartercar import *  # noqa: F401,F403
-from . import wind, waves  # noqa: F401
-from .multivariable import *  # noqa: F401,F403
-from .records import *  # noqa: F401,F403
 
-# The head of __all__, in this order: the entry point, its result, then the
-# other main functions.  Names that are not defined (yet) are skipped.
-_MAIN = (
-    "fit_spectrum", "SpectrumFit", "fit_signal", "fit_spectra",
-    "fit_matrix_spectrum",
-    "MatrixSpectrumFit", "shaping_filter",
-    "paper_recipe", "FitWarning", "NotPositiveRealError", "filter_spectrum",
-    "simulate_profile", "RoadProfile", "ride_study", "RideStudy", "quarter_car",
-    "plot_fit", "bode_filter", "save_filter", "load_filter", "read_spectrum",
-)
-# Submodules used as namespaces (``gfs.road.iso8608_psd``), not star-imported.
-_NAMESPACES = ("road", "wind", "waves")
+#: Namespaces on the face: ``gfs.algorithm.prepare_samples``, ``gfs.road...``.
+_NAMESPACES = ("algorithm", "vehicles", "road", "wind", "waves")
 
-
-def _public_names(namespace):
-    """``__all__``: the curated head, then the ``__all__`` of every submodule
-    star-imported above (so new names flow in), then the namespaces."""
-    head = [n for n in _MAIN if n in namespace]
-    rest = []
-    for value in list(namespace.values()):
-        if (isinstance(value, _ModuleType)
-                and value.__name__.startswith(__name__ + ".")
-                and value.__name__.rpartition(".")[2] not in _NAMESPACES
-                and hasattr(value, "__all__")
-                # star-imported: all of its public names are bound here
-                and all(n in namespace for n in value.__all__)):
-            rest += [n for n in value.__all__ if n not in head and n not in rest]
-    return head + rest + [n for n in _NAMESPACES if n in namespace]
-
-
-__all__ = _public_names(globals())
+__all__ = list(_FACE) + list(_NAMESPACES)

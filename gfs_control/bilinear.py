@@ -56,7 +56,7 @@ def omega_to_theta(omega, lam):
 
     Examples
     --------
-    >>> gfs.omega_to_theta([0.0, 1.0], lam=1.0)
+    >>> gfs.algorithm.omega_to_theta([0.0, 1.0], lam=1.0)
     array([0.        , 1.57079633])
     """
     lam = _check_lam(lam)
@@ -68,7 +68,7 @@ def theta_to_omega(theta, lam):
 
     Examples
     --------
-    >>> round(float(gfs.theta_to_omega(np.pi / 2, lam=0.2)), 12)
+    >>> round(float(gfs.algorithm.theta_to_omega(np.pi / 2, lam=0.2)), 12)
     0.2
     """
     lam = _check_lam(lam)
@@ -112,7 +112,7 @@ def c2d_bilinear(sys, lam):
     Examples
     --------
     >>> G = ct.tf([1], [1, 1])
-    >>> Gd = gfs.c2d_bilinear(G, lam=2.0)
+    >>> Gd = gfs.algorithm.c2d_bilinear(G, lam=2.0)
     >>> Gd.dt, np.allclose(Gd.poles(), 1 / 3)
     (True, True)
     """
@@ -127,7 +127,7 @@ def c2d_bilinear(sys, lam):
 
 
 def _c2d(A, B, C, D, lam):
-    """Arrays of :func:`c2d_bilinear` (n >= 1)."""
+    """Arrays of :func:`~gfs_control.algorithm.c2d_bilinear` (n >= 1)."""
     M = lam * np.eye(A.shape[0]) - A
     LB = np.linalg.solve(M, B)
     CL = np.linalg.solve(M.T, C.T).T
@@ -137,7 +137,7 @@ def _c2d(A, B, C, D, lam):
 
 
 def _d2c(A, B, C, D, lam):
-    """Arrays of :func:`d2c_bilinear` (n >= 1, no eigenvalue at -1)."""
+    """Arrays of :func:`~gfs_control.algorithm.d2c_bilinear` (n >= 1, no eigenvalue at -1)."""
     ApI = A + np.eye(A.shape[0])
     KB = np.linalg.solve(ApI, B)
     CK = np.linalg.solve(ApI.T, C.T).T
@@ -156,7 +156,7 @@ def d2c_bilinear(sysd, lam):
         C = sqrt(2 lam) Cd K, D = Dd - Cd K Bd.
 
     python-control has no discrete-to-continuous conversion; this is the exact
-    inverse of :func:`c2d_bilinear`.
+    inverse of :func:`~gfs_control.algorithm.c2d_bilinear`.
 
     Parameters
     ----------
@@ -179,7 +179,7 @@ def d2c_bilinear(sysd, lam):
     Examples
     --------
     >>> Gd = ct.ss(0.5, 1.0, 1.0, 0.0, dt=True)
-    >>> G = gfs.d2c_bilinear(Gd, lam=1.0)
+    >>> G = gfs.algorithm.d2c_bilinear(Gd, lam=1.0)
     >>> G.dt, np.allclose(G.poles(), -1 / 3)
     (0, True)
     """
@@ -202,13 +202,13 @@ def d2c_bilinear(sysd, lam):
 def poles_to_discrete(poles, lam):
     """Map continuous-time poles to the discrete domain, ``z = (lam+s)/(lam-s)``.
 
-    Use it to place the poles of a basis (:func:`takenaka_malmquist`,
-    :func:`laguerre`, :func:`kautz`) from prior knowledge of the continuous-time
+    Use it to place the poles of a basis (:func:`~gfs_control.takenaka_malmquist`,
+    :func:`~gfs_control.laguerre`, :func:`~gfs_control.kautz`) from prior knowledge of the continuous-time
     spectrum.  Stable poles (``Re s < 0``) map inside the unit disc.
 
     Examples
     --------
-    >>> gfs.poles_to_discrete([-1.0, -1 + 1j], lam=1.0)
+    >>> gfs.algorithm.poles_to_discrete([-1.0, -1 + 1j], lam=1.0)
     array([ 0. +0.j , -0.2+0.4j])
     """
     lam = _check_lam(lam)
@@ -221,7 +221,7 @@ def poles_to_continuous(poles, lam):
 
     Examples
     --------
-    >>> gfs.poles_to_continuous([0.0], lam=2.0)
+    >>> gfs.algorithm.poles_to_continuous([0.0], lam=2.0)
     array([-2.+0.j])
     """
     lam = _check_lam(lam)

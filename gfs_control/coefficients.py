@@ -34,7 +34,7 @@ def regressor(basis, theta):
 
     Examples
     --------
-    >>> gfs.regressor(gfs.fir(2), [0.0, np.pi])
+    >>> gfs.algorithm.regressor(gfs.fir(2), [0.0, np.pi])
     array([[ 1.,  2.,  2.],
            [ 1., -2.,  2.]])
     """
@@ -74,7 +74,7 @@ def lstsq_coefficients(basis, theta, S, weights=None):
     Examples
     --------
     >>> th = np.linspace(0, np.pi, 20)
-    >>> c = gfs.lstsq_coefficients(gfs.fir(2), th, 3 + 2 * np.cos(th))
+    >>> c = gfs.algorithm.lstsq_coefficients(gfs.fir(2), th, 3 + 2 * np.cos(th))
     >>> np.allclose(c, [3, 1, 0])
     True
     """
@@ -163,14 +163,14 @@ def constrained_lstsq_coefficients(basis, theta, S, theta_c, floor, *,
 
     Solves ``min ||W (Theta_N c - S)||`` subject to
     ``Theta(theta_c) c >= floor`` exactly (LSI by NNLS).  Use it through
-    :func:`enforce_positive_real`, which picks the constraint points so that
+    :func:`~gfs_control.algorithm.enforce_positive_real`, which picks the constraint points so that
     the result is strictly positive real on the whole circle.
 
     Parameters
     ----------
     basis : OrthonormalBasis
     theta, S, weights
-        As in :func:`lstsq_coefficients`.
+        As in :func:`~gfs_control.algorithm.lstsq_coefficients`.
     theta_c : array_like, shape (L,)
         Constraint angles.
     floor : array_like, shape (L,)
@@ -189,9 +189,9 @@ def constrained_lstsq_coefficients(basis, theta, S, theta_c, floor, *,
     --------
     >>> th = np.linspace(0, np.pi, 50)
     >>> S = np.where(th < 1.5, 1.0, 0.0)        # a step: LS overshoots below 0
-    >>> c = gfs.constrained_lstsq_coefficients(gfs.fir(6), th, S, th,
+    >>> c = gfs.algorithm.constrained_lstsq_coefficients(gfs.fir(6), th, S, th,
     ...                                        np.full(50, 0.01))
-    >>> bool(np.all(gfs.regressor(gfs.fir(6), th) @ c >= 0.01 - 1e-12))
+    >>> bool(np.all(gfs.algorithm.regressor(gfs.fir(6), th) @ c >= 0.01 - 1e-12))
     True
     """
     R, qb = _triangular_lstsq(basis, theta, S, weights)
@@ -212,7 +212,7 @@ def dft_grid_size(M):
 
     Examples
     --------
-    >>> gfs.dft_grid_size(126)
+    >>> gfs.algorithm.dft_grid_size(126)
     128
     """
     return int(2 ** np.ceil(np.log2(M + 2)))
@@ -242,7 +242,7 @@ def uniform_grid_samples(theta, S, K, *, kind="linear", s_pi=0.0):
 
     Examples
     --------
-    >>> gfs.uniform_grid_samples([np.pi / 4, np.pi / 2], [3.0, 2.0], 2)
+    >>> gfs.algorithm.uniform_grid_samples([np.pi / 4, np.pi / 2], [3.0, 2.0], 2)
     array([4., 2., 0.])
     """
     th = np.asarray(theta, dtype=float)
@@ -265,7 +265,7 @@ def dft_coefficients(theta, S, M, *, n_grid=None, kind="linear", s_pi=0.0):
     """FIR coefficients by the inverse DFT of uniformly resampled data, eq. (34).
 
     The samples are interpolated onto ``K + 1`` uniform points on [0, pi]
-    (:func:`uniform_grid_samples`), extended evenly to 2K points
+    (:func:`~gfs_control.algorithm.uniform_grid_samples`), extended evenly to 2K points
     (``S~_{K+l} = S~_{K-l}``), and ``c_k = (1/2K) sum_l S~_l e^{j 2 pi k l/2K}``.
 
     Parameters
@@ -275,9 +275,9 @@ def dft_coefficients(theta, S, M, *, n_grid=None, kind="linear", s_pi=0.0):
     M : int
         Number of FIR basis functions.
     n_grid : int, optional
-        K; default :func:`dft_grid_size` (M); must be at least ``M + 1``.
+        K; default :func:`~gfs_control.algorithm.dft_grid_size` (M); must be at least ``M + 1``.
     kind, s_pi
-        See :func:`uniform_grid_samples`.
+        See :func:`~gfs_control.algorithm.uniform_grid_samples`.
 
     Returns
     -------
@@ -286,7 +286,7 @@ def dft_coefficients(theta, S, M, *, n_grid=None, kind="linear", s_pi=0.0):
     Examples
     --------
     >>> th = np.pi * np.arange(8) / 8
-    >>> c = gfs.dft_coefficients(th, 1 + np.cos(th), 2)
+    >>> c = gfs.algorithm.dft_coefficients(th, 1 + np.cos(th), 2)
     >>> np.allclose(c, [1, 0.5, 0])
     True
     """
@@ -314,7 +314,7 @@ def dft_weights(K):
 
     Examples
     --------
-    >>> gfs.dft_weights(2)
+    >>> gfs.algorithm.dft_weights(2)
     array([1.        , 1.41421356, 1.        ])
     """
     w = np.full(K + 1, np.sqrt(2.0))

@@ -59,10 +59,10 @@ def spectral_factor(H, *, check=True):
     ----------
     H : control.StateSpace
         Discrete-time spectral summand ``(A, F, C, E/2)``, stable; SISO, or
-        square p x p (:func:`spectral_summand` with matrix coefficients).
+        square p x p (:func:`~gfs_control.algorithm.spectral_summand` with matrix coefficients).
     check : bool
         Test strict positive realness on the whole circle first (exact, see
-        :func:`spectrum_minimum`, :func:`matrix_spectrum_minimum`), and the
+        :func:`~gfs_control.algorithm.spectrum_minimum`, :func:`~gfs_control.algorithm.matrix_spectrum_minimum`), and the
         factor's stability and minimum phase after.
 
     Returns
@@ -79,7 +79,7 @@ def spectral_factor(H, *, check=True):
     Examples
     --------
     >>> G0 = ct.ss(0.5, 1.0, 0.6, 1.0, dt=True)
-    >>> Gd = gfs.spectral_factor(gfs.spectral_summand(gfs.fir(1), [1.0, 0.25]))
+    >>> Gd = gfs.algorithm.spectral_factor(gfs.algorithm.spectral_summand(gfs.fir(1), [1.0, 0.25]))
     >>> th = np.linspace(0, np.pi, 5)
     >>> np.allclose(gfs.filter_spectrum(Gd, th), 1 + 0.5 * np.cos(th))
     True
@@ -87,11 +87,11 @@ def spectral_factor(H, *, check=True):
     A 2 x 2 summand (``Phi = I (1 + cos(theta)/2)`` plus a cross term):
 
     >>> C = np.array([np.eye(2), [[0.25, 0.1], [0.0, 0.25]]])
-    >>> H = gfs.spectral_summand(gfs.fir(1), C)
-    >>> Gd = gfs.spectral_factor(H)
-    >>> F = gfs.matrix_response(Gd, np.exp(1j * th))
+    >>> H = gfs.algorithm.spectral_summand(gfs.fir(1), C)
+    >>> Gd = gfs.algorithm.spectral_factor(H)
+    >>> F = gfs.algorithm.matrix_response(Gd, np.exp(1j * th))
     >>> np.allclose(F @ F.conj().transpose(0, 2, 1),
-    ...             gfs.matrix_summand_spectrum(H, th))
+    ...             gfs.algorithm.matrix_summand_spectrum(H, th))
     True
     """
     H = as_statespace(H, "H")

@@ -11,16 +11,16 @@ and the suspension forces ``F_i = k_s (z_ui - z_i) + c_s (v_ui - v_i)``::
     m_u  z_ui'' = -F_i + k_t (z_ri - z_ui)
 
 Per wheel the defaults are the IRI Golden Car of
-:func:`gfs_control.quarter_car` (ratios to the sprung mass of one wheel,
+:func:`gfs_control.vehicles.quarter_car` (ratios to the sprung mass of one wheel,
 250 kg); the roll inertia ``I_x = m_s rho^2`` with radius of gyration
 ``rho = 0.5 m`` and the track ``b = 1.5 m`` are assumptions of this model
 (typical passenger-car values), not taken from a standard.
 
-:func:`half_car_study` drives it with a p = 2 road filter (from
+:func:`~gfs_control.vehicles.half_car_study` drives it with a p = 2 road filter (from
 :func:`gfs_control.fit_matrix_spectrum` on
 :func:`gfs_control.road.two_track_spectrum`) through ``control.interconnect``
 and gives RMS responses from the Lyapunov equation and from an exact
-sampled simulation; :func:`simulate_tracks` gives left and right profiles
+sampled simulation; :func:`~gfs_control.vehicles.simulate_tracks` gives left and right profiles
 from the one 2 x 2 filter.
 """
 
@@ -54,7 +54,7 @@ def half_car(m_s=500.0, I_x=500.0 * 0.5 ** 2, b=1.5, m_u=0.15 * 250.0,
     m_u, k_s, c_s, k_t : float
         Per wheel: unsprung mass (kg), suspension stiffness (N/m) and
         damping (N s/m), tyre stiffness (N/m); Golden Car ratios
-        (:data:`gfs_control.GOLDEN_CAR`) times 250 kg.
+        (:data:`gfs_control.vehicles.GOLDEN_CAR`) times 250 kg.
 
     Returns
     -------
@@ -65,7 +65,7 @@ def half_car(m_s=500.0, I_x=500.0 * 0.5 ** 2, b=1.5, m_u=0.15 * 250.0,
 
     Examples
     --------
-    >>> car = gfs.half_car()
+    >>> car = gfs.vehicles.half_car()
     >>> car.input_labels, car.nstates
     (['z_rL', 'z_rR'], 8)
     >>> bool(np.all(car.poles().real < 0))
@@ -97,7 +97,7 @@ def half_car(m_s=500.0, I_x=500.0 * 0.5 ** 2, b=1.5, m_u=0.15 * 250.0,
 
 
 class HalfCarStudy:
-    """Result of :func:`half_car_study`.
+    """Result of :func:`~gfs_control.vehicles.half_car_study`.
 
     Attributes
     ----------
@@ -119,8 +119,8 @@ class HalfCarStudy:
     Examples
     --------
     >>> G = ct.ss(-0.3 * np.eye(2), np.eye(2), 0.01 * np.eye(2), np.zeros((2, 2)))
-    >>> st = gfs.half_car_study(G, v=10.0)
-    >>> isinstance(st, gfs.HalfCarStudy), st.rms.shape
+    >>> st = gfs.vehicles.half_car_study(G, v=10.0)
+    >>> isinstance(st, gfs.vehicles.HalfCarStudy), st.rms.shape
     (True, (6,))
     """
 
@@ -177,7 +177,7 @@ def half_car_study(G_road, v, car=None, *, psd=None, duration=None,
     v : float
         Speed, m/s.
     car : control.StateSpace, optional
-        Default :func:`half_car`.
+        Default :func:`~gfs_control.vehicles.half_car`.
     psd : {None, 'one-sided', 'two-sided'}
         Convention of the spectrum a bare filter was fitted to (per
         cycle/m); default one-sided.  None for a fit, which knows its own.
@@ -191,7 +191,7 @@ def half_car_study(G_road, v, car=None, *, psd=None, duration=None,
     Examples
     --------
     >>> G = ct.ss(-0.3 * np.eye(2), np.eye(2), 0.01 * np.eye(2), np.zeros((2, 2)))
-    >>> st = gfs.half_car_study(G, v=20.0)
+    >>> st = gfs.vehicles.half_car_study(G, v=20.0)
     >>> bool(st["roll_acceleration"] > 0 and st["bounce_acceleration"] > 0)
     True
     """
@@ -237,7 +237,7 @@ def half_car_study(G_road, v, car=None, *, psd=None, duration=None,
 
 
 class TrackProfiles:
-    """Left and right road profiles from one 2 x m filter (:func:`simulate_tracks`).
+    """Left and right road profiles from one 2 x m filter (:func:`~gfs_control.vehicles.simulate_tracks`).
 
     Attributes
     ----------
@@ -254,7 +254,7 @@ class TrackProfiles:
     Examples
     --------
     >>> G = ct.ss(-0.3 * np.eye(2), np.eye(2), 0.01 * np.eye(2), np.zeros((2, 2)))
-    >>> tr = gfs.simulate_tracks(G, 100.0, 0.5, seed=0)
+    >>> tr = gfs.vehicles.simulate_tracks(G, 100.0, 0.5, seed=0)
     >>> tr.z.shape
     (2, 201)
     """
@@ -284,7 +284,7 @@ def simulate_tracks(G, length, spacing, *, psd=None, seed=None):
     length, spacing : float
         m.
     psd : {None, 'one-sided', 'two-sided'}
-        As :func:`simulate_profile`: for a bare filter (default one-sided);
+        As :func:`~gfs_control.simulate_profile`: for a bare filter (default one-sided);
         None for a fit.
     seed : None, int or numpy.random.Generator
 
@@ -296,7 +296,7 @@ def simulate_tracks(G, length, spacing, *, psd=None, seed=None):
     --------
     >>> G = ct.ss(-0.3 * np.eye(2), [[1.0, 0.0], [0.9, 0.4]], 0.01 * np.eye(2),
     ...           np.zeros((2, 2)))
-    >>> tr = gfs.simulate_tracks(G, 10000.0, 0.5, seed=1)
+    >>> tr = gfs.vehicles.simulate_tracks(G, 10000.0, 0.5, seed=1)
     >>> r = np.corrcoef(tr.z)[0, 1]
     >>> bool(abs(r - 0.9 / np.sqrt(0.97)) < 0.05)
     True

@@ -55,9 +55,9 @@ def window_kernel(u, window="hann"):
     Examples
     --------
     >>> u = np.linspace(-400, 400, 800001)
-    >>> round(float(np.trapezoid(gfs.window_kernel(u), u)), 6)
+    >>> round(float(np.trapezoid(gfs.algorithm.window_kernel(u), u)), 6)
     1.0
-    >>> float(gfs.window_kernel(2.0))  # Hann: zero at whole bins beyond 1
+    >>> float(gfs.algorithm.window_kernel(2.0))  # Hann: zero at whole bins beyond 1
     0.0
     """
     a0, a1 = _window(window)
@@ -79,9 +79,9 @@ def dft_bin_width(omega, rtol=1e-6):
 
     Examples
     --------
-    >>> gfs.dft_bin_width(0.5 * np.arange(3, 40))
+    >>> gfs.algorithm.dft_bin_width(0.5 * np.arange(3, 40))
     0.5
-    >>> gfs.dft_bin_width(np.logspace(-1, 1, 20)) is None
+    >>> gfs.algorithm.dft_bin_width(np.logspace(-1, 1, 20)) is None
     True
     """
     w = np.asarray(omega, dtype=float)
@@ -148,7 +148,7 @@ class LeakageOperator:
     Examples
     --------
     >>> d = 0.01
-    >>> op = gfs.LeakageOperator(d * np.arange(3, 200), d)
+    >>> op = gfs.algorithm.LeakageOperator(d * np.arange(3, 200), d)
     >>> flat = op.apply(np.ones(op.nodes.size), np.ones(197))
     >>> bool(np.allclose(flat, 1.0))  # a flat spectrum is unbiased
     True

@@ -31,11 +31,11 @@ def imag_regressor(basis, theta):
     """Regressor of the imaginary part of a cross-spectrum.
 
     Rows ``[2 Im B~_1(e^{j theta_k}), ..., 2 Im B~_M(e^{j theta_k})]``, the
-    companion of :func:`regressor` (28) for ``Im Phi_ij``.
+    companion of :func:`~gfs_control.algorithm.regressor` (28) for ``Im Phi_ij``.
 
     Examples
     --------
-    >>> gfs.imag_regressor(gfs.fir(1), [np.pi / 2])   # B~_1 = e^{-j theta}
+    >>> gfs.algorithm.imag_regressor(gfs.fir(1), [np.pi / 2])   # B~_1 = e^{-j theta}
     array([[-2.]])
     """
     theta = np.asarray(theta, dtype=float).ravel()
@@ -48,7 +48,7 @@ def matrix_spectrum_from_coefficients(basis, coefficients, theta):
     Examples
     --------
     >>> C = np.array([np.eye(2), [[0.0, 0.5], [0.0, 0.0]]])
-    >>> Phi = gfs.matrix_spectrum_from_coefficients(gfs.fir(1), C, [0.0])
+    >>> Phi = gfs.algorithm.matrix_spectrum_from_coefficients(gfs.fir(1), C, [0.0])
     >>> Phi[0].real
     array([[1. , 0.5],
            [0.5, 1. ]])
@@ -81,8 +81,8 @@ class MatrixLstsq:
     --------
     >>> th = np.linspace(0.1, 3.0, 40)
     >>> C = np.array([2 * np.eye(2), [[0.3, 0.2], [-0.1, 0.4]]])
-    >>> Phi = gfs.matrix_spectrum_from_coefficients(gfs.fir(1), C, th)
-    >>> np.allclose(gfs.MatrixLstsq(gfs.fir(1), th, Phi).solve(), C)
+    >>> Phi = gfs.algorithm.matrix_spectrum_from_coefficients(gfs.fir(1), C, th)
+    >>> np.allclose(gfs.algorithm.MatrixLstsq(gfs.fir(1), th, Phi).solve(), C)
     True
     """
 

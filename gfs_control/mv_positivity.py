@@ -16,7 +16,7 @@ level-set iteration of Boyd, Balakrishnan, Bruinsma and Steinbuch (between
 crossings the number of eigenvalues below the level is constant).  For
 p = 1 the pencil is the SISO one.
 
-Enforcement (:func:`enforce_matrix_positive_real`) is least squares subject
+Enforcement (:func:`~gfs_control.algorithm.enforce_matrix_positive_real`) is least squares subject
 to ``v^H Phi_hat(theta) v >= v^H F(theta) v`` for a floor matrix F: one cut
 per angle, along the direction where ``Phi_hat`` falls furthest below F
 (Kelley's cutting planes for the semi-infinite matrix inequality), angles
@@ -52,7 +52,7 @@ def _matrix_evaluator(sys):
     """``p -> sys(p)`` for 1-D arrays of points, values (N, ny, nu).
 
     Complex Schur form once, then back substitution for all points and
-    input columns together (the MIMO form of :func:`gfs.evaluator`).
+    input columns together (the MIMO form of :func:`gfs.algorithm.evaluator`).
     """
     A, B, C, D = _abcd(as_statespace(sys))
     n = A.shape[0]
@@ -84,7 +84,7 @@ def matrix_response(sys, points):
     Examples
     --------
     >>> G = ct.ss(-1.0, [[1.0, 2.0]], [[1.0], [0.0]], np.zeros((2, 2)))
-    >>> gfs.matrix_response(G, [0j]).real
+    >>> gfs.algorithm.matrix_response(G, [0j]).real
     array([[[1., 2.],
             [0., 0.]]])
     """
@@ -97,8 +97,8 @@ def matrix_summand_spectrum(H, theta):
     Examples
     --------
     >>> C = np.array([np.eye(2), [[0.0, 0.5], [0.0, 0.0]]])
-    >>> H = gfs.spectral_summand(gfs.fir(1), C)
-    >>> Phi = gfs.matrix_summand_spectrum(H, [np.pi / 2])
+    >>> H = gfs.algorithm.spectral_summand(gfs.fir(1), C)
+    >>> Phi = gfs.algorithm.matrix_summand_spectrum(H, [np.pi / 2])
     >>> np.allclose(Phi[0], [[1, -0.5j], [0.5j, 1]])
     True
     """
@@ -133,7 +133,7 @@ def matrix_level_crossings(H, level=0.0):
     ``cos(theta) = 0.2``:
 
     >>> C = np.array([np.eye(2), [[0.25, 0.5], [0.0, 0.25]]])
-    >>> gfs.matrix_level_crossings(gfs.spectral_summand(gfs.fir(1), C), 0.6)
+    >>> gfs.algorithm.matrix_level_crossings(gfs.algorithm.spectral_summand(gfs.fir(1), C), 0.6)
     array([1.3694...])
     """
     A, B, C, D = _abcd(as_statespace(H))
@@ -156,7 +156,7 @@ def matrix_spectrum_minimum(H, *, rtol=1e-10, maxiter=60):
     """Global minimum over theta of the smallest eigenvalue of ``Phi(theta)``.
 
     Exact up to rounding (level-set iteration on
-    :func:`matrix_level_crossings`, then a local polish).
+    :func:`~gfs_control.algorithm.matrix_level_crossings`, then a local polish).
 
     Returns
     -------
@@ -167,7 +167,7 @@ def matrix_spectrum_minimum(H, *, rtol=1e-10, maxiter=60):
     Examples
     --------
     >>> C = np.array([np.eye(2), [[0.0, 0.5], [0.0, 0.0]]])  # eig 1 +- 0.5
-    >>> m = gfs.matrix_spectrum_minimum(gfs.spectral_summand(gfs.fir(1), C))
+    >>> m = gfs.algorithm.matrix_spectrum_minimum(gfs.algorithm.spectral_summand(gfs.fir(1), C))
     >>> round(m.value, 10)
     0.5
     """
@@ -221,8 +221,8 @@ def is_matrix_positive_real(H, *, floor=0.0):
     Examples
     --------
     >>> C = np.array([np.eye(2), [[0.0, 0.5], [0.0, 0.0]]])
-    >>> H = gfs.spectral_summand(gfs.fir(1), C)
-    >>> gfs.is_matrix_positive_real(H), gfs.is_matrix_positive_real(H, floor=0.6)
+    >>> H = gfs.algorithm.spectral_summand(gfs.fir(1), C)
+    >>> gfs.algorithm.is_matrix_positive_real(H), gfs.algorithm.is_matrix_positive_real(H, floor=0.6)
     (True, False)
     """
     if _hermitian_eigvalsh(matrix_summand_spectrum(H, [0.0]))[0, 0] <= floor:
@@ -231,7 +231,7 @@ def is_matrix_positive_real(H, *, floor=0.0):
 
 
 class MatrixPositiveRealFit:
-    """Result of :func:`enforce_matrix_positive_real`.
+    """Result of :func:`~gfs_control.algorithm.enforce_matrix_positive_real`.
 
     Attributes
     ----------
@@ -251,8 +251,8 @@ class MatrixPositiveRealFit:
     Examples
     --------
     >>> C = np.array([np.eye(2), [[0.0, 0.5], [0.0, 0.0]]])
-    >>> H = gfs.spectral_summand(gfs.fir(1), C)
-    >>> fix = gfs.MatrixPositiveRealFit(C, H, None, 0, "none")
+    >>> H = gfs.algorithm.spectral_summand(gfs.fir(1), C)
+    >>> fix = gfs.algorithm.MatrixPositiveRealFit(C, H, None, 0, "none")
     >>> round(fix.minimum.value, 10)
     0.5
     """
@@ -338,10 +338,10 @@ def enforce_matrix_positive_real(problem, floor, *, scheme="constrained",
     >>> s = np.exp(-3 * th)
     >>> Phi = np.zeros((80, 2, 2))
     >>> Phi[:, 0, 0], Phi[:, 1, 1] = s, 1.0
-    >>> prob = gfs.MatrixLstsq(gfs.fir(6), th, Phi)
+    >>> prob = gfs.algorithm.MatrixLstsq(gfs.fir(6), th, Phi)
     >>> floor = lambda t: 0.1 * np.stack([np.diag([np.exp(-3 * x), 1.0])
     ...                                   for x in np.atleast_1d(t)])
-    >>> fix = gfs.enforce_matrix_positive_real(prob, floor)
+    >>> fix = gfs.algorithm.enforce_matrix_positive_real(prob, floor)
     >>> fix.minimum.value > 0, fix.scheme
     (True, 'constrained')
     """

@@ -2,12 +2,12 @@
 
 Two parts, kept apart so that either can be swapped:
 
-- the *model*, :class:`FilterResiduals`: a stable, minimum-phase filter in
+- the *model*, :class:`~gfs_control.algorithm.FilterResiduals`: a stable, minimum-phase filter in
   the log parameters of ``gfs_control.refine`` (``log wn``, ``log(zeta -
   zeta_req)``, ``log c`` per section, ``log k``), its log spectrum
   ``v = ln |G(j omega)|^2`` at the samples (seen through an FFT window's
   kernel at the lowest bins of an estimate), and the Jacobian of ``v``;
-- the *loss*, :class:`LogError`: residuals ``r(v)`` and ``dr/dv`` for the
+- the *loss*, :class:`~gfs_control.algorithm.LogError`: residuals ``r(v)`` and ``dr/dv`` for the
   least-squares solver, here the weighted dB error of the samples.  Another
   loss (the likelihood of an estimate) is another class with the same two
   attributes and one method.
@@ -74,7 +74,7 @@ class FilterResiduals:
         (as the refinement bins them).
     max_points : int
     leakage, bin_width, detrend
-        As for :func:`refine_filter`: the window of an FFT
+        As for :func:`~gfs_control.algorithm.refine_filter`: the window of an FFT
         estimate, whose lowest bins are compared with the filter's spectrum
         seen through the window's kernel.
     min_width : float or array_like
@@ -83,7 +83,7 @@ class FilterResiduals:
         ``zeta = zeta_req(wn) + exp(t)``.
     loss : callable, optional
         ``loss(v) -> (r, dr/dv)`` for the log spectrum ``v`` at the binned
-        frequencies ``w``; default :class:`LogError` of the binned
+        frequencies ``w``; default :class:`~gfs_control.algorithm.LogError` of the binned
         samples.
 
     Attributes
@@ -97,7 +97,7 @@ class FilterResiduals:
         True for samples of a spectrum: no estimate's window, one
         `min_width` for all (an estimate gets one per sample).
     noise_db : float
-        :func:`noise_level` of the binned samples.
+        :func:`~gfs_control.algorithm.noise_level` of the binned samples.
     nev : int
         Residual evaluations so far.
     """

@@ -80,7 +80,7 @@ class SpectrumMinimum:
 
     Examples
     --------
-    >>> m = gfs.spectrum_minimum(gfs.spectral_summand(gfs.fir(1), [1.0, 0.75]))
+    >>> m = gfs.algorithm.spectrum_minimum(gfs.algorithm.spectral_summand(gfs.fir(1), [1.0, 0.75]))
     >>> round(m.value, 12), round(m.theta, 8), m.crossings.size
     (-0.5, 3.14159265, 1)
     """
@@ -99,8 +99,8 @@ class SpectrumMinimum:
 
         Examples
         --------
-        >>> H = gfs.spectral_summand(gfs.fir(1), [0.0, 0.5])   # S = cos(theta)
-        >>> gfs.spectrum_minimum(H).crossings
+        >>> H = gfs.algorithm.spectral_summand(gfs.fir(1), [0.0, 0.5])   # S = cos(theta)
+        >>> gfs.algorithm.spectrum_minimum(H).crossings
         array([1.5707963...])
         """
         if self._crossings is None:
@@ -190,7 +190,7 @@ def _chebyshev_crossings(a):
 
 def _symplectic(A, B, C, R):
     """The standard 2n x 2n eigenproblem of the pencil of
-    :func:`level_crossings` with ``u`` eliminated (``R`` != 0), or None when
+    :func:`~gfs_control.algorithm.level_crossings` with ``u`` eliminated (``R`` != 0), or None when
     ``F = A - B C / R`` or the result is too ill conditioned for it.
 
     ``u = -(C x + B^T w) / R`` leaves ``L_r v = z N_r v`` with
@@ -252,8 +252,8 @@ def level_crossings(H, level=0.0):
 
     Examples
     --------
-    >>> H = gfs.spectral_summand(gfs.fir(1), [0.0, 0.5])   # S = cos(theta)
-    >>> gfs.level_crossings(H, 0.0)
+    >>> H = gfs.algorithm.spectral_summand(gfs.fir(1), [0.0, 0.5])   # S = cos(theta)
+    >>> gfs.algorithm.level_crossings(H, 0.0)
     array([1.5707963...])
     """
     A, B, C, D = _abcd(H)
@@ -279,7 +279,7 @@ def level_crossings(H, level=0.0):
 
 
 def _pencil_crossings(A, B, C, D, level, *, reduce=True):
-    """:func:`level_crossings` from the 2n x 2n reduction (`reduce` and
+    """:func:`~gfs_control.algorithm.level_crossings` from the 2n x 2n reduction (`reduce` and
     well conditioned) or the full (2n+1)-square pencil."""
     n = A.shape[0]
     R = 2.0 * D - level
@@ -297,7 +297,7 @@ def spectrum_minimum(H, *, rtol=1e-10, maxiter=60):
     """Global minimum of ``S(theta) = 2 Re H(e^{j theta})`` on the circle.
 
     Exact up to rounding (level-set iteration on the crossings of
-    :func:`level_crossings`, with a local polish), not a sampled estimate.
+    :func:`~gfs_control.algorithm.level_crossings`, with a local polish), not a sampled estimate.
     The best point of a grid, polished, is the first level; each exact
     level set then either brackets a lower point (polished, the next level)
     or proves there is none, so a minimum that the grid finds costs one
@@ -320,8 +320,8 @@ def spectrum_minimum(H, *, rtol=1e-10, maxiter=60):
 
     Examples
     --------
-    >>> H = gfs.spectral_summand(gfs.fir(1), [1.0, 0.25])  # S = 1 + cos(theta)/2
-    >>> value, theta = gfs.spectrum_minimum(H)
+    >>> H = gfs.algorithm.spectral_summand(gfs.fir(1), [1.0, 0.25])  # S = 1 + cos(theta)/2
+    >>> value, theta = gfs.algorithm.spectrum_minimum(H)
     >>> round(value, 12), round(theta, 8)
     (0.5, 3.14159265)
     """
@@ -386,16 +386,16 @@ def _grid(A):
 def is_positive_real(H, *, floor=0.0):
     """True if ``2 Re H(e^{j theta}) > floor`` for every theta (exact test).
 
-    One eigenproblem (:func:`level_crossings` at the level `floor`): no
+    One eigenproblem (:func:`~gfs_control.algorithm.level_crossings` at the level `floor`): no
     crossing on the circle and one value above `floor` prove it by
     continuity.  A sample at or below `floor` on the grid of 16 points per
     state and at the angles of the poles disproves it without one.
 
     Examples
     --------
-    >>> gfs.is_positive_real(gfs.spectral_summand(gfs.fir(1), [1.0, 0.25]))
+    >>> gfs.algorithm.is_positive_real(gfs.algorithm.spectral_summand(gfs.fir(1), [1.0, 0.25]))
     True
-    >>> gfs.is_positive_real(gfs.spectral_summand(gfs.fir(1), [1.0, 0.75]))
+    >>> gfs.algorithm.is_positive_real(gfs.algorithm.spectral_summand(gfs.fir(1), [1.0, 0.75]))
     False
     """
     H = _siso(H, "H", "discrete")
@@ -429,8 +429,8 @@ def lift_summand(H, min_value):
 
     Examples
     --------
-    >>> H = gfs.spectral_summand(gfs.fir(1), [1.0, 0.75])   # min S = -0.5
-    >>> round(gfs.spectrum_minimum(gfs.lift_summand(H, 0.1)).value, 12)
+    >>> H = gfs.algorithm.spectral_summand(gfs.fir(1), [1.0, 0.75])   # min S = -0.5
+    >>> round(gfs.algorithm.spectrum_minimum(gfs.algorithm.lift_summand(H, 0.1)).value, 12)
     0.1
     """
     H = _siso(H, "H", "discrete")
@@ -441,7 +441,7 @@ def lift_summand(H, min_value):
 
 
 class PositiveRealFit:
-    """Result of :func:`enforce_positive_real`.
+    """Result of :func:`~gfs_control.algorithm.enforce_positive_real`.
 
     Attributes
     ----------
@@ -459,9 +459,9 @@ class PositiveRealFit:
     Examples
     --------
     >>> th = np.linspace(0.01, 3.1, 60)
-    >>> res = gfs.enforce_positive_real(gfs.fir(8), th, np.exp(-3 * th),
+    >>> res = gfs.algorithm.enforce_positive_real(gfs.fir(8), th, np.exp(-3 * th),
     ...                                 lambda t: 0.5 * np.exp(-3 * t))
-    >>> isinstance(res, gfs.PositiveRealFit), res.rounds >= 1
+    >>> isinstance(res, gfs.algorithm.PositiveRealFit), res.rounds >= 1
     (True, True)
     """
 
@@ -475,8 +475,8 @@ class PositiveRealFit:
 
         Examples
         --------
-        >>> H = gfs.spectral_summand(gfs.fir(1), [1.0, 0.25])
-        >>> round(gfs.PositiveRealFit(None, H, None, 0, "none").minimum.value, 12)
+        >>> H = gfs.algorithm.spectral_summand(gfs.fir(1), [1.0, 0.25])
+        >>> round(gfs.algorithm.PositiveRealFit(None, H, None, 0, "none").minimum.value, 12)
         0.5
         """
         if self._minimum is None:
@@ -497,16 +497,16 @@ def enforce_positive_real(basis, theta, S, floor, *, weights=None,
     ----------
     basis : OrthonormalBasis
     theta, S, weights
-        The least-squares problem (26), as in :func:`lstsq_coefficients`.
+        The least-squares problem (26), as in :func:`~gfs_control.algorithm.lstsq_coefficients`.
     floor : callable
         ``floor(theta) > 0``: the lowest admissible estimated spectrum.
     scheme : {'constrained', 'lift'}
         ``'constrained'``: least squares subject to ``S_hat >= floor`` on a
         set of angles, enlarged by the points where the exact test of
-        :func:`level_crossings` still finds ``S_hat`` crossing `margin` (the
+        :func:`~gfs_control.algorithm.level_crossings` still finds ``S_hat`` crossing `margin` (the
         crossings and the middle of each interval between them) until it
         finds none (an exchange method).  ``'lift'``: raise ``c_0`` until
-        ``min S_hat = min floor`` (:func:`lift_summand`).
+        ``min S_hat = min floor`` (:func:`~gfs_control.algorithm.lift_summand`).
     coefficients : array_like, optional
         Unconstrained solution, if already computed; returned unchanged when
         it is strictly positive real.
@@ -533,7 +533,7 @@ def enforce_positive_real(basis, theta, S, floor, *, weights=None,
     --------
     >>> th = np.linspace(0.01, 3.1, 60)
     >>> S = np.exp(-3 * th)                   # falls to 1e-4 at theta = pi
-    >>> res = gfs.enforce_positive_real(gfs.fir(8), th, S,
+    >>> res = gfs.algorithm.enforce_positive_real(gfs.fir(8), th, S,
     ...                                 lambda t: 0.5 * np.exp(-3 * t))
     >>> res.minimum.value > 0, res.scheme
     (True, 'constrained')

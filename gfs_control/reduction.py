@@ -49,7 +49,7 @@ def gramians(sys, *, input_normal=False):
 
     Examples
     --------
-    >>> P, Q = gfs.gramians(ct.ss(0.5, 1, 1, 0, dt=True))
+    >>> P, Q = gfs.algorithm.gramians(ct.ss(0.5, 1, 1, 0, dt=True))
     >>> float(P[0, 0]), float(Q[0, 0])
     (1.333..., 1.333...)
     """
@@ -148,12 +148,12 @@ def hankel_singular_values(sys, *, input_normal=False):
     """Hankel singular values of a stable discrete-time system, descending.
 
     ``sqrt(eig(P Q))`` from the discrete Gramians; for a continuous-time
-    system use ``control.hsvd``.  The bilinear map :func:`d2c_bilinear`
+    system use ``control.hsvd``.  The bilinear map :func:`~gfs_control.algorithm.d2c_bilinear`
     leaves them unchanged.
 
     Examples
     --------
-    >>> gfs.hankel_singular_values(ct.ss(0.5, 1, 1, 0, dt=True))
+    >>> gfs.algorithm.hankel_singular_values(ct.ss(0.5, 1, 1, 0, dt=True))
     array([1.333...])
     """
     return _balance(sys, input_normal)[0]
@@ -177,7 +177,7 @@ def balanced_truncation(sys, order, *, input_normal=False):
         Number of states to keep, ``1 <= order <= sys.nstates``; it must
         not exceed the number of nonzero Hankel singular values.
     input_normal : bool
-        See :func:`gramians`.
+        See :func:`~gfs_control.algorithm.gramians`.
 
     Returns
     -------
@@ -185,8 +185,8 @@ def balanced_truncation(sys, order, *, input_normal=False):
 
     Examples
     --------
-    >>> H = gfs.spectral_summand(gfs.fir(4), [1.0, 0.5, 0.1, 0.01, 0.001])
-    >>> Hr = gfs.balanced_truncation(H, 2, input_normal=True)
+    >>> H = gfs.algorithm.spectral_summand(gfs.fir(4), [1.0, 0.5, 0.1, 0.01, 0.001])
+    >>> Hr = gfs.algorithm.balanced_truncation(H, 2, input_normal=True)
     >>> Hr.nstates, Hr.dt
     (2, True)
     """
@@ -300,12 +300,12 @@ def stochastic_singular_values(G):
 
     For a stable, minimum-phase, biproper continuous-time G they lie in
     [0, 1]; truncating those after `r` bounds the relative error of the
-    reduced filter (see :func:`stochastic_truncation`).
+    reduced filter (see :func:`~gfs_control.algorithm.stochastic_truncation`).
 
     Examples
     --------
     >>> G = ct.tf([1, 2], [1, 1])
-    >>> ssv = gfs.stochastic_singular_values(G)
+    >>> ssv = gfs.algorithm.stochastic_singular_values(G)
     >>> bool(0 < ssv[0] < 1)
     True
     """
@@ -319,7 +319,7 @@ def stochastic_truncation(G, order):
     Reduces a stable, minimum-phase, biproper G to `order` states.  The
     result is again stable and minimum phase, and its relative error obeys
     ``||G^{-1}(G - Gr)||_inf <= prod_{k > order} (1 + s_k)/(1 - s_k) - 1``
-    with `s` the :func:`stochastic_singular_values` (Green 1988), which is
+    with `s` the :func:`~gfs_control.algorithm.stochastic_singular_values` (Green 1988), which is
     the error that matters on the log axes spectra are read on; balanced
     truncation of the summand bounds only the absolute error.
 
@@ -345,7 +345,7 @@ def stochastic_truncation(G, order):
     Examples
     --------
     >>> G = ct.tf([1, 3, 2.5], [1, 1.2, 0.2])
-    >>> Gr = gfs.stochastic_truncation(G, 1)
+    >>> Gr = gfs.algorithm.stochastic_truncation(G, 1)
     >>> Gr.nstates, bool(np.all(Gr.poles().real < 0))
     (1, True)
     """

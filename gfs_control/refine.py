@@ -10,16 +10,16 @@ is Hurwitz, so no iterate can leave the set of stable, minimum-phase filters,
 whatever the optimizer does.
 
 Each start goes through three steps (issue 22): vector fitting of
-``|G|^2`` as a rational function of ``omega^2`` (:func:`vector_fit`, 5-8
+``|G|^2`` as a rational function of ``omega^2`` (:func:`~gfs_control.algorithm.vector_fit`, 5-8
 linear least-squares solves), a Levenberg-Marquardt polish of the dB
-residuals in the parametrization above (:func:`levenberg_marquardt`, tens
+residuals in the parametrization above (:func:`~gfs_control.algorithm.levenberg_marquardt`, tens
 of steps), and on samples of a spectrum Lawson's reweighting towards the
-smallest largest error (:func:`lawson`); ``objective='minimax'`` has a
+smallest largest error (:func:`~gfs_control.algorithm.lawson`); ``objective='minimax'`` has a
 longer Lawson phase.  The starts are the given filter and a deterministic
 generic one, and the result is kept only if it improves on the given
 filter.  With more than ``max_points`` samples the data are averaged in
 log-spaced frequency bins first.  What is minimized is a part of its own
-(:class:`FilterResiduals` with a loss such as :class:`LogError`), so that
+(:class:`~gfs_control.algorithm.FilterResiduals` with a loss such as :class:`~gfs_control.algorithm.LogError`), so that
 another objective can take the place of the dB error.
 
 Two options make it fit estimates rather than samples of a spectrum:
@@ -132,7 +132,7 @@ def _binned(omega, S, max_points):
     their least-squares weights.
 
     A bin is averaged only where that loses nothing: on a noisy estimate
-    (:func:`noise_level` above :data:`NOISY_DB`) always, on samples of a
+    (:func:`~gfs_control.algorithm.noise_level` above :data:`~gfs_control.algorithm.NOISY_DB`) always, on samples of a
     spectrum only where ``log S`` is a straight line in ``log omega`` within
     the bin (to 0.01 dB), so that a sharp peak keeps its samples.  A sample
     at ``omega = 0`` is kept as it is, with the weight of the lowest one.
@@ -203,7 +203,7 @@ def filter_from_roots(zeros, poles, gain):
 
     Examples
     --------
-    >>> G, Gs = gfs.filter_from_roots([-1.0], [-2.0, -3 + 1j, -3 - 1j], 5.0)
+    >>> G, Gs = gfs.algorithm.filter_from_roots([-1.0], [-2.0, -3 + 1j, -3 - 1j], 5.0)
     >>> G.poles().size, Gs.nstates, bool(np.isclose(G.dcgain(), Gs.dcgain()))
     (3, 3, True)
     """
@@ -222,7 +222,7 @@ def _polynomials(zeros, poles, gain):
 
 
 def _section_arrays(zeros, poles, gain):
-    """``(A, B, C, D)`` of the series of sections of :func:`filter_from_roots`
+    """``(A, B, C, D)`` of the series of sections of :func:`~gfs_control.algorithm.filter_from_roots`
     (bare arrays: no python-control object is built)."""
     zeros = np.asarray(zeros, dtype=complex)
     poles = np.asarray(poles, dtype=complex)
@@ -263,7 +263,7 @@ def _section_arrays(zeros, poles, gain):
 
 
 class RefinedFilter:
-    """Result of :func:`refine_filter`.
+    """Result of :func:`~gfs_control.algorithm.refine_filter`.
 
     Attributes
     ----------
@@ -271,7 +271,7 @@ class RefinedFilter:
         Of the returned filter (all in the open left half-plane).
     gain : float
     G, G_ss : control.TransferFunction, control.StateSpace
-        The filter (:func:`filter_from_roots`, built on first use).
+        The filter (:func:`~gfs_control.algorithm.filter_from_roots`, built on first use).
     accepted : bool
         True if the refinement lowered the objective (else the start is
         returned unchanged).
@@ -284,8 +284,8 @@ class RefinedFilter:
     Examples
     --------
     >>> w = np.logspace(-1, 1, 30)
-    >>> res = gfs.refine_filter([-1.5], [-0.8], 1.0, w, (4 + w**2) / (1 + w**2))
-    >>> isinstance(res, gfs.RefinedFilter), res.objective
+    >>> res = gfs.algorithm.refine_filter([-1.5], [-0.8], 1.0, w, (4 + w**2) / (1 + w**2))
+    >>> isinstance(res, gfs.algorithm.RefinedFilter), res.objective
     (True, 'lsq')
     """
 
@@ -352,7 +352,7 @@ def _featured(n_poles, n_zeros, omega, peaks, notches):
 #: rounding.
 _EXACT_DB = 1e-9
 
-#: No Lawson rounds on samples whose :func:`noise_level` exceeds this (dB):
+#: No Lawson rounds on samples whose :func:`~gfs_control.algorithm.noise_level` exceeds this (dB):
 #: the benchmark's spectra are at most 0.011 dB, samples with 5 %
 #: multiplicative noise about 0.2 dB.
 LAWSON_NOISE_DB = 0.05
@@ -367,12 +367,12 @@ def refine_filter(zeros, poles, gain, omega, S, *, objective="lsq",
 
     Each start goes through three steps: vector fitting of ``|G|^2`` as a
     rational function of ``omega^2`` from the start's poles
-    (:func:`vector_fit`, kept only where it scores
+    (:func:`~gfs_control.algorithm.vector_fit`, kept only where it scores
     better than the start), a Levenberg-Marquardt polish of the residuals
-    (:func:`levenberg_marquardt`, in the stable,
+    (:func:`~gfs_control.algorithm.levenberg_marquardt`, in the stable,
     minimum-phase parametrization below) and, on samples of a spectrum, a
     Lawson phase towards the smallest largest error
-    (:func:`lawson`).
+    (:func:`~gfs_control.algorithm.lawson`).
 
     Parameters
     ----------
@@ -385,7 +385,7 @@ def refine_filter(zeros, poles, gain, omega, S, *, objective="lsq",
         Data; samples with ``S <= 0`` are ignored.
     objective : {'lsq', 'minimax'}
         'lsq': the RMS dB error, followed on samples of a spectrum (no
-        estimate's window, a :func:`noise_level` of at most
+        estimate's window, a :func:`~gfs_control.algorithm.noise_level` of at most
         ``LAWSON_NOISE_DB = 0.05`` dB) by a short Lawson phase (16 rounds);
         'minimax': the same with a longer one (30 rounds) and the start at
         `features`.
@@ -403,7 +403,7 @@ def refine_filter(zeros, poles, gain, omega, S, *, objective="lsq",
     features : callable, optional
         Returns ``(peaks, notches)``, upper-half-plane roots for one more
         start with pole pairs at the peaks and zero pairs at the notches
-        (e.g. :func:`find_resonances` of ``S`` and of ``1/S``); used with
+        (e.g. :func:`~gfs_control.algorithm.find_resonances` of ``S`` and of ``1/S``); used with
         ``objective='minimax'`` only, and called only if that start is
         reached.
     leakage : {None, 'hann', 'hamming', 'boxcar'}
@@ -411,7 +411,7 @@ def refine_filter(zeros, poles, gain, omega, S, *, objective="lsq",
         FFT-based estimate (Welch, periodogram) with that window, and the
         filter's spectrum is compared with the estimate's expectation, its
         spectrum seen through the window's kernel, at the lowest 32 bins
-        (:class:`LeakageOperator`); this removes the upward bias of the
+        (:class:`~gfs_control.algorithm.LeakageOperator`); this removes the upward bias of the
         first bins of a steeply falling spectrum.
     bin_width : float, optional
         The estimate's bin width in the units of `omega`; by default read
@@ -433,7 +433,7 @@ def refine_filter(zeros, poles, gain, omega, S, *, objective="lsq",
         `target_db` (dB), and no further start is tried.
     loss : callable, optional
         ``loss(v) -> (r, dr/dv)``: residuals of the log spectrum ``v`` at
-        the binned samples (:class:`FilterResiduals`);
+        the binned samples (:class:`~gfs_control.algorithm.FilterResiduals`);
         default the weighted dB error.  Another loss is minimized by the
         polish alone (no vector fitting, no Lawson phase) and results are
         compared by its sum of squares.
@@ -456,7 +456,7 @@ def refine_filter(zeros, poles, gain, omega, S, *, objective="lsq",
     to noise could put one between two samples).  It is imposed by the
     change of variables ``zeta = zeta_req(wn) + exp(t)``.
 
-    Results are compared as the pipeline's :class:`Scorer` compares them:
+    Results are compared as the pipeline's :class:`~gfs_control.algorithm.Scorer` compares them:
     by the largest dB error, then the RMS, on samples of a spectrum; by the
     RMS, then the largest, on an estimate.  The result is the given filter
     unchanged unless a search improves on it.
@@ -465,7 +465,7 @@ def refine_filter(zeros, poles, gain, omega, S, *, objective="lsq",
     --------
     >>> w = np.logspace(-1, 1, 40)
     >>> S = gfs.filter_spectrum(ct.tf([1, 2], [1, 1]), w)
-    >>> res = gfs.refine_filter([-1.5], [-0.8], 1.2, w, S)
+    >>> res = gfs.algorithm.refine_filter([-1.5], [-0.8], 1.2, w, S)
     >>> res.accepted, bool(res.after < 1e-6), bool(np.allclose(res.poles, -1))
     (True, True, True)
     """

@@ -33,7 +33,7 @@ def ss_response(sys, points):
     Examples
     --------
     >>> G = ct.tf([1], [1, 1])
-    >>> gfs.ss_response(G, [1j])
+    >>> gfs.algorithm.ss_response(G, [1j])
     array([0.5-0.5j])
     """
     pts = np.asarray(points, dtype=complex)
@@ -64,9 +64,9 @@ def as_statespace(sys, name="sys"):
     Examples
     --------
     >>> G = ct.ss(-1, 1, 1, 0)
-    >>> gfs.as_statespace(G) is G, gfs.as_statespace(ct.tf([1], [1, 1])).nstates
+    >>> gfs.algorithm.as_statespace(G) is G, gfs.algorithm.as_statespace(ct.tf([1], [1, 1])).nstates
     (True, 1)
-    >>> gfs.as_statespace(ct.tf([np.nan], [1, 1]), "G")
+    >>> gfs.algorithm.as_statespace(ct.tf([np.nan], [1, 1]), "G")
     Traceback (most recent call last):
     ...
     ValueError: G must have finite coefficients, found nan in the numerator
@@ -182,11 +182,11 @@ def evaluator(sys):
     """A function ``p -> sys(p)`` for 1-D arrays of points, Schur form cached.
 
     Use it where one system is evaluated many times (minimization, level
-    sets); :func:`ss_response` is ``evaluator(sys)(points)``.
+    sets); :func:`~gfs_control.algorithm.ss_response` is ``evaluator(sys)(points)``.
 
     Examples
     --------
-    >>> f = gfs.evaluator(ct.tf([1], [1, 1]))
+    >>> f = gfs.algorithm.evaluator(ct.tf([1], [1, 1]))
     >>> f(np.array([0j, 1j]))
     array([1. +0.j , 0.5-0.5j])
     """
@@ -231,7 +231,7 @@ def summand_spectrum(H, theta):
     Examples
     --------
     >>> H = ct.ss([], [], [], 0.5, dt=True)   # H = 1/2, S = 1
-    >>> gfs.summand_spectrum(H, [0.0, 1.0])
+    >>> gfs.algorithm.summand_spectrum(H, [0.0, 1.0])
     array([1., 1.])
     """
     H = _siso(H, "H")
@@ -297,7 +297,7 @@ def band_power(A, B, C, D, edges):
     --------
     >>> A, B, C, D = [[-1.0]], [[1.0]], [[1.0]], [[0.0]]   # 1/(s + 1)
     >>> [round(float(p), 12) for p in   # arctan(1), pi/2 - arctan(1)
-    ...  gfs.band_power(A, B, C, D, [0.0, 1.0, np.inf])]
+    ...  gfs.algorithm.band_power(A, B, C, D, [0.0, 1.0, np.inf])]
     [0.785398163397, 0.785398163397]
     """
     A = np.atleast_2d(np.asarray(A, dtype=float))

@@ -35,7 +35,7 @@ _FLAT_POINTS = 25
 #: bottom of the band more steeply than ``omega^FLAT_SLOPE``.
 FLAT_SLOPE = -0.5
 #: ``floor='auto'``: samples spanning more than ``FLOOR_SPAN_DB`` are fitted
-#: above ``FLOOR_AUTO`` times their peak (see :func:`apply_floor`).
+#: above ``FLOOR_AUTO`` times their peak (see :func:`~gfs_control.algorithm.apply_floor`).
 FLOOR_SPAN_DB = 120.0
 FLOOR_AUTO = 1e-6
 #: ... and fall, somewhere below that floor, more steeply than
@@ -129,7 +129,7 @@ def default_lam(omega):
 
     Examples
     --------
-    >>> gfs.default_lam([0.01, 1.0, 100.0])
+    >>> gfs.algorithm.default_lam([0.01, 1.0, 100.0])
     1.0
     """
     w = np.asarray(omega, dtype=float)
@@ -154,28 +154,28 @@ class Samples:
     w, s : ndarray
         The normalized samples every later stage works on.
     noise_db : float
-        :func:`noise_level` of the samples.
+        :func:`~gfs_control.algorithm.noise_level` of the samples.
     n_zeroed : int
         Samples more than :data:`ZERO_DB` below their neighbours, set to 0
         in `s` (they carry no weight, like samples ``<= 0``).
     bin_width : float or None
         Normalized bin width ``d`` if the samples lie on a DFT grid
-        ``k d`` (:func:`dft_bin_width`), else None.
+        ``k d`` (:func:`~gfs_control.algorithm.dft_bin_width`), else None.
     n_below : int
         How many of `w`, `s` are not data but the flat extrapolation below
-        the band (:func:`extend_below`), placed before the lowest positive
+        the band (:func:`~gfs_control.algorithm.extend_below`), placed before the lowest positive
         frequency; `omega`, `S` are the data only.
     below_level : float or None
         The normalized level of that extrapolation.
     floor_level : float or None
         The normalized level the samples below it were raised to
-        (:func:`apply_floor`); None: no floor.
+        (:func:`~gfs_control.algorithm.apply_floor`); None: no floor.
     n_floored : int
         How many samples were raised to it.
 
     Examples
     --------
-    >>> smp = gfs.prepare_samples([4.0, 1.0, 2.0], [1e-6, 4e-6, 2e-6])
+    >>> smp = gfs.algorithm.prepare_samples([4.0, 1.0, 2.0], [1e-6, 4e-6, 2e-6])
     >>> smp.omega, smp.w_scale, smp.w
     (array([1., 2., 4.]), 2.0, array([0.5, 1. , 2. ]))
     >>> bool(np.allclose(smp.s * smp.s_scale, smp.S)), smp.noisy
@@ -255,7 +255,7 @@ def prepare_samples(omega, S, dof=None):
 
     Examples
     --------
-    >>> gfs.prepare_samples([1.0, 2.0], [1.0])
+    >>> gfs.algorithm.prepare_samples([1.0, 2.0], [1.0])
     Traceback (most recent call last):
     ...
     ValueError: omega and S must have the same length, got len(omega)=2 and len(S)=1
@@ -329,7 +329,7 @@ def extend_below(samples, extrapolation, lam=None):
     Parameters
     ----------
     samples : Samples
-        From :func:`prepare_samples`.
+        From :func:`~gfs_control.algorithm.prepare_samples`.
     extrapolation : {'flat', 'free', 'auto'}
         'free': nothing is added, the filter extrapolates as it fits.
         'flat': samples at the level ``S(omega_min)`` are added from
@@ -346,7 +346,7 @@ def extend_below(samples, extrapolation, lam=None):
         sample lies at ``omega = 0``: the data give the level there.
     lam : float, optional
         The (normalized) scaling of the bilinear map: the extension stops
-        six decades below it, as the band may (:func:`check_lam`).
+        six decades below it, as the band may (:func:`~gfs_control.algorithm.check_lam`).
 
     Returns
     -------
@@ -358,10 +358,10 @@ def extend_below(samples, extrapolation, lam=None):
     Examples
     --------
     >>> w = np.logspace(-1, 1, 30)
-    >>> smp = gfs.extend_below(gfs.prepare_samples(w, 1 / w**2), 'auto')
+    >>> smp = gfs.algorithm.extend_below(gfs.algorithm.prepare_samples(w, 1 / w**2), 'auto')
     >>> smp.n_below, bool(np.all(smp.s[~smp.data] == smp.s[25]))
     (25, True)
-    >>> gfs.extend_below(gfs.prepare_samples(w, w**2), 'auto').n_below
+    >>> gfs.algorithm.extend_below(gfs.algorithm.prepare_samples(w, w**2), 'auto').n_below
     0
     """
     if extrapolation not in ("flat", "free", "auto"):
@@ -415,12 +415,12 @@ def apply_floor(samples, floor):
     1256 dB, and the Riccati factor (30) of their summand does not exist.
     Samples below ``floor`` times the peak are raised to that level and the
     fit follows the spectrum above it; the returned filter is measured
-    above the floor only (:attr:`Samples.scored`).
+    above the floor only (:attr:`~gfs_control.algorithm.Samples.scored`).
 
     Parameters
     ----------
     samples : Samples
-        From :func:`prepare_samples`.
+        From :func:`~gfs_control.algorithm.prepare_samples`.
     floor : 'auto', None or float
         None: nothing is done.  A number in (0, 1): the floor relative to
         the largest sample.  'auto': ``FLOOR_AUTO = 1e-6`` (60 dB below the
@@ -449,10 +449,10 @@ def apply_floor(samples, floor):
     --------
     >>> w = np.linspace(0.2, 3.0, 50)
     >>> S = gfs.waves.pierson_moskowitz(w, Hs=4.0, Tp=8.0)
-    >>> smp = gfs.apply_floor(gfs.prepare_samples(w, S), 'auto')
+    >>> smp = gfs.algorithm.apply_floor(gfs.algorithm.prepare_samples(w, S), 'auto')
     >>> smp.n_floored, bool(np.isclose(smp.s.min(), 1e-6 * smp.s.max()))
     (4, True)
-    >>> gfs.apply_floor(gfs.prepare_samples(w, S), None).n_floored
+    >>> gfs.algorithm.apply_floor(gfs.algorithm.prepare_samples(w, S), None).n_floored
     0
     """
     if floor is None:

@@ -1,16 +1,16 @@
 """One measure of a candidate filter against the data.
 
-Every decision of :func:`fit_spectrum` (the automatic order, the relative
+Every decision of :func:`~gfs_control.fit_spectrum` (the automatic order, the relative
 degree, relocation, keeping the refinement) compares candidate filters by
-:class:`Scorer`, and the final guard reports what it measures on the filter
-that is returned.  Candidates are kept as :class:`Roots` (zeros, poles and
+:class:`~gfs_control.algorithm.Scorer`, and the final guard reports what it measures on the filter
+that is returned.  Candidates are kept as :class:`~gfs_control.algorithm.Roots` (zeros, poles and
 gain of the normalized filter) between the stages; python-control objects
 are built once, at the end.
 
 The error at a sample is ``e_k = 10 log10(Shat_k / S_k)`` in dB, where
 ``Shat = |G(j omega)|^2``, or, for an FFT estimate whose window leakage is
 modelled, the filter's spectrum seen through the window at the lowest bins
-(:class:`LeakageOperator`).  Samples with ``S_k <= 0`` carry no information
+(:class:`~gfs_control.algorithm.LeakageOperator`).  Samples with ``S_k <= 0`` carry no information
 about a log error and are skipped; a sample at ``omega = 0`` counts like any
 other.
 """
@@ -39,7 +39,7 @@ class Roots:
 
     Examples
     --------
-    >>> r = gfs.Roots([-2.0], [-1.0], 1.0)
+    >>> r = gfs.algorithm.Roots([-2.0], [-1.0], 1.0)
     >>> r.order, r.relative_degree
     (1, 0)
     """
@@ -72,7 +72,7 @@ class Roots:
 
         Examples
         --------
-        >>> r = gfs.Roots([], [-1.0], 1.0).scaled(10.0, 4.0)
+        >>> r = gfs.algorithm.Roots([], [-1.0], 1.0).scaled(10.0, 4.0)
         >>> r.poles, r.gain
         (array([-10.+0.j]), 20.0)
         """
@@ -91,7 +91,7 @@ class Roots:
 
         Examples
         --------
-        >>> r = gfs.Roots([-240.6, -1.0], [-240.6 * (1 + 1e-9), -2.0, -3.0], 1.0)
+        >>> r = gfs.algorithm.Roots([-240.6, -1.0], [-240.6 * (1 + 1e-9), -2.0, -3.0], 1.0)
         >>> r.without_cancelling_pairs().poles
         array([-2.+0.j, -3.+0.j])
         """
@@ -117,7 +117,7 @@ def log_spectrum(roots, omega):
 
     Examples
     --------
-    >>> lg = gfs.log_spectrum(gfs.Roots([], [-1.0], 1.0), [0.0, 1.0])
+    >>> lg = gfs.algorithm.log_spectrum(gfs.algorithm.Roots([], [-1.0], 1.0), [0.0, 1.0])
     >>> np.round(np.exp(lg), 12)
     array([1. , 0.5])
     """
@@ -129,7 +129,7 @@ def log_spectrum(roots, omega):
 
 @dataclass(frozen=True)
 class Score:
-    """A candidate filter measured against the data by :class:`Scorer`.
+    """A candidate filter measured against the data by :class:`~gfs_control.algorithm.Scorer`.
 
     Attributes
     ----------
@@ -145,7 +145,7 @@ class Score:
         largest error is set by the noise; ``(deviance, rms_db)`` on an
         estimate of known degrees of freedom.
     deviance : float or None
-        The Whittle deviance (:func:`whittle_deviance`) on an estimate of
+        The Whittle deviance (:func:`~gfs_control.algorithm.whittle_deviance`) on an estimate of
         known degrees of freedom (``Scorer(dof=)``), else None.
     """
 
@@ -172,9 +172,9 @@ class Scorer:
     leakage : {None, 'hann', 'hamming', 'boxcar'}
         With a window, the filter's spectrum is compared through it at the
         lowest bins (the expectation of an FFT estimate,
-        :class:`LeakageOperator`), with `bin_width` and `detrend`.
+        :class:`~gfs_control.algorithm.LeakageOperator`), with `bin_width` and `detrend`.
     weights : array_like, optional
-        Weights of the RMS error (default: :func:`log_weights`).
+        Weights of the RMS error (default: :func:`~gfs_control.algorithm.log_weights`).
     dof : array_like, optional
         The equivalent degrees of freedom of an estimate, one per sample:
         candidates are then compared by their Whittle deviance
@@ -183,9 +183,9 @@ class Scorer:
     Examples
     --------
     >>> w = np.logspace(-1, 1, 20)
-    >>> scorer = gfs.Scorer(w, 1 / (1 + w**2))
-    >>> sc = scorer(gfs.Roots([], [-1.0], 1.0))
-    >>> bool(sc.max_db < 1e-12), bool(scorer(gfs.Roots([], [-2.0], 2.0)) > sc)
+    >>> scorer = gfs.algorithm.Scorer(w, 1 / (1 + w**2))
+    >>> sc = scorer(gfs.algorithm.Roots([], [-1.0], 1.0))
+    >>> bool(sc.max_db < 1e-12), bool(scorer(gfs.algorithm.Roots([], [-2.0], 2.0)) > sc)
     (True, True)
     """
 
@@ -260,8 +260,8 @@ class Scorer:
         Examples
         --------
         >>> w = np.logspace(-1, 1, 20)
-        >>> scorer = gfs.Scorer(w, 4 / (1 + w**2))
-        >>> scorer.fit_gain(gfs.Roots([], [-1.0], 1.0)).gain
+        >>> scorer = gfs.algorithm.Scorer(w, 4 / (1 + w**2))
+        >>> scorer.fit_gain(gfs.algorithm.Roots([], [-1.0], 1.0)).gain
         2.0
         """
         e = self(roots).error_db[self.ok]

@@ -1,20 +1,20 @@
-"""The stages of :func:`fit_spectrum` between the samples and the result.
+"""The stages of :func:`~gfs_control.fit_spectrum` between the samples and the result.
 
 Each stage is a function of plain data with one decision to make:
 
 ===========================  ===============================================
-:func:`check_options`        the options, validated (no numerics)
-:func:`choose_basis`         the default basis or the user's
-:func:`estimate`             coefficients on the basis: least squares or DFT
-:func:`positive_summand`     a strictly positive-real summand (and which fix)
-:func:`factor_and_reduce`    the Riccati factor and its truncations
-:func:`assemble`             the filters of a given order, prior put back
-:func:`refine_stage`         the dB refinement of one candidate
+:func:`~gfs_control.algorithm.check_options`        the options, validated (no numerics)
+:func:`~gfs_control.algorithm.choose_basis`         the default basis or the user's
+:func:`~gfs_control.algorithm.estimate`             coefficients on the basis: least squares or DFT
+:func:`~gfs_control.algorithm.positive_summand`     a strictly positive-real summand (and which fix)
+:func:`~gfs_control.algorithm.factor_and_reduce`    the Riccati factor and its truncations
+:func:`~gfs_control.algorithm.assemble`             the filters of a given order, prior put back
+:func:`~gfs_control.algorithm.refine_stage`         the dB refinement of one candidate
 ===========================  ===============================================
 
 All of them work in normalized units (:mod:`.samples`); candidates travel as
-:class:`Roots`, and every comparison between candidates is made by one
-:class:`Scorer` on the filter that would be returned.
+:class:`~gfs_control.algorithm.Roots`, and every comparison between candidates is made by one
+:class:`~gfs_control.algorithm.Scorer` on the filter that would be returned.
 """
 
 import operator
@@ -88,7 +88,7 @@ _LAM_DECADES = 6  # how far lam may lie from the band
 
 @dataclass(frozen=True)
 class FitOptions:
-    """The options of :func:`fit_spectrum`, validated, 'auto' resolved where
+    """The options of :func:`~gfs_control.fit_spectrum`, validated, 'auto' resolved where
     it does not depend on the data."""
 
     order: int | None
@@ -150,7 +150,7 @@ def check_options(*, order=None, lam=None, basis=None, method="auto",
                   leakage="auto", detrend="constant", n_grid=None,
                   interpolation="linear", s_pi=0.0, cycles=False,
                   onesided=True, extrapolation="auto", floor="auto"):
-    """Validate the options of :func:`fit_spectrum` (no look at the data).
+    """Validate the options of :func:`~gfs_control.fit_spectrum` (no look at the data).
 
     Returns
     -------
@@ -163,11 +163,11 @@ def check_options(*, order=None, lam=None, basis=None, method="auto",
 
     Examples
     --------
-    >>> gfs.check_options(order=True)
+    >>> gfs.algorithm.check_options(order=True)
     Traceback (most recent call last):
     ...
     ValueError: order must be an integer, got order=True
-    >>> gfs.check_options().method
+    >>> gfs.algorithm.check_options().method
     'lstsq'
     """
     for name, val, allowed in (("method", method, _METHODS),
@@ -248,8 +248,8 @@ def check_lam(lam, samples):
 
     Examples
     --------
-    >>> smp = gfs.prepare_samples(np.logspace(-1, 1, 9), np.ones(9))
-    >>> gfs.check_lam(None, smp), gfs.check_lam(2.0, smp)
+    >>> smp = gfs.algorithm.prepare_samples(np.logspace(-1, 1, 9), np.ones(9))
+    >>> gfs.algorithm.check_lam(None, smp), gfs.algorithm.check_lam(2.0, smp)
     (1.0, 2.0)
     """
     w = samples.w[samples.w > 0]
@@ -268,7 +268,7 @@ def check_lam(lam, samples):
 
 
 def choose_basis(samples, s_fit, lam, opts):
-    """The user's basis, or :func:`default_basis` placed from the data.
+    """The user's basis, or :func:`~gfs_control.algorithm.default_basis` placed from the data.
 
     The default has 4 real poles per decade of band; a requested order
     above that (a narrow band) gets denser poles, ``order + 2`` over the
@@ -277,8 +277,8 @@ def choose_basis(samples, s_fit, lam, opts):
     Examples
     --------
     >>> w = np.arange(40, 301) / 100               # less than a decade
-    >>> smp = gfs.prepare_samples(w, 1 / (1 + w**2))
-    >>> len(gfs.choose_basis(smp, smp.s, 1.0, gfs.check_options(order=8)))
+    >>> smp = gfs.algorithm.prepare_samples(w, 1 / (1 + w**2))
+    >>> len(gfs.algorithm.choose_basis(smp, smp.s, 1.0, gfs.algorithm.check_options(order=8)))
     10
     """
     if opts.basis is not None:
@@ -387,7 +387,7 @@ def format_omega(theta, lam, w_scale=1.0):
 
     Examples
     --------
-    >>> gfs.format_omega(np.pi, 1.0), gfs.format_omega(np.pi / 2, 2.0)
+    >>> gfs.algorithm.format_omega(np.pi, 1.0), gfs.algorithm.format_omega(np.pi / 2, 2.0)
     ('ω = ∞', 'ω = 2 rad/unit')
     """
     if theta >= np.pi * (1.0 - 1e-9):
@@ -421,7 +421,7 @@ def positive_summand(est, positivity, notes, w_scale=1.0, s_scale=1.0,
             f"the spectral summand is not strictly positive real: its "
             f"spectrum {what} at theta={m.theta:.6g} rad ({where}); use "
             "positivity='constrained' (the default) or 'lift' to enforce "
-            "it, or a denser basis (per_decade of gfs.default_basis)",
+            "it, or a denser basis (per_decade of gfs.algorithm.default_basis)",
             min_value=low, theta=m.theta,
             omega=float(theta_to_omega(m.theta, est.lam)) * w_scale)
     how = ""
@@ -571,7 +571,7 @@ def _roots_of(A, B, C, D):
 
 def factor_and_reduce(est, pr, reduction, positivity, w_scale=1.0,
                       s_scale=1.0):
-    """The factor-and-reduce stage; see :class:`Reduced`."""
+    """The factor-and-reduce stage; see :class:`~gfs_control.algorithm.Reduced`."""
     return Reduced(est, pr, reduction, positivity, w_scale, s_scale)
 
 
@@ -647,12 +647,12 @@ def assemble(g_hat, prior, n, scorer):
 
 def refine_stage(start, samples, prior, opts, leakage, features, *,
                  starts="both", target_db=None):
-    """The refinement stage: :func:`refine_filter` of one candidate.
+    """The refinement stage: :func:`~gfs_control.algorithm.refine_filter` of one candidate.
 
     With an explicit prior, ``G_hat`` is refined against ``S / |W|^2`` and
     the prior put back; otherwise the whole filter against S.  `starts` and
-    `target_db` are :func:`refine_filter`'s.  Returns the refined Roots
-    (normalized), the :class:`RefinedFilter` and notes.
+    `target_db` are :func:`~gfs_control.algorithm.refine_filter`'s.  Returns the refined Roots
+    (normalized), the :class:`~gfs_control.algorithm.RefinedFilter` and notes.
     """
     w = samples.w
     if prior.explicit:
@@ -707,7 +707,7 @@ def noisy_min_width(n):
 
     Examples
     --------
-    >>> gfs.noisy_min_width(2046), gfs.noisy_min_width(64)
+    >>> gfs.algorithm.noisy_min_width(2046), gfs.algorithm.noisy_min_width(64)
     (16.0, 8.0)
     """
     return float(min(NOISY_MIN_WIDTH, n / 8.0))
@@ -717,7 +717,7 @@ def noisy_widths(w, pos, features):
     """Narrowest peak or notch, in sample spacings, at each of the noisy
     samples `w` (``pos``: those that count), and a note saying so.
 
-    No narrow peak or notch on noise (:func:`noisy_min_width`), except
+    No narrow peak or notch on noise (:func:`~gfs_control.algorithm.noisy_min_width`), except
     within a fifth of a decade of the resonances that stand ten noise
     levels out of the estimate (``features()``, :func:`resonance_finder`),
     where a quarter of a spacing is allowed.

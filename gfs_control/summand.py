@@ -25,8 +25,8 @@ def spectral_summand(basis, coefficients):
     basis : OrthonormalBasis
         Basis of size M.
     coefficients : array_like, shape (M + 1,) or (M + 1, p, p)
-        ``[c_0, ..., c_M]`` from :func:`lstsq_coefficients` or
-        :func:`dft_coefficients`; or real p x p matrices ``[C_0, ..., C_M]``
+        ``[c_0, ..., c_M]`` from :func:`~gfs_control.algorithm.lstsq_coefficients` or
+        :func:`~gfs_control.algorithm.dft_coefficients`; or real p x p matrices ``[C_0, ..., C_M]``
         (``C_0`` symmetric) for a p x p spectrum.
 
     Returns
@@ -38,11 +38,11 @@ def spectral_summand(basis, coefficients):
 
     Examples
     --------
-    >>> H = gfs.spectral_summand(gfs.fir(1), [2.0, 0.5])   # S = 2 + cos(theta)
-    >>> np.allclose(gfs.summand_spectrum(H, [0, np.pi]), [3, 1])
+    >>> H = gfs.algorithm.spectral_summand(gfs.fir(1), [2.0, 0.5])   # S = 2 + cos(theta)
+    >>> np.allclose(gfs.algorithm.summand_spectrum(H, [0, np.pi]), [3, 1])
     True
     >>> C = np.array([np.eye(2), [[0.0, 0.3], [0.0, 0.0]]])
-    >>> H2 = gfs.spectral_summand(gfs.fir(1), C)
+    >>> H2 = gfs.algorithm.spectral_summand(gfs.fir(1), C)
     >>> H2.ninputs, H2.noutputs, H2.nstates
     (2, 2, 2)
     """

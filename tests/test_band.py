@@ -25,7 +25,7 @@ _fit = fit_and_warnings
 def test_band_power_is_the_integral(G, band):
     A, B, C, D = (np.asarray(m, dtype=float) for m in ct.ssdata(ct.ss(G)))
     lo, hi = band
-    got = gfs.band_power(A, B, C, D, [lo, hi])[0]
+    got = gfs.algorithm.band_power(A, B, C, D, [lo, hi])[0]
     if np.isinf(hi) and D.item() != 0:
         assert got == np.inf
         return
@@ -42,8 +42,8 @@ def test_band_power_splits_like_separate_bands():
     G = (s + 2) / ((s + 1) * (s + 5) * (s**2 + 0.1 * s + 1))
     A, B, C, D = (np.asarray(m, dtype=float) for m in ct.ssdata(ct.ss(G)))
     edges = [0.0, 0.5, 0.5, 1.0, 3.0, np.inf]
-    split = gfs.band_power(A, B, C, D, edges)
-    alone = [gfs.band_power(A, B, C, D, e)[0] for e in zip(edges, edges[1:])]
+    split = gfs.algorithm.band_power(A, B, C, D, edges)
+    alone = [gfs.algorithm.band_power(A, B, C, D, e)[0] for e in zip(edges, edges[1:])]
     np.testing.assert_allclose(split, alone, rtol=1e-12)
     assert split[1] == 0.0
     np.testing.assert_allclose(split.sum(), np.pi * ct.norm(G, 2) ** 2,
@@ -52,7 +52,7 @@ def test_band_power_splits_like_separate_bands():
 
 def test_band_power_checks_its_band():
     with pytest.raises(ValueError, match="edges 0 <= e_0 <= e_1"):
-        gfs.band_power([[-1.0]], [[1.0]], [[1.0]], [[0.0]], [2.0, 1.0])
+        gfs.algorithm.band_power([[-1.0]], [[1.0]], [[1.0]], [[0.0]], [2.0, 1.0])
 
 
 def test_flat_extrapolation_on_the_road_example():

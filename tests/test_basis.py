@@ -128,15 +128,15 @@ def test_bad_basis_arguments(call, match):
 ])
 def test_constructor_rejects_bad_poles(poles, match):
     with pytest.raises(ValueError, match=match):
-        gfs.OrthonormalBasis(poles)
+        gfs.algorithm.OrthonormalBasis(poles)
 
 
 def test_constructor_kind_and_pair_order():
     with pytest.raises(ValueError, match=r"kind must be one of .* got kind='gobf'"):
-        gfs.OrthonormalBasis([0.5], kind="gobf")
+        gfs.algorithm.OrthonormalBasis([0.5], kind="gobf")
     # a pair given negative imaginary part first is stored positive first and
     # spans the same functions as the one built by takenaka_malmquist
-    b = gfs.OrthonormalBasis([0.2 - 0.3j, 0.2 + 0.3j])
+    b = gfs.algorithm.OrthonormalBasis([0.2 - 0.3j, 0.2 + 0.3j])
     np.testing.assert_array_equal(b.poles, [0.2 + 0.3j, 0.2 - 0.3j])
     ref = gfs.takenaka_malmquist([0.2 + 0.3j, 0.2 - 0.3j])
     th = np.linspace(0, np.pi, 7)

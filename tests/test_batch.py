@@ -287,7 +287,7 @@ def test_fit_pickles():
 def test_matrix_fit_pickles():
     w = np.logspace(-1, 1, 40)
     G0 = ct.ss(-1.0, [[1.0, 0.0]], [[1.0], [0.5]], np.eye(2))
-    fit = gfs.fit_spectrum(w, gfs.matrix_filter_spectrum(G0, w))
+    fit = gfs.fit_spectrum(w, gfs.algorithm.matrix_filter_spectrum(G0, w))
     back = pickle.loads(pickle.dumps(fit))
     assert isinstance(back, gfs.MatrixSpectrumFit)
     for m in "ABCD":

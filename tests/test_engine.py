@@ -115,7 +115,7 @@ def test_refine_filter_recovers_an_exact_filter_in_few_evaluations():
     G0 = (s + 0.5) / ((s + 1) * (s**2 + 0.2 * s + 4))
     w = np.logspace(-1.5, 1.5, 400)
     S = _spectrum(G0, w)
-    res = gfs.refine_filter([-2.0], [-3.0, -0.3 + 1.5j, -0.3 - 1.5j], 1.0,
+    res = gfs.algorithm.refine_filter([-2.0], [-3.0, -0.3 + 1.5j, -0.3 - 1.5j], 1.0,
                             w, S)
     assert res.accepted and res.after < 1e-6
     assert_roots_close(res.poles, ct.poles(G0), rtol=1e-5)
@@ -128,7 +128,7 @@ def test_refine_filter_recovers_an_exact_filter_in_few_evaluations():
 def test_refine_filter_validates_max_steps():
     w = np.logspace(-1, 1, 20)
     with pytest.raises(ValueError, match="max_steps"):
-        gfs.refine_filter([], [-1.0], 1.0, w, 1 / (1 + w**2), max_steps=-1)
+        gfs.algorithm.refine_filter([], [-1.0], 1.0, w, 1 / (1 + w**2), max_steps=-1)
 
 
 def test_a_swapped_loss_is_what_is_minimized():
@@ -144,7 +144,7 @@ def test_a_swapped_loss_is_what_is_minimized():
             super().__init__(ls, np.where(low > 0, 1.0, 1e-6))
 
     ls = np.log(S)
-    res = gfs.refine_filter([], [-0.6 + 0.8j, -0.6 - 0.8j], 1.0, w, S,
+    res = gfs.algorithm.refine_filter([], [-0.6 + 0.8j, -0.6 - 0.8j], 1.0, w, S,
                             loss=LowerHalf(ls), starts="given")
     e = 10 * np.log10(gfs.filter_spectrum(res.G, w) / S)
     assert np.max(np.abs(e[low > 0])) < 1e-4

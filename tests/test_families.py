@@ -164,20 +164,20 @@ def test_noisy_top_slope_tries_the_degrees_within_two_standard_errors(
     two standard errors), and the likelihood search fits relative degrees 1
     and 2 at every order, keeping the one of smaller BIC."""
     c = FAMILIES["ar2-welch"]
-    smp = gfs.prepare_samples(c.omega, c.S)
-    slope, se = gfs.top_slope(smp.w, smp.s)
+    smp = gfs.algorithm.prepare_samples(c.omega, c.S)
+    slope, se = gfs.algorithm.top_slope(smp.w, smp.s)
     assert smp.noisy and slope < -3.5 and se > 0.25
-    lam = gfs.check_lam(None, smp)
-    assert [pc.r for pc in gfs.prior_choices(smp, "auto", lam)] == [2, 1]
+    lam = gfs.algorithm.check_lam(None, smp)
+    assert [pc.r for pc in gfs.algorithm.prior_choices(smp, "auto", lam)] == [2, 1]
     bics = {}
-    fit_one = gfs.LikelihoodSearch.fit
+    fit_one = gfs.algorithm.LikelihoodSearch.fit
 
     def spy(search, n, d):
         cand = fit_one(search, n, d)
         bics[n, cand.roots.relative_degree] = search.criterion(cand)
         return cand
 
-    monkeypatch.setattr(gfs.LikelihoodSearch, "fit", spy)
+    monkeypatch.setattr(gfs.algorithm.LikelihoodSearch, "fit", spy)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", gfs.FitWarning)
         fit = gfs.fit_spectrum(c.omega, c.S, order=2)
@@ -191,11 +191,11 @@ def test_noisy_top_slope_tries_the_degrees_within_two_standard_errors(
 def test_long_noisy_estimate_keeps_one_prior():
     """2046 bins: the slope's standard error is small, one degree."""
     c = cases.welch_road_case()
-    smp = gfs.prepare_samples(c.omega, c.S)
-    slope, se = gfs.top_slope(smp.w, smp.s)
+    smp = gfs.algorithm.prepare_samples(c.omega, c.S)
+    slope, se = gfs.algorithm.top_slope(smp.w, smp.s)
     assert smp.noisy and se < 0.05
-    lam = gfs.check_lam(None, smp)
-    assert len(gfs.prior_choices(smp, "auto", lam)) == 1
+    lam = gfs.algorithm.check_lam(None, smp)
+    assert len(gfs.algorithm.prior_choices(smp, "auto", lam)) == 1
 
 
 @pytest.mark.parametrize("seed", range(4))
@@ -207,7 +207,7 @@ def test_resonance_found_on_a_short_noisy_estimate(seed):
     draws)."""
     c = _sharp_ar2(seed)
     w0 = c.omega[np.argmax(c.S_true)]
-    found = gfs.find_resonances(c.omega, c.S)
+    found = gfs.algorithm.find_resonances(c.omega, c.S)
     assert found.size >= 1
     assert np.min(np.abs(np.log10(np.abs(found) / w0))) <= 0.2
 
@@ -225,7 +225,7 @@ def test_no_resonance_on_long_welch_road_estimates():
     """The averaged search adds no peak on 2046-bin Welch road estimates."""
     for seed in range(3):
         c = cases.welch_road_case(seed)
-        assert gfs.find_resonances(c.omega, c.S).size == 0
+        assert gfs.algorithm.find_resonances(c.omega, c.S).size == 0
 
 
 def _resonance_noisy():
@@ -239,10 +239,10 @@ def test_no_notch_from_the_skirts_of_a_noisy_peak():
     of 1/S shows the skirts of the resonance (a quarter of a decade either
     side of it) as two notches, which the raw search does not."""
     c = _resonance_noisy()
-    assert gfs.find_resonances(c.omega, 1 / c.S, averaged=False).size == 0
-    skirts = gfs.find_resonances(c.omega, 1 / c.S)
+    assert gfs.algorithm.find_resonances(c.omega, 1 / c.S, averaged=False).size == 0
+    skirts = gfs.algorithm.find_resonances(c.omega, 1 / c.S)
     assert skirts.size == 2
-    peak = gfs.find_resonances(c.omega, c.S)
+    peak = gfs.algorithm.find_resonances(c.omega, c.S)
     assert peak.size == 1 and abs(abs(peak[0]) - 1.0) < 0.05
     d = np.abs(np.log10(np.abs(skirts) / abs(peak[0])))
     assert np.all((d > 0.2) & (d < 0.3))

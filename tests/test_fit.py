@@ -46,7 +46,7 @@ CASES = {
 def test_exact_spectra_are_recovered(name):
     G0, lam, make_basis = CASES[name]
     S = gfs.filter_spectrum(G0, OMEGA)
-    basis = make_basis(gfs.poles_to_discrete(ct.poles(G0), lam))
+    basis = make_basis(gfs.algorithm.poles_to_discrete(ct.poles(G0), lam))
     n0 = len(ct.poles(G0))
     fit = gfs.fit_spectrum(OMEGA, S, order=n0, lam=lam, basis=basis)
     G = fit.G
@@ -65,7 +65,7 @@ def test_result_object():
     G0, lam, make_basis = CASES["kautz"]
     S = gfs.filter_spectrum(G0, OMEGA)
     fit = gfs.fit_spectrum(OMEGA, S, order=2, lam=lam, basis=gfs.kautz(
-        gfs.poles_to_discrete(ct.poles(G0), lam)[0], 6))
+        gfs.algorithm.poles_to_discrete(ct.poles(G0), lam)[0], 6))
     assert fit.H.nstates == 6 and fit.G_ss.nstates == 2
     assert fit.Gd.dt is True and fit.G_ss.dt == 0
     assert fit.ssv.shape == (6,) and np.all((fit.ssv >= 0) & (fit.ssv <= 1 + 1e-9))
@@ -74,7 +74,7 @@ def test_result_object():
     assert paper.H_reduced.nstates == 2 and paper.H.nstates == 6
     assert fit.hsv.shape == (6,) and np.all(np.diff(fit.hsv) <= 0)
     assert fit.coefficients.shape == (7,)
-    np.testing.assert_allclose(fit.theta, gfs.omega_to_theta(OMEGA, lam))
+    np.testing.assert_allclose(fit.theta, gfs.algorithm.omega_to_theta(OMEGA, lam))
     w = np.logspace(-3, 3, 50)  # off the samples too
     np.testing.assert_allclose(fit.spectrum(w), gfs.filter_spectrum(G0, w), rtol=1e-6)
     np.testing.assert_allclose(fit.summand_spectrum(w), gfs.filter_spectrum(G0, w),
@@ -92,7 +92,7 @@ def test_defaults_are_documented_values():
     assert fit.lam == pytest.approx(np.sqrt(OMEGA[0] * OMEGA[-1]))
     # data-placed poles: 4 per decade over the band
     assert len(fit.basis) == 16
-    pc = np.sort(-gfs.poles_to_continuous(fit.basis.poles, fit.lam).real)
+    pc = np.sort(-gfs.algorithm.poles_to_continuous(fit.basis.poles, fit.lam).real)
     np.testing.assert_allclose(pc, np.logspace(-2, 2, 16), rtol=1e-9)
     assert fit.order == 1 and any("tol_db" in n for n in fit.notes)
     assert fit.weighting == "relative" and fit.reduction == "stochastic"
@@ -123,7 +123,7 @@ def test_paper_road_recipe_never_fails_silently(order):
         assert err.min_value <= 0 and 0 <= err.theta <= np.pi
         return
     assert np.all(fit.G.poles().real < 0) and np.all(fit.G.zeros().real < 0)
-    assert gfs.is_positive_real(fit.H_reduced)
+    assert gfs.algorithm.is_positive_real(fit.H_reduced)
 
 
 def test_relocation_adds_the_reduced_poles_to_the_basis():
@@ -135,7 +135,7 @@ def test_relocation_adds_the_reduced_poles_to_the_basis():
     assert len(fit.basis) == 17 and any("relocated" in n for n in fit.notes)
     assert len(gfs.fit_spectrum(OMEGA, S, order=1, refine=False).basis) == 16
     # the added pole is the first estimate of G0's (mapped to the disc)...
-    assert np.min(np.abs(fit.basis.poles - gfs.poles_to_discrete([-0.5], fit.lam))) < 1e-2
+    assert np.min(np.abs(fit.basis.poles - gfs.algorithm.poles_to_discrete([-0.5], fit.lam))) < 1e-2
     # ...the relocated filter is near G0's pole, and the default fit (whose
     # rational start is exact) has it
     assert_roots_close(fit.G.poles(), [-0.5], rtol=1e-4)

@@ -19,7 +19,7 @@ def _pm(scale=1.0):
 
 def test_auto_floor_only_beyond_its_span():
     S = _pm()
-    smp = gfs.apply_floor(gfs.prepare_samples(W, S), "auto")
+    smp = gfs.algorithm.apply_floor(gfs.algorithm.prepare_samples(W, S), "auto")
     level = smp.floor_level * smp.s_scale
     assert np.isclose(level, FLOOR_AUTO * S.max(), rtol=1e-12)
     assert smp.n_floored == np.count_nonzero(S < level)
@@ -31,18 +31,18 @@ def test_auto_floor_only_beyond_its_span():
     w = np.logspace(-2, 2, 100)
     S2 = 1.0 / (1.0 + w**2) ** 2 + 1e-12     # 80 dB
     assert 10 * np.log10(S2.max() / S2.min()) < FLOOR_SPAN_DB
-    assert gfs.apply_floor(gfs.prepare_samples(w, S2), "auto").n_floored == 0
+    assert gfs.algorithm.apply_floor(gfs.algorithm.prepare_samples(w, S2), "auto").n_floored == 0
     # a rational spectrum spanning more: no exponential cut, no floor
     w = np.logspace(-2, 2.5, 100)
     S3 = 1.0 / (1.0 + w**2) ** 3               # 150 dB
     assert 10 * np.log10(S3.max() / S3.min()) > FLOOR_SPAN_DB
-    assert gfs.apply_floor(gfs.prepare_samples(w, S3), "auto").n_floored == 0
+    assert gfs.algorithm.apply_floor(gfs.algorithm.prepare_samples(w, S3), "auto").n_floored == 0
 
 
 def test_user_floor_applies_to_any_span():
     w = np.logspace(-2, 2, 100)
     S = 1.0 / (1.0 + w**2)                    # 80 dB
-    smp = gfs.apply_floor(gfs.prepare_samples(w, S), 1e-3)
+    smp = gfs.algorithm.apply_floor(gfs.algorithm.prepare_samples(w, S), 1e-3)
     assert smp.n_floored == np.count_nonzero(S < 1e-3 * S.max())
     assert np.all(smp.s[smp.scored] > smp.floor_level)
 

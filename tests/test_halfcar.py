@@ -18,7 +18,7 @@ pytestmark = pytest.mark.filterwarnings(
 
 
 def test_half_car_static_gains():
-    car = gfs.half_car(b=1.5)
+    car = gfs.vehicles.half_car(b=1.5)
     K = car.dcgain()                       # outputs x inputs
     out = car.output_labels
     # equal inputs: body lifts, no roll, no deflections
@@ -31,7 +31,7 @@ def test_half_car_static_gains():
     x = -np.linalg.solve(car.A, car.B @ np.array([1.0, -1.0]))
     assert np.isclose(x[car.state_labels.index("phi")], 2.0 / 1.5)
     with pytest.raises(ValueError, match="b must be a finite positive"):
-        gfs.half_car(b=0)
+        gfs.vehicles.half_car(b=0)
 
 
 @pytest.fixture(scope="module")
@@ -48,7 +48,7 @@ def two_track():
 
 def test_lyapunov_rms_against_simulation(two_track):
     n, Phi, fit, single = two_track
-    st = gfs.half_car_study(fit, v=20.0, duration=120.0, seed=3)
+    st = gfs.vehicles.half_car_study(fit, v=20.0, duration=120.0, seed=3)
     assert st.intensity == fit.noise_intensity == 0.5
     for name in ("bounce_acceleration", "roll_acceleration",
                  "suspension_travel_L"):
@@ -60,15 +60,15 @@ def test_independent_tracks_overstate_roll(two_track):
     n, Phi, fit, single = two_track
     G1 = ct.ss(single.G_ss)
     independent = ct.append(G1, G1)
-    coh = gfs.half_car_study(fit, v=20.0)
+    coh = gfs.vehicles.half_car_study(fit, v=20.0)
     # a bare filter is taken as fitted per cycle/m, one-sided: the same
-    same = gfs.half_car_study(fit.G_ss, v=20.0)
+    same = gfs.vehicles.half_car_study(fit.G_ss, v=20.0)
     np.testing.assert_allclose(same.rms, coh.rms, rtol=1e-12)
-    ind = gfs.half_car_study(independent, v=20.0)
+    ind = gfs.vehicles.half_car_study(independent, v=20.0)
     # both road models have each track's PSD (within the fits' 1.1 dB)
     S = gfs.road.split_power_law(n)
     for G in (fit.G_ss, independent):
-        Sh = gfs.matrix_filter_spectrum(G, 2 * np.pi * n)
+        Sh = gfs.algorithm.matrix_filter_spectrum(G, 2 * np.pi * n)
         for i in range(2):
             assert np.max(np.abs(10 * np.log10(Sh[:, i, i].real / S))) < 1.1
     # independence ignores the long-wavelength coherence: more roll (at
@@ -81,7 +81,7 @@ def test_independent_tracks_overstate_roll(two_track):
 
 def test_simulated_tracks_have_the_fitted_coherence(two_track):
     n, Phi, fit, single = two_track
-    tr = gfs.simulate_tracks(fit, 40000.0, 0.1, seed=5)
+    tr = gfs.vehicles.simulate_tracks(fit, 40000.0, 0.1, seed=5)
     # the same profiles as simulate_profile of the fit
     prof = gfs.simulate_profile(fit, 100.0, 0.1, seed=5)
     np.testing.assert_array_equal(prof.z, tr.z[:, :prof.x.size])
@@ -107,8 +107,8 @@ def test_simulated_tracks_have_the_fitted_coherence(two_track):
     assert np.allclose(np.var(tr.z, axis=1) / np.diag(tr.covariance), 1,
                        atol=0.25)
     with pytest.raises(ValueError, match="2 outputs"):
-        gfs.simulate_tracks(single.G_ss, 10.0, 0.1)
+        gfs.vehicles.simulate_tracks(single.G_ss, 10.0, 0.1)
     with pytest.raises(ValueError, match="2 outputs"):
-        gfs.half_car_study(single, v=10.0)
+        gfs.vehicles.half_car_study(single, v=10.0)
     with pytest.raises(ValueError, match="contradicts the fit"):
-        gfs.half_car_study(fit, v=10.0, psd="two-sided")
+        gfs.vehicles.half_car_study(fit, v=10.0, psd="two-sided")

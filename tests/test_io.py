@@ -209,7 +209,7 @@ G_MV = ct.ss(ct.tf([[[1.0], [0.0]], [[0.0], [2.0]]], [[[1, 1], [1]], [[1], [1, 3
 
 @pytest.fixture(scope="module")
 def matrix_fit():
-    Phi = gfs.matrix_filter_spectrum(G_MV, W_MV)
+    Phi = gfs.algorithm.matrix_filter_spectrum(G_MV, W_MV)
     return gfs.fit_spectrum(W_MV, Phi, order=2, inputs=["e1", "e2"],
                             outputs=["left", "right"], name="tracks")
 

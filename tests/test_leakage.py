@@ -24,24 +24,24 @@ def test_kernel_is_the_windows_dft(window):
     n = np.arange(L)
     W = np.exp(-2j * np.pi * np.outer(u, n) / L) @ win
     K_num = np.abs(W) ** 2 / (L * np.sum(win ** 2))  # Parseval: unit area
-    np.testing.assert_allclose(gfs.window_kernel(u, window), K_num,
+    np.testing.assert_allclose(gfs.algorithm.window_kernel(u, window), K_num,
                                atol=2e-3 * K_num.max())
 
 
 def test_kernel_unit_area_and_names():
     u = np.linspace(-2000, 2000, 800_001)
     for window in ("hann", "hamming"):
-        assert abs(np.trapezoid(gfs.window_kernel(u, window), u) - 1) < 1e-3
+        assert abs(np.trapezoid(gfs.algorithm.window_kernel(u, window), u) - 1) < 1e-3
     with pytest.raises(ValueError, match="window must be one of"):
-        gfs.window_kernel(0.0, "kaiser")
+        gfs.algorithm.window_kernel(0.0, "kaiser")
 
 
 def test_dft_bin_width():
     d = 2 * np.pi / 4096
-    assert gfs.dft_bin_width(d * np.arange(0, 50)) == pytest.approx(d)
-    assert gfs.dft_bin_width(d * np.r_[3, 4, 7, 9, 200]) == pytest.approx(d)
-    assert gfs.dft_bin_width(d * (np.arange(3, 50) + 0.5)) is None
-    assert gfs.dft_bin_width(np.logspace(-2, 1, 40)) is None
+    assert gfs.algorithm.dft_bin_width(d * np.arange(0, 50)) == pytest.approx(d)
+    assert gfs.algorithm.dft_bin_width(d * np.r_[3, 4, 7, 9, 200]) == pytest.approx(d)
+    assert gfs.algorithm.dft_bin_width(d * (np.arange(3, 50) + 0.5)) is None
+    assert gfs.algorithm.dft_bin_width(np.logspace(-2, 1, 40)) is None
 
 
 def _ar2_welch(r=0.999, L=512, segments=600, realizations=8, seed=0,
@@ -68,7 +68,7 @@ def _ar_psd(f, a):
 def test_operator_reproduces_the_welch_expectation(detrend):
     f, P, a = _ar2_welch(detrend=detrend or False)
     k = np.arange(1, 40)
-    op = gfs.LeakageOperator(f[k], f[1], detrend=detrend)
+    op = gfs.algorithm.LeakageOperator(f[k], f[1], detrend=detrend)
     E = op.apply(_ar_psd(op.nodes, a), _ar_psd(f[k], a))
     bias = 10 * np.log10(P[k] / _ar_psd(f[k], a))
     pred = 10 * np.log10(E / _ar_psd(f[k], a))
@@ -95,13 +95,13 @@ def test_refinement_fits_the_expected_estimate():
     def S0(x):
         return 1.0 / (a * a + np.asarray(x) ** 2) ** 2
 
-    op = gfs.LeakageOperator(w, d)
+    op = gfs.algorithm.LeakageOperator(w, d)
     E = op.apply(S0(op.nodes), S0(w))
     assert 10 * np.log10(E[0] / S0(w[0])) > 1.0  # the first bins leak
     start = ([], [-2 * a + 0j, -0.5 * a + 0j], 1.5)
-    with_leak = gfs.refine_filter(*start, w, E, leakage="hann", bin_width=d,
+    with_leak = gfs.algorithm.refine_filter(*start, w, E, leakage="hann", bin_width=d,
                                   starts="given")
-    plain = gfs.refine_filter(*start, w, E, starts="given")
+    plain = gfs.algorithm.refine_filter(*start, w, E, starts="given")
     np.testing.assert_allclose(with_leak.poles, -a, rtol=1e-3)
     err = {}
     for name, res in (("leak", with_leak), ("plain", plain)):
@@ -124,7 +124,7 @@ def test_noisy_refinement_keeps_peaks_wide():
     start = ([-2.0], [-0.05 + 1j, -0.05 - 1j], 1.0)
     zetas = {}
     for mw in (16.0, 0.25):
-        res = gfs.refine_filter(*start, w, S, min_width=mw)
+        res = gfs.algorithm.refine_filter(*start, w, S, min_width=mw)
         assert res.accepted
         pair = [r for r in np.r_[res.zeros, res.poles] if r.imag > 0]
         assert len(pair) == 1
@@ -139,13 +139,13 @@ def test_refine_filter_option_errors():
     w = 0.1 * np.arange(1, 50)
     S = 1.0 / (1 + w ** 2)
     with pytest.raises(ValueError, match="leakage must be None or one of"):
-        gfs.refine_filter([], [-1.0], 1.0, w, S, leakage="kaiser")
+        gfs.algorithm.refine_filter([], [-1.0], 1.0, w, S, leakage="kaiser")
     with pytest.raises(ValueError, match="detrend must be 'constant' or None"):
-        gfs.LeakageOperator(w, 0.1, detrend="linear")
+        gfs.algorithm.LeakageOperator(w, 0.1, detrend="linear")
     with pytest.raises(ValueError, match="min_width must be a positive"):
-        gfs.refine_filter([], [-1.0], 1.0, w, S, min_width=0.0)
+        gfs.algorithm.refine_filter([], [-1.0], 1.0, w, S, min_width=0.0)
     with pytest.raises(ValueError, match="needs samples on a DFT grid"):
-        gfs.refine_filter([], [-1.0], 1.0, np.logspace(-1, 1, 20),
+        gfs.algorithm.refine_filter([], [-1.0], 1.0, np.logspace(-1, 1, 20),
                           np.ones(20), leakage="hann")
 
 
@@ -248,11 +248,11 @@ def test_find_resonances_on_noisy_samples():
     for zeta in (0.1, 0.05, 0.02):
         for seed in range(3):
             w, S, _ = _noisy_resonance(zeta, seed)
-            p = gfs.find_resonances(w, S)
+            p = gfs.algorithm.find_resonances(w, S)
             assert p.size == 1 and abs(abs(p[0]) - 1) < 0.06, p
     omega, P, _ = _welch_road(1)
-    assert gfs.find_resonances(omega, P).size == 0
-    assert gfs.find_resonances(omega, 1 / P).size == 0
+    assert gfs.algorithm.find_resonances(omega, P).size == 0
+    assert gfs.algorithm.find_resonances(omega, 1 / P).size == 0
 
 
 @pytest.mark.parametrize("zeta", [0.05, 0.02])

@@ -59,7 +59,7 @@ def test_dof_read_off_the_scatter_of_a_welch_estimate():
         w = sig.get_window("hann", L)
         rho = np.dot(w[L // 2:], w[:L // 2]) / np.dot(w, w)
         nu = 2 * K / (1 + 2 * (1 - 1 / K) * rho ** 2)     # Welch (1967)
-        est = dof_from_noise(gfs.noise_level(f[1:-1], P[1:-1]), "hann")
+        est = dof_from_noise(gfs.algorithm.noise_level(f[1:-1], P[1:-1]), "hann")
         assert est == pytest.approx(nu, rel=0.3), (K, est, nu)
 
 

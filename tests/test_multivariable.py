@@ -58,7 +58,7 @@ def _check_filter(G):
 def test_known_factor_recovered_at_its_mcmillan_degree(name):
     G0 = FACTORS[name]()
     n0 = ct.minreal(G0, verbose=False).nstates
-    Phi = gfs.matrix_filter_spectrum(G0, W)
+    Phi = gfs.algorithm.matrix_filter_spectrum(G0, W)
     fit = gfs.fit_matrix_spectrum(W, Phi, order=n0)
     assert fit.order == fit.G_ss.nstates == n0
     assert ct.minreal(fit.G_ss, verbose=False).nstates == n0
@@ -68,7 +68,7 @@ def test_known_factor_recovered_at_its_mcmillan_degree(name):
     w = np.logspace(-2.5, 2.5, 57)
     F = ct.frequency_response(fit.G, w).complex       # (p, p, N)
     Ph = np.einsum("ikn,jkn->nij", F, np.conj(F))
-    P0 = gfs.matrix_filter_spectrum(G0, w)
+    P0 = gfs.algorithm.matrix_filter_spectrum(G0, w)
     rel = np.linalg.norm(Ph - P0, axis=(1, 2)) / np.linalg.norm(P0, axis=(1, 2))
     assert rel.max() <= 1e-3
     # poles of G0 recovered
@@ -79,10 +79,10 @@ def test_known_factor_recovered_at_its_mcmillan_degree(name):
 
 def test_factor_is_g0_up_to_a_constant_unitary_right_factor():
     G0 = _first_order()
-    fit = gfs.fit_matrix_spectrum(W, gfs.matrix_filter_spectrum(G0, W), order=4)
+    fit = gfs.fit_matrix_spectrum(W, gfs.algorithm.matrix_filter_spectrum(G0, W), order=4)
     s = np.array([0.3j, 2j, 1.0 + 0.5j])
-    V = np.linalg.solve(gfs.matrix_response(fit.G_ss, s),
-                        gfs.matrix_response(G0, s))   # G^{-1} G0
+    V = np.linalg.solve(gfs.algorithm.matrix_response(fit.G_ss, s),
+                        gfs.algorithm.matrix_response(G0, s))   # G^{-1} G0
     for Vk in V:
         assert np.allclose(Vk, V[0], atol=1e-6)
         assert np.allclose(Vk @ Vk.conj().T, np.eye(2), atol=1e-6)
@@ -92,8 +92,8 @@ def test_unitary_right_factor_changes_nothing():
     G0 = _three()
     U = ortho_group.rvs(3, random_state=np.random.default_rng(1))
     G0U = G0 * ct.ss([], [], [], U)
-    P1 = gfs.matrix_filter_spectrum(G0, W)
-    P2 = gfs.matrix_filter_spectrum(G0U, W)
+    P1 = gfs.algorithm.matrix_filter_spectrum(G0, W)
+    P2 = gfs.algorithm.matrix_filter_spectrum(G0U, W)
     assert np.allclose(P1, P2, rtol=1e-12, atol=1e-14)
     f1 = gfs.fit_matrix_spectrum(W, P1, order=3)
     f2 = gfs.fit_matrix_spectrum(W, P2, order=3)
@@ -105,14 +105,14 @@ def test_complex_cross_spectrum_convention():
     # Phi_12 = G_1 conj(G_2) is complex; the fit must reproduce it, not its
     # conjugate (a sign slip in the imaginary regressor would)
     G0 = ct.ss(-1.0, [[1.0, 0.0]], [[1.0], [-2.0]], [[1.0, 0.0], [0.0, 1.0]])
-    Phi = gfs.matrix_filter_spectrum(G0, W)
+    Phi = gfs.algorithm.matrix_filter_spectrum(G0, W)
     assert np.max(np.abs(Phi[:, 0, 1].imag)) > 0.1
     fit = gfs.fit_matrix_spectrum(W, Phi, order=1)
     Ph = fit.spectrum()
     assert np.allclose(Ph[:, 0, 1], Phi[:, 0, 1], atol=1e-6)
     assert not np.allclose(Ph[:, 0, 1], np.conj(Phi[:, 0, 1]), atol=1e-2)
     # scipy's csd(x_j, x_i) is Phi_ij: checked on the white-noise response
-    F = gfs.matrix_response(G0, [1j])[0]
+    F = gfs.algorithm.matrix_response(G0, [1j])[0]
     assert np.isclose((F @ F.conj().T)[0, 1], F[0, 0] * np.conj(F[1, 0]))
 
 
@@ -127,7 +127,7 @@ def test_diagonal_phi_of_shape_n_p():
 
 def test_automatic_order_and_result_methods():
     G0 = _first_order()
-    fit = gfs.fit_matrix_spectrum(W, gfs.matrix_filter_spectrum(G0, W))
+    fit = gfs.fit_matrix_spectrum(W, gfs.algorithm.matrix_filter_spectrum(G0, W))
     assert 1 <= fit.order <= 4
     assert np.max(np.abs(fit.error_db())) <= 1.0
     assert np.max(fit.coherence_error()) <= 0.05
@@ -144,8 +144,8 @@ def test_automatic_order_and_result_methods():
 
 def test_positivity_raise_and_lift():
     G0 = _resonance()
-    Phi = gfs.matrix_filter_spectrum(G0, W)
-    b = gfs.default_basis(W, 1.0, per_decade=8)
+    Phi = gfs.algorithm.matrix_filter_spectrum(G0, W)
+    b = gfs.algorithm.default_basis(W, 1.0, per_decade=8)
     with pytest.raises(gfs.NotPositiveRealError, match="not strictly positive"):
         gfs.fit_matrix_spectrum(W, Phi, order=5, basis=b, positivity="raise")
     fit = gfs.fit_matrix_spectrum(W, Phi, order=5, basis=b, positivity="lift")
@@ -161,25 +161,25 @@ def test_exact_pencil_finds_a_narrow_dip():
     for _ in range(5):
         c = rng.normal(size=(5, 2, 2)) * 0.3
         c[0] = 2 * np.eye(2)
-        H = gfs.spectral_summand(gfs.fir(4), c)
-        m = gfs.matrix_spectrum_minimum(H)
+        H = gfs.algorithm.spectral_summand(gfs.fir(4), c)
+        m = gfs.algorithm.matrix_spectrum_minimum(H)
         th = np.linspace(0, np.pi, 20001)
-        ev = np.linalg.eigvalsh(gfs.matrix_summand_spectrum(H, th))[:, 0]
+        ev = np.linalg.eigvalsh(gfs.algorithm.matrix_summand_spectrum(H, th))[:, 0]
         assert m.value <= ev.min() + 1e-9
         assert abs(m.value - ev.min()) < 1e-6
-        assert gfs.is_matrix_positive_real(H) == (ev.min() > 0)
+        assert gfs.algorithm.is_matrix_positive_real(H) == (ev.min() > 0)
 
 
 def test_riccati_factor_of_a_matrix_summand():
     rng = np.random.default_rng(0)
     c = rng.normal(size=(4, 3, 3)) * 0.2
     c[0] = 3 * np.eye(3)
-    H = gfs.spectral_summand(gfs.fir(3), c)
-    Gd = gfs.spectral_factor(H)
+    H = gfs.algorithm.spectral_summand(gfs.fir(3), c)
+    Gd = gfs.algorithm.spectral_factor(H)
     th = np.linspace(0, np.pi, 50)
-    F = gfs.matrix_response(Gd, np.exp(1j * th))
+    F = gfs.algorithm.matrix_response(Gd, np.exp(1j * th))
     assert np.allclose(F @ np.conj(np.swapaxes(F, 1, 2)),
-                       gfs.matrix_summand_spectrum(H, th), atol=1e-10)
+                       gfs.algorithm.matrix_summand_spectrum(H, th), atol=1e-10)
     D = np.asarray(Gd.D)
     zeros = np.linalg.eigvals(Gd.A - Gd.B @ np.linalg.solve(D, Gd.C))
     assert np.all(np.abs(zeros) < 1) and np.all(np.abs(Gd.poles()) < 1)
@@ -189,9 +189,9 @@ def test_stochastic_truncation_square_keeps_minimum_phase():
     G = ct.rss(8, 2, 2, strictly_proper=True)
     G = ct.ss(G.A - 0.5 * np.eye(8), G.B, G.C, np.eye(2))
     if np.any(_transmission_zeros(G).real >= 0):  # mirror: make it min phase
-        G = gfs.d2c_bilinear(gfs.spectral_factor(
-            _summand_of(gfs.c2d_bilinear(G, 1.0))), 1.0)
-    Gr = gfs.stochastic_truncation(G, 3)
+        G = gfs.algorithm.d2c_bilinear(gfs.algorithm.spectral_factor(
+            _summand_of(gfs.algorithm.c2d_bilinear(G, 1.0))), 1.0)
+    Gr = gfs.algorithm.stochastic_truncation(G, 3)
     assert Gr.nstates == 3
     _check_filter(Gr)
 
@@ -216,13 +216,13 @@ def _summand_of(Gd):
     (lambda P: P[:-1], r"same number of samples"),
 ])
 def test_bad_phi_rejected(bad, match):
-    Phi = gfs.matrix_filter_spectrum(_first_order(), W)
+    Phi = gfs.algorithm.matrix_filter_spectrum(_first_order(), W)
     with pytest.raises(ValueError, match=match):
         gfs.fit_matrix_spectrum(W, bad(Phi))
 
 
 def test_bad_arguments_rejected():
-    Phi = gfs.matrix_filter_spectrum(_first_order(), W)
+    Phi = gfs.algorithm.matrix_filter_spectrum(_first_order(), W)
     for kw, match in [({"order": 0}, "order"), ({"positivity": "x"}, "positivity"),
                       ({"method": "dft"}, "FIR basis"), ({"lam": -1}, "lam"),
                       ({"prior": [None]}, "prior"), ({"tol_coherence": 0},
@@ -233,7 +233,7 @@ def test_bad_arguments_rejected():
 
 def test_dft_method_with_fir_basis():
     G0 = _three()
-    fit = gfs.fit_matrix_spectrum(W, gfs.matrix_filter_spectrum(G0, W), order=3,
+    fit = gfs.fit_matrix_spectrum(W, gfs.algorithm.matrix_filter_spectrum(G0, W), order=3,
                                   basis=gfs.fir(60), method="dft", lam=1.0)
     assert fit.order == 3
     _check_filter(fit.G_ss)
@@ -296,11 +296,11 @@ def test_two_track_road_split_law(coherence):
 def test_siso_results_unchanged_by_the_generalizations():
     # summand, factor and stochastic truncation keep their SISO arrays
     b = gfs.laguerre(0.5, 4)
-    H = gfs.spectral_summand(b, [2.0, 0.3, 0.1, 0.05, 0.01])
+    H = gfs.algorithm.spectral_summand(b, [2.0, 0.3, 0.1, 0.05, 0.01])
     assert H.ninputs == 1 and np.array_equal(H.D, [[1.0]])
-    Gd = gfs.spectral_factor(H)
+    Gd = gfs.algorithm.spectral_factor(H)
     th = np.linspace(0, np.pi, 30)
-    assert np.allclose(gfs.filter_spectrum(Gd, th), gfs.summand_spectrum(H, th))
+    assert np.allclose(gfs.filter_spectrum(Gd, th), gfs.algorithm.summand_spectrum(H, th))
     w, S = gfs.road.road_example()
     with pytest.warns(gfs.FitWarning, match="of fit.variance"):  # free below
         fit = gfs.fit_spectrum(w, S, order=4, extrapolation="free")
@@ -311,7 +311,7 @@ def test_fit_spectrum_dispatches_density_matrices():
     # S of shape (N, p, p) goes to fit_matrix_spectrum through fit_spectrum
     w = np.logspace(-1, 1, 40)
     G0 = ct.ss(-1.0, [[1.0, 0.0]], [[1.0], [0.5]], np.eye(2))
-    Phi = gfs.matrix_filter_spectrum(G0, w)
+    Phi = gfs.algorithm.matrix_filter_spectrum(G0, w)
     fit = gfs.fit_spectrum(w, Phi)
     assert isinstance(fit, gfs.MatrixSpectrumFit)
     assert isinstance(fit, gfs.SpectrumFit)
@@ -392,7 +392,7 @@ def test_multi_point_wind_davenport_kaimal():
     np.testing.assert_allclose(Phi[:, 1, 1], S(w), rtol=1e-14)
     # magnitude-squared coherence = Davenport's exp(-c f d / V), squared
     f = w / (2 * np.pi)
-    np.testing.assert_allclose(gfs.coherence_of(Phi)[:, 0, 1],
+    np.testing.assert_allclose(gfs.algorithm.coherence_of(Phi)[:, 0, 1],
                                np.exp(-7.0 * f * 10.0 / V) ** 2, rtol=1e-12)
     # the fit: per rad/s, one-sided (q = pi, as the wind module's densities)
     fit = gfs.fit_spectrum(w, Phi, order=9)

@@ -253,7 +253,7 @@ def test_plot_hsv_title(named_fit):
 @pytest.fixture(scope="module")
 def matrix_fits():
     G0 = ct.ss(-1.0, [[1.0, 0.0]], [[1.0], [0.5]], np.eye(2))
-    Phi = gfs.matrix_filter_spectrum(G0, W)
+    Phi = gfs.algorithm.matrix_filter_spectrum(G0, W)
     plain = gfs.fit_spectrum(W, Phi)
     named = gfs.fit_spectrum(W / (2 * np.pi), Phi, cycles=True,
                              outputs=["left", "right"], name="two tracks")

@@ -14,23 +14,23 @@ def _random_summand(seed, n=6, shift=0.0):
     rng = np.random.default_rng(seed)
     b = gfs.takenaka_malmquist([0.8, -0.3, 0.6 + 0.5j, 0.6 - 0.5j, 0.1, 0.9j, -0.9j][:n])
     c = np.r_[1.0 + shift, 0.4 * rng.standard_normal(len(b))]
-    return gfs.spectral_summand(b, c)
+    return gfs.algorithm.spectral_summand(b, c)
 
 
 @pytest.mark.parametrize("seed", range(8))
 def test_minimum_agrees_with_dense_sampling(seed):
     H = _random_summand(seed, n=7, shift=seed * 0.2 - 0.5)
-    m = gfs.spectrum_minimum(H)
-    S = gfs.summand_spectrum(H, THETA)
+    m = gfs.algorithm.spectrum_minimum(H)
+    S = gfs.algorithm.summand_spectrum(H, THETA)
     assert m.value <= S.min() + 1e-12           # never above the sampled min
     assert m.value >= S.min() - 1e-6 * np.abs(S).max()  # and it is attained
-    np.testing.assert_allclose(gfs.summand_spectrum(H, [m.theta])[0], m.value,
+    np.testing.assert_allclose(gfs.algorithm.summand_spectrum(H, [m.theta])[0], m.value,
                                rtol=1e-12, atol=1e-15)
-    assert gfs.is_positive_real(H) == (S.min() > 0)
+    assert gfs.algorithm.is_positive_real(H) == (S.min() > 0)
     if S.min() < 0:
         # each zero crossing found by the pencil is a sign change
         for t in m.crossings:
-            np.testing.assert_allclose(gfs.summand_spectrum(H, [t])[0], 0,
+            np.testing.assert_allclose(gfs.algorithm.summand_spectrum(H, [t])[0], 0,
                                        atol=1e-8 * np.abs(S).max())
 
 
@@ -45,30 +45,30 @@ def test_narrow_dip_between_samples_is_found():
          + np.abs(1 - abs(p) ** 2) / np.abs(z - np.conj(p)) ** 2)
     k = np.argmin(np.abs(fine - 0.7))
     S = 1 - 1.02 * P / P[k]
-    H = gfs.spectral_summand(basis, gfs.lstsq_coefficients(basis, fine, S))
+    H = gfs.algorithm.spectral_summand(basis, gfs.algorithm.lstsq_coefficients(basis, fine, S))
     grid = np.linspace(0, np.pi, 4096)
-    assert gfs.summand_spectrum(H, grid).min() > 0   # sampling says positive
-    m = gfs.spectrum_minimum(H)
+    assert gfs.algorithm.summand_spectrum(H, grid).min() > 0   # sampling says positive
+    m = gfs.algorithm.spectrum_minimum(H)
     assert m.value < 0 and abs(m.theta - 0.7) < 1e-3
-    dense = gfs.summand_spectrum(H, fine).min()   # 400001 points
+    dense = gfs.algorithm.summand_spectrum(H, fine).min()   # 400001 points
     assert m.value <= dense + 1e-12 and m.value == pytest.approx(dense, abs=1e-3)
-    assert not gfs.is_positive_real(H)
+    assert not gfs.algorithm.is_positive_real(H)
     assert m.crossings.size == 2 and np.all(np.abs(m.crossings - 0.7) < 1e-3)
 
 
 def test_factor_reproduces_the_summand_spectrum():
     H = _random_summand(1, n=7, shift=3.0)
-    assert gfs.is_positive_real(H)
-    Gd = gfs.spectral_factor(H)
+    assert gfs.algorithm.is_positive_real(H)
+    Gd = gfs.algorithm.spectral_factor(H)
     th = np.linspace(0, np.pi, 500)
     np.testing.assert_allclose(gfs.filter_spectrum(Gd, th),
-                               gfs.summand_spectrum(H, th), rtol=1e-9)
+                               gfs.algorithm.summand_spectrum(H, th), rtol=1e-9)
     assert np.all(np.abs(Gd.poles()) < 1)
     assert np.all(np.abs(Gd.zeros()) < 1)  # minimum phase
     # G G~ = S as rational functions, also off the circle
     z = 0.7 * np.exp(1j * np.linspace(0, 3, 7))
-    lhs = gfs.ss_response(Gd, z) * gfs.ss_response(Gd, 1 / z)
-    rhs = gfs.ss_response(H, z) + gfs.ss_response(H, 1 / z)
+    lhs = gfs.algorithm.ss_response(Gd, z) * gfs.algorithm.ss_response(Gd, 1 / z)
+    rhs = gfs.algorithm.ss_response(H, z) + gfs.algorithm.ss_response(H, 1 / z)
     np.testing.assert_allclose(lhs, rhs, rtol=1e-8)
 
 
@@ -77,17 +77,17 @@ def test_factor_of_a_known_filter():
     # summand of |G0|^2: the causal part of G0(z) G0(1/z)
     b = gfs.takenaka_malmquist(G0.poles())
     th = np.linspace(0, np.pi, 300)
-    c = gfs.lstsq_coefficients(b, th, gfs.filter_spectrum(G0, th))
-    Gd = gfs.spectral_factor(gfs.spectral_summand(b, c))
+    c = gfs.algorithm.lstsq_coefficients(b, th, gfs.filter_spectrum(G0, th))
+    Gd = gfs.algorithm.spectral_factor(gfs.algorithm.spectral_summand(b, c))
     assert_roots_close(Gd.zeros(), G0.zeros(), atol=1e-9)
     assert abs(abs(Gd.D[0, 0]) - 1.0) < 1e-9
 
 
 def test_not_positive_real_raises_with_location():
-    H = gfs.spectral_summand(gfs.fir(2), [1.0, 0.2, 0.5])  # 1 + .4cos + cos2
-    S = gfs.summand_spectrum(H, THETA)
+    H = gfs.algorithm.spectral_summand(gfs.fir(2), [1.0, 0.2, 0.5])  # 1 + .4cos + cos2
+    S = gfs.algorithm.summand_spectrum(H, THETA)
     with pytest.raises(gfs.NotPositiveRealError, match="not strictly positive real") as e:
-        gfs.spectral_factor(H)
+        gfs.algorithm.spectral_factor(H)
     assert isinstance(e.value, ValueError)
     assert e.value.min_value == pytest.approx(S.min(), abs=1e-9)
     assert e.value.theta == pytest.approx(THETA[np.argmin(S)], abs=1e-4)

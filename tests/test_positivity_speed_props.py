@@ -1,6 +1,6 @@
 """The cheaper eigenproblems of the positivity test agree with the full pencil.
 
-:func:`gfs.level_crossings` solves an n x n Chebyshev (colleague) problem for
+:func:`gfs.algorithm.level_crossings` solves an n x n Chebyshev (colleague) problem for
 an FIR summand and a 2n x 2n symplectic one otherwise; the spectrum minimum
 starts from a polished grid point and needs one eigenproblem to prove it.
 These tests compare each against the (2n+1)-square pencil and a dense grid.
@@ -30,20 +30,20 @@ def _summand(seed, n, fir=False, shift=0.0):
         basis = gfs.takenaka_malmquist(poles)
     c = rng.standard_normal(len(basis) + 1) * 0.5 ** np.arange(len(basis) + 1)
     c[0] += 1.0 + shift
-    return gfs.spectral_summand(basis, c)
+    return gfs.algorithm.spectral_summand(basis, c)
 
 
 def _pencil_minimum(H, rtol=1e-12, maxiter=100):
     """Level-set iteration on the full pencil only, from a dense grid."""
     A, B, C, D = pos._abcd(H)
-    S = gfs.summand_spectrum(H, DENSE)
+    S = gfs.algorithm.summand_spectrum(H, DENSE)
     k = int(np.argmin(S))
     best = float(S[k])
     for _ in range(maxiter):
         cross = pos._pencil_crossings(A, B, C, D, best, reduce=False)
         pts = np.unique(np.r_[0.0, cross, np.pi])
         mids = (pts[:-1] + pts[1:]) / 2.0
-        mv = gfs.summand_spectrum(H, mids)
+        mv = gfs.algorithm.summand_spectrum(H, mids)
         if mv.min() < best - rtol * np.abs(S).max():
             best = float(mv.min())
         else:
@@ -61,15 +61,15 @@ def _same_angles(a, b, tol=1e-6):
 @pytest.mark.parametrize("seed", range(6))
 def test_minimum_agrees_with_pencil_and_dense_grid(seed, fir):
     H = _summand(seed, 7 + seed, fir=fir, shift=0.3 * seed - 1.0)
-    m = gfs.spectrum_minimum(H)
+    m = gfs.algorithm.spectrum_minimum(H)
     ref, S = _pencil_minimum(H)
     scale = np.abs(S).max()
     assert m.value <= S.min() + 1e-12 * scale     # never above the samples
     assert m.value == pytest.approx(ref, abs=1e-9 * scale)
-    assert gfs.summand_spectrum(H, [m.theta])[0] == pytest.approx(
+    assert gfs.algorithm.summand_spectrum(H, [m.theta])[0] == pytest.approx(
         m.value, abs=1e-12 * scale)
     # the lazily computed crossings are those at level 0
-    _same_angles(m.crossings, gfs.level_crossings(H, 0.0) if m.value <= 0
+    _same_angles(m.crossings, gfs.algorithm.level_crossings(H, 0.0) if m.value <= 0
                  else np.zeros(0))
 
 
@@ -79,16 +79,16 @@ def test_near_tangent_summand(seed, fir):
     # shift S so its minimum sits just above, then just below, the floor:
     # the exact test must tell them apart wherever the minimum lies
     H = _summand(10 + seed, 9, fir=fir)
-    m = gfs.spectrum_minimum(H)
-    scale = np.abs(gfs.summand_spectrum(H, DENSE)).max()
+    m = gfs.algorithm.spectrum_minimum(H)
+    scale = np.abs(gfs.algorithm.summand_spectrum(H, DENSE)).max()
     A, B, C, D = pos._abcd(H)
     for sign in (1.0, -1.0):
         d = 1e-6 * scale * sign
         H2 = ct.ss(A, B, C, D + (d - m.value) / 2.0, dt=H.dt)
-        m2 = gfs.spectrum_minimum(H2)
+        m2 = gfs.algorithm.spectrum_minimum(H2)
         assert m2.value == pytest.approx(d, abs=1e-9 * scale)
         assert abs(m2.theta - m.theta) < 1e-4
-        assert gfs.is_positive_real(H2) == (sign > 0)
+        assert gfs.algorithm.is_positive_real(H2) == (sign > 0)
         ref, _ = _pencil_minimum(H2)
         assert m2.value == pytest.approx(ref, abs=1e-9 * scale)
 
@@ -97,7 +97,7 @@ def test_near_tangent_summand(seed, fir):
 def test_reduction_agrees_with_full_pencil(seed):
     H = _summand(20 + seed, 4 + 2 * seed)
     A, B, C, D = pos._abcd(H)
-    S = gfs.summand_spectrum(H, DENSE)
+    S = gfs.algorithm.summand_spectrum(H, DENSE)
     for level in np.r_[np.quantile(S, [0.1, 0.5, 0.9]), S.min() - 0.1]:
         R = 2.0 * D - level
         M = pos._symplectic(A, B, C, R)
@@ -119,7 +119,7 @@ def test_reduction_agrees_with_full_pencil(seed):
                      pos._pencil_crossings(A, B, C, D, level, reduce=False))
         # each crossing is a point where S equals the level
         for t in pos._pencil_crossings(A, B, C, D, level):
-            assert gfs.summand_spectrum(H, [t])[0] == pytest.approx(
+            assert gfs.algorithm.summand_spectrum(H, [t])[0] == pytest.approx(
                 level, abs=1e-8 * np.abs(S).max())
 
 
@@ -128,9 +128,9 @@ def test_fir_chebyshev_crossings_agree_with_full_pencil(seed):
     n = [1, 3, 8, 20, 40, 126][seed]
     H = _summand(30 + seed, n, fir=True)
     A, B, C, D = pos._abcd(H)
-    S = gfs.summand_spectrum(H, np.linspace(0.0, np.pi, 4001))
+    S = gfs.algorithm.summand_spectrum(H, np.linspace(0.0, np.pi, 4001))
     for level in np.r_[np.quantile(S, [0.05, 0.5, 0.95]), S.min() - 0.1]:
-        _same_angles(gfs.level_crossings(H, level),
+        _same_angles(gfs.algorithm.level_crossings(H, level),
                      pos._pencil_crossings(A, B, C, D, level, reduce=False))
 
 
@@ -139,22 +139,22 @@ def test_fir_grid_dip_and_proof():
     # by 0.02 it is positive: both decided exactly, both agree with a grid
     c = np.zeros(41)
     c[0], c[40] = 1.0, 0.505
-    H = gfs.spectral_summand(gfs.fir(40), c)
-    assert not gfs.is_positive_real(H)
-    assert gfs.level_crossings(H).size == 40
+    H = gfs.algorithm.spectral_summand(gfs.fir(40), c)
+    assert not gfs.algorithm.is_positive_real(H)
+    assert gfs.algorithm.level_crossings(H).size == 40
     c[0] = 1.02
-    H = gfs.spectral_summand(gfs.fir(40), c)
-    assert gfs.is_positive_real(H)
-    assert gfs.spectrum_minimum(H).value == pytest.approx(0.01, abs=1e-12)
+    H = gfs.algorithm.spectral_summand(gfs.fir(40), c)
+    assert gfs.algorithm.is_positive_real(H)
+    assert gfs.algorithm.spectrum_minimum(H).value == pytest.approx(0.01, abs=1e-12)
 
 
 def test_crossings_are_copies_of_the_cache():
-    H = gfs.spectral_summand(gfs.fir(1), [0.0, 0.5])   # S = cos(theta)
-    first = gfs.level_crossings(H, 0.0)
+    H = gfs.algorithm.spectral_summand(gfs.fir(1), [0.0, 0.5])   # S = cos(theta)
+    first = gfs.algorithm.level_crossings(H, 0.0)
     first[:] = -1.0
-    np.testing.assert_allclose(gfs.level_crossings(H, 0.0), [np.pi / 2])
+    np.testing.assert_allclose(gfs.algorithm.level_crossings(H, 0.0), [np.pi / 2])
 
 
 def test_spectrum_minimum_needs_crossings_or_summand():
     with pytest.raises(ValueError, match="crossings=None and summand=None"):
-        gfs.SpectrumMinimum(0.0, 0.0)
+        gfs.algorithm.SpectrumMinimum(0.0, 0.0)

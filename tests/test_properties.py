@@ -59,7 +59,7 @@ def _valid(G):
 def test_random_filters_recovered_with_a_representing_basis(G0):
     lam = 1.0
     S = gfs.filter_spectrum(G0, OMEGA)
-    basis = gfs.takenaka_malmquist(gfs.poles_to_discrete(ct.poles(G0), lam))
+    basis = gfs.takenaka_malmquist(gfs.algorithm.poles_to_discrete(ct.poles(G0), lam))
     fit = gfs.fit_spectrum(OMEGA, S, order=len(ct.poles(G0)), lam=lam, basis=basis)
     assert _valid(fit.G)
     assert np.abs(fit.error_db()).max() < 1e-3
@@ -72,7 +72,7 @@ def test_random_filters_with_defaults_are_valid_and_close(G0):
     S = gfs.filter_spectrum(G0, OMEGA)
     fit = gfs.fit_spectrum(OMEGA, S, order=len(ct.poles(G0)))
     assert _valid(fit.G)
-    assert gfs.is_positive_real(fit.H_reduced)
+    assert gfs.algorithm.is_positive_real(fit.H_reduced)
     # without knowledge of G0 the local refinement can stop short (repeated
     # poles are the hard case): close, not exact; see the seeded study below
     assert np.abs(fit.error_db()).max() < 6.0

@@ -20,7 +20,7 @@ def _S(n):
 
 
 def test_quarter_car_is_golden_car():
-    car = gfs.quarter_car()
+    car = gfs.vehicles.quarter_car()
     A_ref = [[0, 1, 0, 0],
              [-K2, -C, K2, C],
              [0, 0, 0, 1],
@@ -33,19 +33,19 @@ def test_quarter_car_is_golden_car():
     assert car.input_labels == ["z_r"]
     assert car.output_labels == ["body_acceleration", "suspension_travel",
                                  "tyre_deflection"]
-    assert gfs.GOLDEN_CAR == {"k_t": K1, "k_s": K2, "c_s": C, "m_u": MU}
+    assert gfs.vehicles.GOLDEN_CAR == {"k_t": K1, "k_s": K2, "c_s": C, "m_u": MU}
 
 
 def test_quarter_car_depends_only_on_ratios():
     m = 400.0
-    car = gfs.quarter_car(m_s=m, m_u=MU * m, k_s=K2 * m, c_s=C * m, k_t=K1 * m)
-    ref = gfs.quarter_car()
+    car = gfs.vehicles.quarter_car(m_s=m, m_u=MU * m, k_s=K2 * m, c_s=C * m, k_t=K1 * m)
+    ref = gfs.vehicles.quarter_car()
     for X, Y in zip((car.A, car.B, car.C, car.D), (ref.A, ref.B, ref.C, ref.D)):
         np.testing.assert_allclose(X, Y, rtol=1e-13)
 
 
 def test_quarter_car_physics():
-    car = gfs.quarter_car()
+    car = gfs.vehicles.quarter_car()
     assert np.all(car.poles().real < 0)
     # a slow road lifts the whole car: no acceleration, travel or deflection
     np.testing.assert_allclose(np.real(car.dcgain()).ravel(), 0, atol=1e-12)
@@ -62,7 +62,7 @@ def test_quarter_car_physics():
 def test_quarter_car_parameters_validated(name):
     with pytest.raises(ValueError, match=f"{name} must be a finite positive number, "
                                          f"got {name}=0.0"):
-        gfs.quarter_car(**{name: 0.0})
+        gfs.vehicles.quarter_car(**{name: 0.0})
 
 
 @pytest.mark.parametrize("v", [10.0, 30.0])
@@ -73,7 +73,7 @@ def test_lyapunov_rms_matches_frequency_domain(v):
     # rms^2 = int_0^inf |H(j 2 pi f)|^2 S_f(f) df with S_f = S(f/v)/v (one-sided)
     f = np.logspace(-5, 4, 30001)
     _, Sf = road.spatial_to_temporal(f / v, _S(f / v), v)
-    H = gfs.quarter_car()(2j * np.pi * f)[:, 0, :]
+    H = gfs.vehicles.quarter_car()(2j * np.pi * f)[:, 0, :]
     rms_ref = np.sqrt(np.trapezoid(np.abs(H) ** 2 * Sf, f, axis=-1))
     np.testing.assert_allclose(st.rms, rms_ref, rtol=1e-4)
 
@@ -91,7 +91,7 @@ def test_lyapunov_rms_matches_simulation():
 def test_interconnection():
     st = gfs.ride_study(G_ROAD, 20.0)
     assert st.sys.input_labels == ["w"]
-    labels = list(gfs.quarter_car().output_labels)
+    labels = list(gfs.vehicles.quarter_car().output_labels)
     assert st.sys.output_labels == st.output_labels == labels
     assert st.sys.nstates == st.road.nstates + 4
     assert st.units == ("m/s^2", "m", "m")
@@ -100,7 +100,7 @@ def test_interconnection():
     Gt = road.spatial_to_temporal_filter(G_ROAD, 20.0)
     for sk in s:
         np.testing.assert_allclose(st.sys(sk)[:, 0],
-                                   gfs.quarter_car()(sk)[:, 0] * Gt(sk), rtol=1e-9)
+                                   gfs.vehicles.quarter_car()(sk)[:, 0] * Gt(sk), rtol=1e-9)
     np.testing.assert_allclose(np.sqrt(np.diag(st.covariance)), st.rms)
     assert "body_acceleration=" in repr(st)
 
@@ -116,7 +116,7 @@ def test_biproper_road_gives_infinite_tyre_deflection():
     v = 20.0
     f = np.logspace(-5, 7, 60001)
     Sf = gfs.filter_spectrum(G, 2 * np.pi * f / v) / v
-    H = gfs.quarter_car()(2j * np.pi * f)[0, 0, :]
+    H = gfs.vehicles.quarter_car()(2j * np.pi * f)[0, 0, :]
     assert st.rms[0] == pytest.approx(np.sqrt(np.trapezoid(np.abs(H) ** 2 * Sf, f)),
                                       rel=1e-3)
 

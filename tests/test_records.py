@@ -37,7 +37,7 @@ def _prototype_dof(nperseg, nseg):
 @pytest.mark.parametrize("K", [1, 2, 7, 100, 1561])
 @pytest.mark.parametrize("L", [64, 256, 1024])
 def test_dof_hann_half_overlap_is_the_closed_form(L, K):
-    nu = gfs.welch_dof("hann", L, L // 2, K)
+    nu = gfs.algorithm.welch_dof("hann", L, L // 2, K)
     assert nu == pytest.approx(_prototype_dof(L, K), rel=1e-12)
     # rho_1 = 1/6 exactly for the periodic Hann window
     assert nu == pytest.approx(36 * K**2 / (19 * K - 1), rel=1e-12)
@@ -45,15 +45,15 @@ def test_dof_hann_half_overlap_is_the_closed_form(L, K):
 
 @pytest.mark.parametrize("K", [1, 5, 40])
 def test_dof_boxcar_without_overlap_is_2K(K):
-    assert gfs.welch_dof("boxcar", 128, 0, K) == 2 * K
+    assert gfs.algorithm.welch_dof("boxcar", 128, 0, K) == 2 * K
     # the same window given as an array
-    assert gfs.welch_dof(np.ones(128), 128, 0, K) == 2 * K
+    assert gfs.algorithm.welch_dof(np.ones(128), 128, 0, K) == 2 * K
 
 
 def test_dof_counts_every_overlapping_neighbour():
     # 75 % overlap: rho_1, rho_2, rho_3 > 0; more overlap, more dof (to a limit)
-    nu50 = gfs.welch_dof("hann", 256, 128, 50)
-    nu75 = gfs.welch_dof("hann", 256, 192, 99)
+    nu50 = gfs.algorithm.welch_dof("hann", 256, 128, 50)
+    nu75 = gfs.algorithm.welch_dof("hann", 256, 192, 99)
     w = sig.get_window("hann", 256)
     rho = [np.dot(w[:256 - 64 * j], w[64 * j:]) / np.dot(w, w) for j in (1, 2, 3)]
     expect = 2 * 99 / (1 + 2 * sum((1 - j / 99) * r**2
@@ -72,13 +72,13 @@ def test_dof_matches_the_scatter_of_welch_on_white_noise(window, L, noverlap):
     x = rng.standard_normal((R, T))
     f, P = sig.welch(x, nperseg=L, noverlap=noverlap, window=window, axis=-1)
     K = (T - noverlap) // (L - noverlap)
-    nu = gfs.welch_dof(window, L, noverlap, K)
+    nu = gfs.algorithm.welch_dof(window, L, noverlap, K)
     u = P / 2.0                             # S = 2 per Hz, unit variance
     assert abs(np.mean(u[:, 1:-1]) - 1) < 0.01
     assert np.var(u[:, 1:-1]) * nu / 2 == pytest.approx(1.0, rel=0.1)
     # Nyquist (L even): chi2 with 1 dof per segment, half the dof; scipy
     # gives this bin two-sided, S/2 = 1
-    nu_bins = gfs.welch_bin_dof(f, 1.0, nu)
+    nu_bins = gfs.algorithm.welch_bin_dof(f, 1.0, nu)
     assert nu_bins[-1] == nu / 2 and nu_bins[0] == nu / 2
     u_nyq = P[:, -1] / 1.0
     assert abs(np.mean(u_nyq) - 1) < 0.03
@@ -87,7 +87,7 @@ def test_dof_matches_the_scatter_of_welch_on_white_noise(window, L, noverlap):
 
 def test_welch_bin_dof_odd_segment_has_no_nyquist_bin():
     f = np.fft.rfftfreq(9, 1 / 3.0)          # fs = 3, last bin below 1.5
-    nu = gfs.welch_bin_dof(f[1:], 3.0, 10.0)
+    nu = gfs.algorithm.welch_bin_dof(f[1:], 3.0, 10.0)
     np.testing.assert_array_equal(nu, 10.0)
 
 
@@ -153,7 +153,7 @@ def _two_channel_lfilter(T, seed, fs):
 
     def Phi(f):
         # matrix_filter_spectrum takes the angle (rad per sample) in discrete time
-        return 2 / fs * gfs.matrix_filter_spectrum(ct.ss(Gd), TWO_PI * f / fs)
+        return 2 / fs * gfs.algorithm.matrix_filter_spectrum(ct.ss(Gd), TWO_PI * f / fs)
     return x, Phi
 
 
@@ -175,7 +175,7 @@ def test_two_channel_estimate_is_the_density_matrix_not_its_transpose():
         assert np.max(np.abs(z)) < 4.5 and 0.6 < np.mean(z**2) < 1.5
     # the cross-spectrum's phase, sd sqrt((1 - C) / (2 C n_d)) (Bendat &
     # Piersol, Random Data, 4th ed., Table 9.6); its sign is the convention
-    C = gfs.coherence_of(S)[:, 1, 0]
+    C = gfs.algorithm.coherence_of(S)[:, 1, 0]
     dphi = np.angle(P[:, 1, 0] * np.conj(S[:, 1, 0]))
     z = dphi / np.sqrt((1 - C) / (2 * C * nd))
     assert np.max(np.abs(z)) < 4.5 and 0.6 < np.mean(z**2) < 1.5
@@ -198,7 +198,7 @@ def _synth_matrix(G, fs, n, rng):
     M = 1 << int(np.ceil(np.log2(8 * n)))
     k = np.arange(M)
     f = np.where(k < M // 2, k, k - M) * fs / M
-    A = gfs.matrix_response(G, 2j * np.pi * f) * np.sqrt(2 * fs / M)
+    A = gfs.algorithm.matrix_response(G, 2j * np.pi * f) * np.sqrt(2 * fs / M)
     A[[0, M // 2]] = 0.0
     p = A.shape[2]
     Z = (rng.standard_normal((M, p)) + 1j * rng.standard_normal((M, p))) / np.sqrt(2)
@@ -352,9 +352,9 @@ def test_fit_signal_sets_cycles_onesided_and_dof_itself(name):
 
 def test_bad_dof_and_level():
     with pytest.raises(ValueError, match="n_segments must be a positive integer, got n_segments=0"):
-        gfs.welch_dof("hann", 64, 32, 0)
+        gfs.algorithm.welch_dof("hann", 64, 32, 0)
     with pytest.raises(ValueError, match="noverlap must satisfy"):
-        gfs.welch_dof("hann", 64, 64, 3)
+        gfs.algorithm.welch_dof("hann", 64, 64, 3)
     est = gfs.welch_estimate(np.random.default_rng(0).standard_normal(300))
     with pytest.raises(ValueError, match="level must lie in"):
         est.band(95)

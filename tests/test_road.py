@@ -220,12 +220,12 @@ def test_half_intensity_gives_one_sided_variance():
     # |G(j 2 pi n)|^2 = S(n) one-sided; noise of intensity 1/2 -> variance int_0^inf S
     var_S = quad(_S, 0, np.inf, limit=200)[0]
     assert var_S == pytest.approx(0.01**2 / (4 * 0.3), rel=1e-8)  # b^2/(4a)
-    P = gfs.stationary_covariance(G_TEST, road.white_noise_intensity())
+    P = gfs.vehicles.stationary_covariance(G_TEST, road.white_noise_intensity())
     C = ct.ss(G_TEST).C
     assert (C @ P @ C.T).item() == pytest.approx(var_S, rel=1e-8)
     # per radian, one-sided: int_0^inf S_omega d omega with q = pi
     var_w = quad(lambda w: gfs.filter_spectrum(G_TEST, [w])[0], 0, np.inf)[0]
-    P = gfs.stationary_covariance(G_TEST, road.white_noise_intensity(per="radian"))
+    P = gfs.vehicles.stationary_covariance(G_TEST, road.white_noise_intensity(per="radian"))
     assert (C @ P @ C.T).item() == pytest.approx(var_w, rel=1e-8)
 
 
@@ -317,8 +317,8 @@ def test_temporal_filter_reproduces_temporal_psd(v):
 def test_temporal_filter_keeps_state_covariance():
     G = ct.ss(G_TEST * road.convergence_factor())
     Gt = road.spatial_to_temporal_filter(G, 13.0)
-    np.testing.assert_allclose(gfs.stationary_covariance(Gt, 0.5),
-                               gfs.stationary_covariance(G, 0.5), rtol=1e-10,
+    np.testing.assert_allclose(gfs.vehicles.stationary_covariance(Gt, 0.5),
+                               gfs.vehicles.stationary_covariance(G, 0.5), rtol=1e-10,
                                atol=1e-14)
 
 

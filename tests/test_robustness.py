@@ -28,7 +28,7 @@ def _assert_valid(fit):
     assert np.all(fit.G.zeros().real < 0), "not minimum phase"
     assert np.all(fit.G_ss.poles().real < 0)
     # the summand that was factored passed the exact test on the whole circle
-    assert gfs.is_positive_real(fit.H_reduced)
+    assert gfs.algorithm.is_positive_real(fit.H_reduced)
     assert fit.positivity.minimum.value > 0
 
 
@@ -74,8 +74,8 @@ def test_constrained_fix_stays_close_to_the_unconstrained_fit():
     fit = gfs.fit_spectrum(ROAD_W, ROAD_S, **kw)
     assert fit.positivity.scheme == "constrained"
     assert any("not strictly positive real" in n for n in fit.notes)
-    raw = gfs.summand_spectrum(fit.H_raw, fit.theta)
-    assert raw.min() < 0 or gfs.spectrum_minimum(fit.H_raw).value < 0
+    raw = gfs.algorithm.summand_spectrum(fit.H_raw, fit.theta)
+    assert raw.min() < 0 or gfs.algorithm.spectrum_minimum(fit.H_raw).value < 0
     ok = raw > 0
     e_raw = np.abs(10 * np.log10(raw[ok] / ROAD_S[ok])).max()
     e_fix = np.abs(10 * np.log10(fit.summand_spectrum()[ok] / ROAD_S[ok])).max()
@@ -115,7 +115,7 @@ def test_strictly_proper_spectra(num, den):
     w = np.logspace(-2, 2, 150)
     S = gfs.filter_spectrum(G0, w)
     lam = 1.0
-    basis = gfs.takenaka_malmquist(gfs.poles_to_discrete(ct.poles(G0), lam))
+    basis = gfs.takenaka_malmquist(gfs.algorithm.poles_to_discrete(ct.poles(G0), lam))
     n0 = len(den) - 1
     fit = gfs.fit_spectrum(w, S, order=n0, lam=lam, basis=basis)
     assert fit.relative_degree == n0 - (len(num) - 1)

@@ -73,7 +73,7 @@ def test_discretize_noise_matches_integral(h):
 def test_discretize_noise_keeps_stationary_covariance(h):
     # P = Ad P Ad^T + Qd for the exact sampled model
     sys = ct.ss(ct.tf([1, 0.5], [1, 0.4, 4]) * ct.tf([2], [1, 3]))
-    P = gfs.stationary_covariance(sys, 0.5)
+    P = gfs.vehicles.stationary_covariance(sys, 0.5)
     sysd = gfs.discretize_noise(sys, h, intensity=0.5, form="states")
     np.testing.assert_allclose(sysd.A @ P @ sysd.A.T + sysd.B @ sysd.B.T, P,
                                rtol=1e-9, atol=1e-12 * np.abs(P).max())
@@ -113,20 +113,20 @@ def test_discretize_noise_errors():
 
 
 def test_stationary_covariance_closed_form_and_errors():
-    P = gfs.stationary_covariance(G_OU, 0.5)
+    P = gfs.vehicles.stationary_covariance(G_OU, 0.5)
     assert P.shape == (1, 1)
     C = ct.ss(G_OU).C
     assert (C @ P @ C.T).item() == pytest.approx(B_OU**2 / (4 * A_OU), rel=1e-12)
     with pytest.raises(ValueError, match="sys must be stable"):
-        gfs.stationary_covariance(ct.tf([1], [1, -1]))
+        gfs.vehicles.stationary_covariance(ct.tf([1], [1, -1]))
     with pytest.raises(ValueError, match="intensity must be finite and non-negative"):
-        gfs.stationary_covariance(G_OU, -1.0)
+        gfs.vehicles.stationary_covariance(G_OU, -1.0)
 
 
 # ------------------------------------------------------- white noise response
 def test_white_noise_response_lag_covariance():
     a, h = 0.5, 0.2
-    resp = gfs.white_noise_response(ct.ss(-a, 1.0, 1.0, 0.0), np.arange(200000) * h,
+    resp = gfs.vehicles.white_noise_response(ct.ss(-a, 1.0, 1.0, 0.0), np.arange(200000) * h,
                                     seed=3, return_states=True)
     y = resp.outputs[0]
     assert isinstance(resp, ct.TimeResponseData) and resp.states.shape == (1, y.size)
@@ -140,23 +140,23 @@ def test_white_noise_response_lag_covariance():
 def test_white_noise_response_reproducible_and_block_invariant(monkeypatch):
     G = ct.ss(ct.tf([1], [1, 0.7, 2]))
     t = np.arange(5000) * 0.05
-    y1 = gfs.white_noise_response(G, t, seed=7).outputs
-    y2 = gfs.white_noise_response(G, t, seed=7).outputs
+    y1 = gfs.vehicles.white_noise_response(G, t, seed=7).outputs
+    y2 = gfs.vehicles.white_noise_response(G, t, seed=7).outputs
     np.testing.assert_array_equal(y1, y2)
     monkeypatch.setattr("gfs_control.simulate._BLOCK", 333)
-    np.testing.assert_allclose(gfs.white_noise_response(G, t, seed=7).outputs, y1,
+    np.testing.assert_allclose(gfs.vehicles.white_noise_response(G, t, seed=7).outputs, y1,
                                rtol=1e-9, atol=1e-12)
-    assert not np.allclose(gfs.white_noise_response(G, t, seed=8).outputs, y1)
+    assert not np.allclose(gfs.vehicles.white_noise_response(G, t, seed=8).outputs, y1)
 
 
 def test_white_noise_response_errors():
     G = ct.ss(-1.0, 1.0, 1.0, 0.0)
     with pytest.raises(ValueError, match="T must be increasing and uniformly spaced"):
-        gfs.white_noise_response(G, [0.0, 1.0, 3.0])
+        gfs.vehicles.white_noise_response(G, [0.0, 1.0, 3.0])
     with pytest.raises(ValueError, match="T must be a 1-D array of at least 2 times"):
-        gfs.white_noise_response(G, [0.0])
+        gfs.vehicles.white_noise_response(G, [0.0])
     with pytest.raises(ValueError, match="sys must be stable"):
-        gfs.white_noise_response(ct.ss(1.0, 1.0, 1.0, 0.0), [0.0, 1.0])
+        gfs.vehicles.white_noise_response(ct.ss(1.0, 1.0, 1.0, 0.0), [0.0, 1.0])
 
 
 # ------------------------------------------------------- road profiles
@@ -260,20 +260,20 @@ def test_stationary_covariance_refuses_poles_on_the_axis_in_rounding():
     sys = ct.ss(np.diag([-1e-12, -1.0]), [[1.0], [1.0]], [[1.0, 1.0]], 0.0)
     with pytest.raises(ValueError, match=r"sys has poles too close to the imaginary "
                                          r"axis .*\(ratio 1e-12 < 1e-10\)"):
-        gfs.stationary_covariance(sys)
+        gfs.vehicles.stationary_covariance(sys)
     # a slow but representable pole is fine: P = q b^2 / (2 a)
-    P = gfs.stationary_covariance(ct.ss(np.diag([-1e-9, -1.0]), [[1.0], [1.0]],
+    P = gfs.vehicles.stationary_covariance(ct.ss(np.diag([-1e-9, -1.0]), [[1.0], [1.0]],
                                         [[1.0, 1.0]], 0.0))
     assert P[0, 0] == pytest.approx(1 / 2e-9, rel=1e-9)
 
 
 @pytest.mark.parametrize("call, match", [
     (lambda: gfs.discretize_noise(5, 0.1), r"sys must be a control.TransferFunction"),
-    (lambda: gfs.white_noise_response(G_OU, "abc"), r"T must be an array of times"),
-    (lambda: gfs.white_noise_response(G_OU, [0.0, np.nan]),
+    (lambda: gfs.vehicles.white_noise_response(G_OU, "abc"), r"T must be an array of times"),
+    (lambda: gfs.vehicles.white_noise_response(G_OU, [0.0, np.nan]),
      r"T must be increasing and uniformly spaced"),
-    (lambda: gfs.stationary_covariance(G_OU, [[np.nan]]), r"intensity must be finite"),
-    (lambda: gfs.stationary_covariance(G_OU, "q"), r"intensity must be a number"),
+    (lambda: gfs.vehicles.stationary_covariance(G_OU, [[np.nan]]), r"intensity must be finite"),
+    (lambda: gfs.vehicles.stationary_covariance(G_OU, "q"), r"intensity must be a number"),
 ])
 def test_other_simulation_arguments(call, match):
     with pytest.raises(ValueError, match=match):
@@ -290,7 +290,7 @@ def test_discretize_noise_keeps_siso_siso():
     assert np.all(np.abs(out.poles()) < 1) and np.all(np.abs(ct.zeros(out)) < 1)
     th = np.linspace(0.0, np.pi, 7)
     one = gfs.filter_spectrum(out, th / h)          # rad per unit of time
-    total = sum(np.abs(gfs.ss_response(ct.ss(states.A, states.B[:, [i]],
+    total = sum(np.abs(gfs.algorithm.ss_response(ct.ss(states.A, states.B[:, [i]],
                                              states.C, 0.0, dt=h),
                                        np.exp(1j * th))) ** 2
                 for i in range(states.ninputs))
@@ -334,7 +334,7 @@ def test_profiles_of_a_matrix_fit_use_its_intensity():
     n = np.logspace(-2, 0.5, 50)
     A = np.diag([-0.3, -0.8])
     G0 = ct.ss(A, [[1.0, 0.0], [0.9, 0.4]], 0.01 * np.eye(2), np.zeros((2, 2)))
-    Phi = gfs.matrix_filter_spectrum(G0, 2 * np.pi * n)
+    Phi = gfs.algorithm.matrix_filter_spectrum(G0, 2 * np.pi * n)
     fit = gfs.fit_spectrum(n, Phi, cycles=True, order=2)
     assert isinstance(fit, gfs.SpectrumFit) and fit.noise_intensity == 0.5
     prof = gfs.simulate_profile(fit, 1000.0, 0.5, seed=0)

@@ -17,22 +17,22 @@ W = np.logspace(-2, 2, 80)
 def _pipeline(G0, w=W, order=None, **kw):
     """The stages by hand, as fit_spectrum runs them."""
     S = gfs.filter_spectrum(G0, w)
-    opts = gfs.check_options(order=order, **kw)
-    smp = gfs.prepare_samples(w, S)
-    lam = gfs.check_lam(opts.lam, smp)
-    pri = gfs.choose_prior(smp, opts.prior, lam)
-    basis = gfs.choose_basis(smp, pri.s_fit, lam, opts)
-    est = gfs.estimate(smp, pri.s_fit, basis, lam, opts)
+    opts = gfs.algorithm.check_options(order=order, **kw)
+    smp = gfs.algorithm.prepare_samples(w, S)
+    lam = gfs.algorithm.check_lam(opts.lam, smp)
+    pri = gfs.algorithm.choose_prior(smp, opts.prior, lam)
+    basis = gfs.algorithm.choose_basis(smp, pri.s_fit, lam, opts)
+    est = gfs.algorithm.estimate(smp, pri.s_fit, basis, lam, opts)
     notes = []
-    pr = gfs.positive_summand(est, opts.positivity, notes)
-    red = gfs.factor_and_reduce(est, pr, opts.reduction, opts.positivity)
+    pr = gfs.algorithm.positive_summand(est, opts.positivity, notes)
+    red = gfs.algorithm.factor_and_reduce(est, pr, opts.reduction, opts.positivity)
     return S, opts, smp, lam, pri, est, pr, red, notes
 
 
 def test_prepare_samples_normalizes_by_powers_of_two():
     w = np.array([3.0, 0.0, 12.0, 6.0])
     S = np.array([1e-8, 4e-8, 2e-8, 3e-8])
-    smp = gfs.prepare_samples(w, S + 0.5j)        # imaginary part: noise
+    smp = gfs.algorithm.prepare_samples(w, S + 0.5j)        # imaginary part: noise
     assert np.all(np.diff(smp.omega) > 0) and smp.omega[0] == 0.0
     for scale in (smp.w_scale, smp.s_scale):
         assert np.log2(scale) == np.round(np.log2(scale))
@@ -45,76 +45,76 @@ def test_prepare_samples_normalizes_by_powers_of_two():
 def test_prepare_samples_drops_a_zero_of_the_spectrum():
     S = gfs.filter_spectrum(1 / (s + 1), W)
     S[10] *= 1e-20                                # 200 dB below its neighbours
-    smp = gfs.prepare_samples(W, S)
+    smp = gfs.algorithm.prepare_samples(W, S)
     assert smp.n_zeroed == 1 and smp.s[10] == 0 and smp.S[10] == S[10]
     S[10] *= 1e8                                  # 120 dB: a level, kept
-    assert gfs.prepare_samples(W, S).n_zeroed == 0
+    assert gfs.algorithm.prepare_samples(W, S).n_zeroed == 0
 
 
 def test_check_options_resolves_auto():
-    opts = gfs.check_options()
+    opts = gfs.algorithm.check_options()
     assert (opts.method, opts.positivity, opts.reduction, opts.refine) == (
         "lstsq", "constrained", "stochastic", "lsq")
     with pytest.raises(ValueError, match="method='dft' needs an FIR basis"):
-        gfs.check_options(method="dft")
+        gfs.algorithm.check_options(method="dft")
 
 
 def test_check_lam_default_and_band():
-    smp = gfs.prepare_samples(W * 8.0, np.ones(W.size))
-    assert gfs.check_lam(None, smp) * smp.w_scale == pytest.approx(8.0)
-    assert gfs.check_lam(8.0, smp) == 8.0 / smp.w_scale
+    smp = gfs.algorithm.prepare_samples(W * 8.0, np.ones(W.size))
+    assert gfs.algorithm.check_lam(None, smp) * smp.w_scale == pytest.approx(8.0)
+    assert gfs.algorithm.check_lam(8.0, smp) == 8.0 / smp.w_scale
     with pytest.raises(ValueError, match="within 6 decades of the band"):
-        gfs.check_lam(1e-9, smp)
+        gfs.algorithm.check_lam(1e-9, smp)
 
 
 def test_choose_prior_detected_explicit_and_ambiguous():
-    smp = gfs.prepare_samples(W, gfs.filter_spectrum(1 / (s + 1) ** 2, W))
-    pri = gfs.choose_prior(smp, "auto", 1.0)
+    smp = gfs.algorithm.prepare_samples(W, gfs.filter_spectrum(1 / (s + 1) ** 2, W))
+    pri = gfs.algorithm.choose_prior(smp, "auto", 1.0)
     assert pri.r == 2 and not pri.explicit and not pri.ambiguous
     # S / |W|^2 is flat at the top of the band
     assert abs(np.log10(pri.s_fit[-1] / pri.s_fit[-5])) < 0.01
     chi = gfs.road.convergence_factor(0.3)
-    ex = gfs.choose_prior(smp, chi, 1.0)
+    ex = gfs.algorithm.choose_prior(smp, chi, 1.0)
     assert ex.explicit and ex.r == 0
     assert_roots_close(ex.roots.poles * smp.w_scale, [-0.3])
-    between = gfs.prepare_samples(W, 1 / (1 + W**2) ** 0.7)   # omega^-1.4
-    assert [p.r for p in gfs.prior_choices(between, "auto", 1.0)] == [0, 1]
+    between = gfs.algorithm.prepare_samples(W, 1 / (1 + W**2) ** 0.7)   # omega^-1.4
+    assert [p.r for p in gfs.algorithm.prior_choices(between, "auto", 1.0)] == [0, 1]
 
 
 def test_choose_basis_default_and_given():
     S, opts, smp, lam, pri, *_ = _pipeline(1 / (s + 1))
-    b = gfs.choose_basis(smp, pri.s_fit, lam, opts)
+    b = gfs.algorithm.choose_basis(smp, pri.s_fit, lam, opts)
     assert len(b) == 16                        # 4 poles per decade
     given = gfs.fir(5)
-    assert gfs.choose_basis(smp, pri.s_fit, lam,
-                            gfs.check_options(basis=given)) is given
+    assert gfs.algorithm.choose_basis(smp, pri.s_fit, lam,
+                            gfs.algorithm.check_options(basis=given)) is given
 
 
 def test_estimate_lstsq_and_dft():
     G0 = (s + 2) / (s + 1)
     S, opts, smp, lam, pri, est, *_ = _pipeline(G0)
-    th = gfs.omega_to_theta(smp.w, lam)
-    H = gfs.spectral_summand(est.basis, est.coefficients)
-    np.testing.assert_allclose(gfs.summand_spectrum(H, th), pri.s_fit,
+    th = gfs.algorithm.omega_to_theta(smp.w, lam)
+    H = gfs.algorithm.spectral_summand(est.basis, est.coefficients)
+    np.testing.assert_allclose(gfs.algorithm.summand_spectrum(H, th), pri.s_fit,
                                rtol=1e-3)
-    dft = gfs.estimate(smp, pri.s_fit, gfs.fir(20), lam,
-                       gfs.check_options(method="dft", basis=gfs.fir(20)))
-    assert dft.method == "dft" and dft.th_ls.size == gfs.dft_grid_size(20) + 1
+    dft = gfs.algorithm.estimate(smp, pri.s_fit, gfs.fir(20), lam,
+                       gfs.algorithm.check_options(method="dft", basis=gfs.fir(20)))
+    assert dft.method == "dft" and dft.th_ls.size == gfs.algorithm.dft_grid_size(20) + 1
 
 
 def test_positive_summand_fixes_and_says_so():
     S, opts, smp, lam, pri, est, pr, red, notes = _pipeline(1 / (s + 1))
-    assert gfs.is_positive_real(pr.H, floor=est.margin)
+    assert gfs.algorithm.is_positive_real(pr.H, floor=est.margin)
     w = W
-    smp4 = gfs.prepare_samples(w, w**4)        # rising: not PR unfixed
-    est4 = gfs.estimate(smp4, smp4.s, gfs.default_basis(smp4.w, 1.0, S=smp4.s),
-                        1.0, gfs.check_options())
+    smp4 = gfs.algorithm.prepare_samples(w, w**4)        # rising: not PR unfixed
+    est4 = gfs.algorithm.estimate(smp4, smp4.s, gfs.algorithm.default_basis(smp4.w, 1.0, S=smp4.s),
+                        1.0, gfs.algorithm.check_options())
     notes4 = []
-    fix = gfs.positive_summand(est4, "constrained", notes4)
+    fix = gfs.algorithm.positive_summand(est4, "constrained", notes4)
     assert fix.scheme in ("constrained", "lift") and notes4
-    assert gfs.spectrum_minimum(fix.H).value > 0
+    assert gfs.algorithm.spectrum_minimum(fix.H).value > 0
     with pytest.raises(gfs.NotPositiveRealError, match="ω = ∞"):
-        gfs.positive_summand(est4, "raise", [])
+        gfs.algorithm.positive_summand(est4, "raise", [])
 
 
 @pytest.mark.parametrize("reduction", ["stochastic", "summand"])
@@ -125,14 +125,14 @@ def test_factor_and_reduce_truncations(reduction):
     for n in (1, 2):
         g, H = red.g_hat(n)
         assert g.order == n and g.is_stable_minimum_phase()
-        assert gfs.is_positive_real(H)
+        assert gfs.algorithm.is_positive_real(H)
 
 
 def test_assemble_puts_the_relative_degree_back():
     G0 = 1 / ((s + 0.1) * (s + 3))
     S, opts, smp, lam, pri, est, pr, red, notes = _pipeline(G0)
-    scorer = gfs.Scorer(smp.w, smp.s)
-    out = gfs.assemble(lambda m: red.g_hat(m)[0], pri, 2, scorer)
+    scorer = gfs.algorithm.Scorer(smp.w, smp.s)
+    out = gfs.algorithm.assemble(lambda m: red.g_hat(m)[0], pri, 2, scorer)
     assert pri.r == 2
     assert len({r.relative_degree for r in out}) == len(out)
     best = min(out, key=lambda r: scorer(r).key)
@@ -142,10 +142,10 @@ def test_assemble_puts_the_relative_degree_back():
 def test_refine_stage_against_the_samples():
     G0 = (s + 2) / (s + 1)
     S, opts, smp, lam, pri, est, pr, red, notes = _pipeline(G0)
-    start = gfs.Roots([-1.5], [-0.8], 1.2)
-    roots, res, _ = gfs.refine_stage(start, smp, pri, opts,
+    start = gfs.algorithm.Roots([-1.5], [-0.8], 1.2)
+    roots, res, _ = gfs.algorithm.refine_stage(start, smp, pri, opts,
                                      (None, None, None), lambda: ([], []))
-    scorer = gfs.Scorer(smp.w, smp.s)
+    scorer = gfs.algorithm.Scorer(smp.w, smp.s)
     assert scorer(roots).max_db < 1e-6 < scorer(start).max_db
     assert_roots_close(roots.poles * smp.w_scale, [-1.0], rtol=1e-6)
 
@@ -153,20 +153,20 @@ def test_refine_stage_against_the_samples():
 def test_scorer_measures_and_gain():
     w = np.r_[0.0, np.logspace(-1, 1, 20)]
     S = 4 / (1 + w**2)
-    scorer = gfs.Scorer(w, S)
-    sc = scorer(gfs.Roots([], [-1.0], 2.0))
+    scorer = gfs.algorithm.Scorer(w, S)
+    sc = scorer(gfs.algorithm.Roots([], [-1.0], 2.0))
     assert sc.max_db < 1e-12 and sc.error_db.shape == w.shape
-    off = scorer(gfs.Roots([], [-1.0], 2.0 * 10 ** 0.05))   # +1 dB everywhere
+    off = scorer(gfs.algorithm.Roots([], [-1.0], 2.0 * 10 ** 0.05))   # +1 dB everywhere
     assert off.max_db == pytest.approx(1.0) and off.rms_db == pytest.approx(1.0)
-    assert scorer.fit_gain(gfs.Roots([], [-1.0], 5.0)).gain == pytest.approx(2.0)
-    noisy = gfs.Scorer(w, S, noisy=True)
-    assert noisy(gfs.Roots([], [-1.0], 2.0)).key[0] == sc.rms_db
+    assert scorer.fit_gain(gfs.algorithm.Roots([], [-1.0], 5.0)).gain == pytest.approx(2.0)
+    noisy = gfs.algorithm.Scorer(w, S, noisy=True)
+    assert noisy(gfs.algorithm.Roots([], [-1.0], 2.0)).key[0] == sc.rms_db
 
 
 def test_order_search_stops_at_the_smallest_order_within_tol():
     G0 = 1 / ((s + 0.1) * (s + 3) * (s + 30))
     S, opts, smp, lam, pri, est, pr, red, notes = _pipeline(G0)
-    scorer = gfs.Scorer(smp.w, smp.s)
+    scorer = gfs.algorithm.Scorer(smp.w, smp.s)
     search = OrderSearch(red, smp, pri, opts, scorer, (None, None, None))
     best = search.run()
     assert best.roots.order == 3 and best.score.max_db <= 1.0

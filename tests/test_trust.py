@@ -75,12 +75,12 @@ def test_auto_order_that_misses_tol_warns_with_the_measured_figure():
 
 
 def test_cancelling_pairs_are_removed():
-    r = gfs.Roots([-240.6, -1.0], [-240.6 * (1 + 1e-9), -2.0], 3.0)
+    r = gfs.algorithm.Roots([-240.6, -1.0], [-240.6 * (1 + 1e-9), -2.0], 3.0)
     clean = r.without_cancelling_pairs()
     assert clean.order == 1 and clean.zeros.size == 1
     w = np.logspace(-2, 4, 50)
-    np.testing.assert_allclose(gfs.log_spectrum(clean, w),
-                               gfs.log_spectrum(r, w), atol=1e-8)
+    np.testing.assert_allclose(gfs.algorithm.log_spectrum(clean, w),
+                               gfs.algorithm.log_spectrum(r, w), atol=1e-8)
 
 
 def test_constant_spectrum_is_a_static_filter():
@@ -107,8 +107,8 @@ def test_refinement_never_makes_a_good_fit_worse():
 def test_refine_filter_keeps_far_apart_real_roots():
     w = np.logspace(-3, 3, 200)
     z, p = np.array([-0.1, -10.0]), np.array([-0.01, -100.0])
-    S = np.exp(gfs.log_spectrum(gfs.Roots(z, p, 1.0), w))
-    res = gfs.refine_filter(z, p, 1.0, w, S)
+    S = np.exp(gfs.algorithm.log_spectrum(gfs.algorithm.Roots(z, p, 1.0), w))
+    res = gfs.algorithm.refine_filter(z, p, 1.0, w, S)
     assert res.before < 1e-10     # the start is scored as it is
     assert_roots_close(res.poles, p, rtol=1e-6)
 

@@ -123,32 +123,32 @@ def worker():
 # --------------------------------- every system-valued public argument
 # (call with the bad system X, argument name, X discrete?)
 SYSTEM_ARGUMENTS = [
-    ("gfs.ss_response(X, [1j])", "sys", False),
-    ("gfs.evaluator(X)", "sys", False),
-    ("gfs.as_statespace(X)", "sys", False),
+    ("gfs.algorithm.ss_response(X, [1j])", "sys", False),
+    ("gfs.algorithm.evaluator(X)", "sys", False),
+    ("gfs.algorithm.as_statespace(X)", "sys", False),
     ("gfs.filter_spectrum(X, [1.0])", "G", False),
-    ("gfs.summand_spectrum(X, [0.0])", "H", True),
-    ("gfs.c2d_bilinear(X, 1.0)", "sys", False),
-    ("gfs.d2c_bilinear(X, 1.0)", "sysd", True),
-    ("gfs.spectral_factor(X)", "H", True),
-    ("gfs.gramians(X)", "sys", True),
-    ("gfs.hankel_singular_values(X)", "sys", True),
-    ("gfs.balanced_truncation(X, 1)", "sys", True),
-    ("gfs.stochastic_singular_values(X)", "G", False),
-    ("gfs.stochastic_truncation(X, 1)", "G", False),
-    ("gfs.level_crossings(X)", "H", True),
-    ("gfs.spectrum_minimum(X)", "H", True),
-    ("gfs.is_positive_real(X)", "H", True),
-    ("gfs.lift_summand(X, 0.1)", "H", True),
-    ("gfs.check_prior(X)", "prior", False),
+    ("gfs.algorithm.summand_spectrum(X, [0.0])", "H", True),
+    ("gfs.algorithm.c2d_bilinear(X, 1.0)", "sys", False),
+    ("gfs.algorithm.d2c_bilinear(X, 1.0)", "sysd", True),
+    ("gfs.algorithm.spectral_factor(X)", "H", True),
+    ("gfs.algorithm.gramians(X)", "sys", True),
+    ("gfs.algorithm.hankel_singular_values(X)", "sys", True),
+    ("gfs.algorithm.balanced_truncation(X, 1)", "sys", True),
+    ("gfs.algorithm.stochastic_singular_values(X)", "G", False),
+    ("gfs.algorithm.stochastic_truncation(X, 1)", "G", False),
+    ("gfs.algorithm.level_crossings(X)", "H", True),
+    ("gfs.algorithm.spectrum_minimum(X)", "H", True),
+    ("gfs.algorithm.is_positive_real(X)", "H", True),
+    ("gfs.algorithm.lift_summand(X, 0.1)", "H", True),
+    ("gfs.algorithm.check_prior(X)", "prior", False),
     ("gfs.fit_spectrum(w, S, prior=X)", "prior", False),
     ("gfs.shaping_filter(w, S, prior=X)", "prior", False),
     ("gfs.bode_filter(X)", "G", False),
     ("gfs.save_filter(tmp, X)", "fit_or_G", False),
     ("gfs.road.spatial_to_temporal_filter(X, 10.0)", "G", False),
-    ("gfs.stationary_covariance(X)", "sys", False),
+    ("gfs.vehicles.stationary_covariance(X)", "sys", False),
     ("gfs.discretize_noise(X, 0.1)", "sys", False),
-    ("gfs.white_noise_response(X, [0.0, 1.0])", "sys", False),
+    ("gfs.vehicles.white_noise_response(X, [0.0, 1.0])", "sys", False),
     ("gfs.simulate_profile(X, 10.0, 0.1)", "G", False),
     ("gfs.ride_study(X, 10.0)", "G_road", False),
     ("gfs.ride_study(X, 10.0).rms", "G_road", False),
@@ -198,7 +198,7 @@ def test_worker_catches_a_hang(worker):
     finally:
         HANG_TIMEOUT = saved
     assert res["error"] == "hang"
-    assert worker.run("gfs.evaluator(X)", "tf-inf", False)["value_error"]
+    assert worker.run("gfs.algorithm.evaluator(X)", "tf-inf", False)["value_error"]
 
 
 # ------------------------------------------------ in-process regressions
@@ -243,23 +243,23 @@ def test_check_happens_before_conversion(monkeypatch):
 ])
 def test_bad_priors(W, match):
     with pytest.raises(ValueError, match=match):
-        gfs.check_prior(W)
+        gfs.algorithm.check_prior(W)
     if not isinstance(W, str):   # fit_spectrum reads strings as options
         with pytest.raises(ValueError, match=match):
             gfs.fit_spectrum(W_GRID, S_GRID, prior=W)
 
 
 def test_good_prior_passes():
-    W = gfs.check_prior(gfs.road.convergence_factor())
+    W = gfs.algorithm.check_prior(gfs.road.convergence_factor())
     assert isinstance(W, ct.StateSpace) and W.nstates == 1
     np.testing.assert_allclose(W.poles(), [-0.3])
 
 
 @pytest.mark.parametrize("call, match", [
-    (lambda: gfs.ss_response(5, [1j]), r"sys must be a control.TransferFunction"),
+    (lambda: gfs.algorithm.ss_response(5, [1j]), r"sys must be a control.TransferFunction"),
     (lambda: gfs.filter_spectrum("G", [1.0]), r"G must be a control.TransferFunction"),
     (lambda: gfs.filter_spectrum(ct.rss(2, 2, 1), [1.0]), r"G must be SISO"),
-    (lambda: gfs.as_statespace(ct.tf([1, 2, 3], [1, 1]), "W"), r"W must be proper"),
+    (lambda: gfs.algorithm.as_statespace(ct.tf([1, 2, 3], [1, 1]), "W"), r"W must be proper"),
     (lambda: gfs.bode_filter(ct.tf([1], [1, 1]), omega=[0.0, 1.0]),
      r"omega must be a non-empty 1-D array of finite positive"),
     (lambda: gfs.bode_filter(ct.tf([1], [1, 1]), data=([0.0, np.inf], [1, 1])),

@@ -1,11 +1,12 @@
 """Write the API reference pages from ``gfs_control.__all__`` before a build.
 
-Every public name gets a page (an autosummary stub) under the package name
-users call it by (``gfs_control.fit_spectrum``), grouped by the submodule
-that defines it, under the module's first sentence and its docstring.  Names
-added to a submodule's ``__all__`` appear here without an edit; namespace
-modules (``gfs_control.road``, and ``wind``/``waves`` when they exist) get a
-page each.  The pages go to ``docs/api/``, which is not in git.
+Every public name gets a page (an autosummary stub) under the name users
+call it by (``gfs_control.fit_spectrum``, ``gfs_control.algorithm.Scorer``),
+grouped by the submodule that defines it, under the module's first sentence
+and its docstring: the face on the index page, each namespace
+(``gfs_control.algorithm``, ``vehicles``, ``road``, ``wind``, ``waves``) on
+a page of its own.  Names added to a submodule's ``__all__`` appear here
+without an edit.  The pages go to ``docs/api/``, which is not in git.
 """
 
 import inspect
@@ -21,11 +22,13 @@ API reference
 
 .. currentmodule:: {pkg}
 
-Every public name of ``{pkg}``, as ``import {pkg} as gfs`` gives it:
+The names a user calls, as ``import {pkg} as gfs`` gives them:
 ``gfs.fit_spectrum``, ``gfs.SpectrumFit``, ....  The pages are generated from
-the docstrings, whose examples run as doctests in the test suite.  The main
-functions come first; then every name, grouped by the module that implements
-it (the modules follow the steps of Algorithm 3); then the namespaces.
+the docstrings, whose examples run as doctests in the test suite.  The face
+comes first, grouped by the module that implements each name; then the
+namespaces: ``gfs.algorithm`` holds the building blocks of the pipeline, by
+step of Algorithm 3, ``gfs.vehicles`` the vehicle studies, ``gfs.road``,
+``gfs.wind`` and ``gfs.waves`` the spectrum families.
 
 """
 
@@ -88,49 +91,61 @@ def _data(module, name, obj):
     return f".. data:: {name}\n   :value: {obj!r}\n\n{body}\n\n"
 
 
-def _star_modules(pkg):
-    """Submodules re-exported name by name, in the package's import order."""
-    return [m for m in vars(pkg).values()
-            if inspect.ismodule(m) and m.__name__.startswith(pkg.__name__ + ".")
-            and hasattr(m, "__all__") and all(hasattr(pkg, n) for n in m.__all__)]
-
-
-def _home(name, modules):
-    """The module that defines a public name (classes and functions know it;
-    for data, the first module whose ``__all__`` lists it)."""
+def _home(name, namespace, modules):
+    """The module that defines a public name of `namespace` (classes and
+    functions know it; data: the first of `modules` whose ``__all__`` lists
+    it)."""
+    obj = getattr(namespace, name)
+    defined = getattr(obj, "__module__", None)
+    if not _is_data(obj) and defined in sys.modules:
+        return sys.modules[defined]
     for m in modules:
-        if name in m.__all__:
-            obj = getattr(m, name)
-            defined = getattr(obj, "__module__", None)
-            if defined in sys.modules and not _is_data(obj):
-                return sys.modules[defined]
+        if name in getattr(m, "__all__", ()):
             return m
-    raise LookupError(f"no submodule exports {name!r}")
+    return namespace
+
+
+def _grouped(namespace, names, modules, stubs_in, declared):
+    """Sections of `names` of `namespace`, one per defining module (in the
+    order of `modules`, others after), each with the module's first
+    sentence and docstring; a module in `declared` (a set, updated) is
+    described where it came first and referred to here (``:no-index:``)."""
+    groups = {m: [] for m in modules}
+    for n in names:
+        groups.setdefault(_home(n, namespace, modules), []).append(n)
+    parts = []
+    for mod, members in groups.items():
+        if not members:
+            continue
+        again = "   :no-index:\n" if mod.__name__ in declared else ""
+        declared.add(mod.__name__)
+        parts += [_heading(mod), f".. py:module:: {mod.__name__}\n{again}\n",
+                  f".. currentmodule:: {stubs_in}\n\n", _body(mod),
+                  _table([n for n in members
+                          if not _is_data(getattr(namespace, n))])]
+        parts += [_data(mod, n, getattr(namespace, n)) for n in members
+                  if _is_data(getattr(namespace, n))]
+    return parts
 
 
 def write_api(outdir, package="gfs_control"):
-    """Write ``index.rst`` and a page per namespace module into `outdir`;
+    """Write ``index.rst`` (the package face, grouped by defining module)
+    and a page per namespace module into `outdir` (grouped the same way
+    where the namespace lists its ``MODULES``, as ``gfs.algorithm`` does);
     remove stubs of names that left ``__all__``.  Returns ``{file: text}``."""
     pkg = __import__(package)
-    modules = _star_modules(pkg)
     names = list(pkg.__all__)
     namespaces = [n for n in names if inspect.ismodule(getattr(pkg, n))]
     api = [n for n in names if n not in namespaces]
-    head = [n for n in api if n in getattr(pkg, "_MAIN", ())]
-
-    groups = {m: [] for m in modules}           # in the package's import order
-    for n in api:
-        groups.setdefault(_home(n, modules), []).append(n)
-    groups = {m: names for m, names in groups.items() if names}
-
+    order = [m for m in (sys.modules.get(f"{package}.{k}") for k in (
+        "exceptions", "fitting", "result", "records", "batch",
+        "multivariable", "response", "basis", "simulate", "quartercar",
+        "filter_io", "plotting")) if m is not None]
     parts = [_INTRO.format(pkg=package), "Main functions\n--------------\n\n",
-             _table([n for n in head if not _is_data(getattr(pkg, n))], toctree=False)]
-    for mod, members in groups.items():
-        parts += [_heading(mod), f".. py:module:: {mod.__name__}\n\n",
-                  f".. currentmodule:: {package}\n\n", _body(mod),
-                  _table([n for n in members if not _is_data(getattr(pkg, n))])]
-        parts += [_data(mod, n, getattr(pkg, n)) for n in members
-                  if _is_data(getattr(pkg, n))]
+             _table([n for n in api if not _is_data(getattr(pkg, n))],
+                    toctree=False)]
+    declared = set()
+    parts += _grouped(pkg, api, order, package, declared)
     if namespaces:
         parts += ["Namespaces\n----------\n\n.. toctree::\n   :maxdepth: 1\n\n"]
         parts += [f"   {n}\n" for n in namespaces]
@@ -140,12 +155,18 @@ def write_api(outdir, package="gfs_control"):
     for n in namespaces:
         mod = getattr(pkg, n)
         title = f"``{mod.__name__}``"
-        pages[f"{n}.rst"] = "".join([
-            f"{title}\n{'=' * len(title)}\n\n",
-            f".. automodule:: {mod.__name__}\n   :no-members:\n\n",
-            "Contents\n--------\n\n",
-            _table(list(mod.__all__))])         # automodule made it current
-        stubs |= {f"{mod.__name__}.{k}" for k in mod.__all__}
+        head = [f"{title}\n{'=' * len(title)}\n\n",
+                f".. automodule:: {mod.__name__}\n   :no-members:\n\n"]
+        if hasattr(mod, "MODULES"):
+            body = _grouped(mod, list(mod.__all__), list(mod.MODULES),
+                            mod.__name__, declared)
+            # the sections declared their modules; names stay under this one
+            pages[f"{n}.rst"] = "".join(head + body)
+        else:
+            pages[f"{n}.rst"] = "".join(head + ["Contents\n--------\n\n",
+                                                _table(list(mod.__all__))])
+        stubs |= {f"{mod.__name__}.{k}" for k in mod.__all__
+                  if not _is_data(getattr(mod, k))}
 
     os.makedirs(outdir, exist_ok=True)
     for old in os.listdir(outdir):               # namespaces that went away

@@ -1,0 +1,64 @@
+"""The building blocks of a fit, one namespace away: ``gfs.algorithm``.
+
+Every step of Algorithm 3 and of the decisions around it, by module, in the
+order a fit runs them: the bilinear map (:mod:`~gfs_control.bilinear`),
+orthonormal bases, frequency responses, coefficient estimators, the spectral
+summand, reductions, the positive-real test and its enforcement, the
+Riccati factor, basis placement, priors, window leakage, the refinement's
+objective and its solvers, samples, the one measure of a candidate, the
+stages, the band checks, the order search, the likelihood of an estimate
+and its decisions, the Welch estimate of a record, and the p x p pieces.
+The package face (``gfs.fit_spectrum``, ``gfs.SpectrumFit``, ...) is what a
+user calls; these are for building another pipeline or looking inside one.
+
+Examples
+--------
+>>> smp = gfs.algorithm.prepare_samples([1.0, 2.0, 4.0], [1.0, 0.5, 0.2])
+>>> smp.w_scale
+2.0
+"""
+
+from ._face import FACE as _FACE
+from .bilinear import *  # noqa: F401,F403
+from .basis import *  # noqa: F401,F403
+from .response import *  # noqa: F401,F403
+from .coefficients import *  # noqa: F401,F403
+from .summand import *  # noqa: F401,F403
+from .reduction import *  # noqa: F401,F403
+from .positivity import *  # noqa: F401,F403
+from .factor import *  # noqa: F401,F403
+from .placement import *  # noqa: F401,F403
+from .prior import *  # noqa: F401,F403
+from .leakage import *  # noqa: F401,F403
+from .objective import *  # noqa: F401,F403
+from .vectfit import *  # noqa: F401,F403
+from .polish import *  # noqa: F401,F403
+from .refine import *  # noqa: F401,F403
+from .samples import *  # noqa: F401,F403
+from .score import *  # noqa: F401,F403
+from .stages import *  # noqa: F401,F403
+from .band import *  # noqa: F401,F403
+from .selection import *  # noqa: F401,F403
+from .likelihood import *  # noqa: F401,F403
+from .evidence import *  # noqa: F401,F403
+from .fitting import *  # noqa: F401,F403
+from .records import *  # noqa: F401,F403
+from .mv_coefficients import *  # noqa: F401,F403
+from .mv_positivity import *  # noqa: F401,F403
+from . import (bilinear, basis, response, coefficients, summand, reduction,
+               positivity, factor, placement, prior, leakage, objective,
+               vectfit, polish, refine, samples, score, stages, band,
+               selection, likelihood, evidence, fitting, records,
+               mv_coefficients, mv_positivity, multivariable)
+from .multivariable import (coherence_of, imag_regressor,  # noqa: F401
+                            matrix_filter_spectrum)
+
+#: The modules whose public names this namespace holds, in pipeline order.
+MODULES = (bilinear, basis, response, coefficients, summand, reduction,
+           positivity, factor, placement, prior, leakage, objective, vectfit,
+           polish, refine, samples, score, stages, band, selection, likelihood,
+           evidence, fitting, records, mv_coefficients, mv_positivity)
+
+__all__ = list(dict.fromkeys(
+    [n for m in MODULES for n in m.__all__ if n not in _FACE]
+    + ["matrix_filter_spectrum", "coherence_of", "imag_regressor"]))
