@@ -10,6 +10,12 @@ independent white noises, its outputs have the auto- and cross-spectra
    constant, and, for a channel falling like ``omega^(-2 r_i)`` at the top of
    the band, divided by ``W_i = (lam/(s + lam))^(r_i)``:
    ``Phi_ij / (W_i conj(W_j))`` is fitted (:mod:`gfs_control.prior`).
+   When ``Phi(inf)`` (extrapolated) is singular and no channel spans its
+   null space (relative degrees mixed across a row), the channels are first
+   rotated by its eigenvectors ``V``, constant and orthogonal, so that the
+   rotated channels fall off one by one (``G = K V diag(W) G_hat``).
+   Entries of a channel whose auto-spectrum is 0 at a sample carry no
+   weight there.
 2. One scalar orthonormal basis in every entry (:func:`default_basis`, plus
    a pair at each resonance of each auto-spectrum).
 3. Real p x p coefficient matrices by least squares on the real and
@@ -26,7 +32,7 @@ independent white noises, its outputs have the auto- and cross-spectra
    stability and every transmission zero in the open left half-plane.
 6. Generalized-orthonormal-basis steps: the reduced model's poles join the
    basis and the fit is repeated while it gets closer to the data.
-7. The channel priors multiplied back (``G = K diag(W) G_hat``); a detected
+7. The channel priors multiplied back (``G = K V diag(W) G_hat``); a detected
    relative degree keeps the order (row ``W_i G_hat_i`` refitted on the
    states of ``G_hat``, exact when ``G_hat = W^{-1} G0``).
 
@@ -160,7 +166,12 @@ class MatrixSpectrumFit(SpectrumFit):
     relative_degree : ndarray of int, shape (p,)
         Relative degree of each channel detected with ``prior='auto'``.
     scale : ndarray, shape (p,)
-        The constant channel scaling ``K`` (``G = K diag(W) G_hat``).
+        The constant channel scaling ``K`` (``G = K V diag(W) G_hat``).
+    rotation : ndarray, shape (p, p)
+        The constant matrix ``V`` (identity unless ``Phi(inf)`` is singular
+        with no channel spanning its null space: then its eigenvectors, each
+        column scaled, so that the priors ``W_i`` divide out the relative
+        degree of each rotated channel).
     cycles, onesided : bool
         The density conventions of the data (as :func:`fit_spectrum`): with
         ``cycles=True`` the frequencies were given in cycles per unit and
@@ -248,11 +259,14 @@ class MatrixSpectrumFit(SpectrumFit):
         """
         w = self.omega if omega is None else np.asarray(omega, dtype=float)
         Ph = matrix_summand_spectrum(self.H, omega_to_theta(w, self.lam))
-        v = np.ones((w.size, Ph.shape[1]), dtype=complex) * self.scale
+        v = np.ones((w.size, Ph.shape[1]), dtype=complex)
         for i, W in enumerate(self.prior or []):
             if W is not None:
                 v[:, i] *= matrix_response(W, 1j * w)[:, 0, 0]
-        return v[:, :, None] * Ph * np.conj(v[:, None, :])
+        T = self.scale[:, None] * getattr(self, "rotation",
+                                          np.eye(Ph.shape[1]))
+        X = v[:, :, None] * Ph * np.conj(v[:, None, :])
+        return T @ X @ T.T
 
     def __repr__(self):
         return (f"<MatrixSpectrumFit p={self.S.shape[1]} order={self.order} "
@@ -334,7 +348,9 @@ class MatrixSpectrumFit(SpectrumFit):
         True
         """
         num = np.linalg.norm(self.spectrum() - self.S, axis=(1, 2))
-        return float(np.max(num / np.linalg.norm(self.S, axis=(1, 2))))
+        den = np.linalg.norm(self.S, axis=(1, 2))
+        # an all-zero sample (no weight in the fit) has no relative error
+        return float(np.max(num[den > 0] / den[den > 0]))
 
     def plot(self, *, fig=None, ax=None, **kwargs):
         """Auto-spectra, coherences and cross-spectrum phases, data and fit.
@@ -423,8 +439,8 @@ def _as_matrix_samples(omega, Phi, hermitian_tol, psd_tol):
     ev = np.linalg.eigvalsh(P)
     top = np.maximum(ev[:, -1], 0.0)
     neg = ev[:, 0] < -psd_tol * top
-    if np.any(neg) or np.any(top <= 0):
-        k = int(np.argmax(neg | (top <= 0)))
+    if np.any(neg):
+        k = int(np.argmax(neg))
         raise ValueError(
             f"Phi must be positive semidefinite (a density matrix, "
             f"eigenvalues >= -{psd_tol=} x the largest), but sample {k} "
@@ -487,6 +503,52 @@ def _channel_priors(prior, w, d, lam, p):
             f"prior must be one system or a list of p={p} systems (or None), "
             f"got a list of {len(items)}")
     return [None if W is None else check_prior(W) for W in items], r, notes
+
+
+def _infinity_rotation(w, Pk, r_plain, top=0.15):
+    """Orthogonal ``V`` that separates the singular part of ``Phi(inf)``.
+
+    A p x p factor with a singular ``D = G(inf)`` has some combination
+    ``u^T G`` of its rows strictly proper although no single row is (the
+    rows' relative degrees are mixed).  ``Phi(inf) = D D^T`` is real, and
+    ``Re Phi(omega)`` is even in omega: it is extrapolated to omega = inf
+    by least squares in ``(omega_top / omega)^2`` over the top `top`
+    fraction of the band (in decades).  Its eigenvectors ``V`` make the
+    channels of ``V^T Phi V`` fall off one by one, so the channel priors
+    divide out their relative degrees.  ``V`` (columns ordered and signed to
+    stay closest to the identity) is returned only when the rotated autos
+    show more relative degree in all than the given channels
+    (`r_plain`); else None.
+    """
+    p = Pk.shape[1]
+    pos = w > 0
+    if p < 2 or pos.sum() < 6:
+        return None, None
+    lw = np.log10(w[pos])
+    sel = np.flatnonzero(pos)[lw >= lw.max() - top * (lw.max() - lw.min())]
+    if sel.size < 6:
+        sel = np.flatnonzero(pos)[-6:]
+    x = (w[sel].max() / w[sel]) ** 2
+    X = np.vander(x, min(4, sel.size - 2), increasing=True)
+    Y = np.real(Pk[sel]).reshape(sel.size, -1)
+    P_inf = np.linalg.lstsq(X, Y, rcond=None)[0][0].reshape(p, p)
+    ev, V = np.linalg.eigh((P_inf + P_inf.T) / 2)
+    if not ev[0] < 1e-6 * max(ev[-1], np.finfo(float).tiny):
+        return None, None
+    # each rotated channel next to the given one it is most aligned with
+    perm, free = np.zeros(p, dtype=int), list(range(p))
+    for i in np.argsort(-np.max(np.abs(V), axis=1)):
+        j = max(free, key=lambda c: abs(V[i, c]))
+        perm[i] = j
+        free.remove(j)
+    V = V[:, perm]
+    V = V * np.where(np.diag(V) < 0, -1.0, 1.0)
+    Pr = np.einsum("ki,nkl,lj->nij", V, Pk, V)
+    dr = np.real(np.diagonal(Pr, axis1=1, axis2=2))
+    r_rot = np.array([relative_degree(w, dr[:, i])[0] for i in range(p)])
+    if r_rot.sum() <= np.sum(r_plain):
+        return None, None
+    return V, ev
 
 
 def _matrix_basis(w, lam, autos, per_decade=8):
@@ -607,6 +669,40 @@ def _transmission_zeros(G):
     if np.linalg.cond(D) < 1e10:
         return np.linalg.eigvals(A - B @ np.linalg.solve(D, C))
     return np.asarray(ct.zeros(G), dtype=complex)
+
+
+def _normalized_tf(G_hat, rot, k, lam, names):
+    """``ct.tf`` of ``diag(k) rot G_hat(s)``, converted at the normalized scale.
+
+    ``rot G_hat`` is taken to the frequency ``s / lam`` (poles near 1) and
+    converted there; the channel scales ``k`` and the frequency scale are
+    put back in the coefficients.  Converted in the data's units, tiny poles
+    or rows (omega scaled by 1e-6, channels 1e-40 apart) fall below the
+    conversion's tolerances and come back as poles at s = 0.
+    """
+    A, B, C, D = (np.atleast_2d(np.asarray(m, dtype=float))
+                  for m in (G_hat.A, G_hat.B, G_hat.C, G_hat.D))
+    p = D.shape[0]
+    if A.size == 0:
+        return ct.tf(ct.ss([], [], [], k[:, None] * (rot @ D)), **names)
+    r = np.sqrt(lam)
+    Gn = ct.tf(ct.ss(A / lam, B / r, rot @ C / r, rot @ D))
+    num, den = [], []
+    for i in range(p):
+        nrow, drow = [], []
+        for j in range(Gn.ninputs):
+            a = np.atleast_1d(np.asarray(Gn.den[i][j], dtype=float))
+            b = np.atleast_1d(np.asarray(Gn.num[i][j], dtype=float))
+            # c(s / lam) with c = sum c_m x^(n-m): coefficient m times lam^-(n-m)
+            n = len(a) - 1
+            da = a * lam ** -np.arange(n, -1, -1.0)
+            nb = b * lam ** -np.arange(len(b) - 1, -1, -1.0)
+            lead = da[0] if da[0] != 0 else 1.0
+            drow.append(da / lead)
+            nrow.append(k[i] * nb / lead)
+        num.append(nrow)
+        den.append(drow)
+    return ct.tf(num, den, **names)
 
 
 def fit_matrix_spectrum(omega, Phi, *, order=None, lam=None, basis=None,
@@ -773,6 +869,27 @@ def fit_matrix_spectrum(omega, Phi, *, order=None, lam=None, basis=None,
     k = np.sqrt(np.array([np.median(d[d[:, i] > 0, i]) for i in range(p)]))
     Pk = P / (k[:, None] * k[None, :])
     Ws, r_auto, pnotes = _channel_priors(prior, w, d, lam, p)
+    # a singular Phi(inf) whose null space no channel spans: the channels
+    # rotated (constant, orthogonal) so that the priors can divide it out
+    rot = np.eye(p)
+    if isinstance(prior, str):
+        V, ev = _infinity_rotation(w, Pk, r_auto)
+        if V is not None:
+            Pv = np.einsum("ki,nkl,lj->nij", V, Pk, V)
+            dv = np.real(np.diagonal(Pv, axis1=1, axis2=2))
+            if np.all(np.any(dv > 0, axis=0)):
+                k2 = np.sqrt(np.array([np.median(dv[dv[:, i] > 0, i])
+                                       for i in range(p)]))
+                rot = V * k2[None, :]
+                Pk = Pv / (k2[:, None] * k2[None, :])
+                Ws, r_auto, pnotes = _channel_priors(prior, w, dv, lam, p)
+                pnotes = [x.replace("channel", "rotated channel", 1)
+                          for x in pnotes]
+                notes.append(
+                    f"Phi(inf) (extrapolated from the top of the band) is "
+                    f"singular, eigenvalues {np.array2string(ev, precision=3)}"
+                    f": the channels rotated by its eigenvectors V "
+                    f"(fit.rotation), G = K V G_rot")
     notes += pnotes
     wv = np.ones((w.size, p), dtype=complex)
     for i, W in enumerate(Ws):
@@ -781,6 +898,10 @@ def fit_matrix_spectrum(omega, Phi, *, order=None, lam=None, basis=None,
     Pt = Pk / (wv[:, :, None] * np.conj(wv[:, None, :]))
     dt_ = np.real(np.diagonal(Pt, axis1=1, axis2=2))
     ref = np.stack([_positive_envelope(dt_[:, i]) for i in range(p)], axis=1)
+    live = dt_ > 0
+    if dead_samples := int(np.sum(~np.all(live, axis=1))):
+        notes.append(f"{dead_samples} sample(s) with an auto-spectrum <= 0: "
+                     "the entries of that channel there carry no weight")
     theta = omega_to_theta(w, lam)
 
     # 2. basis; 3. the least-squares problem
@@ -798,7 +919,13 @@ def fit_matrix_spectrum(omega, Phi, *, order=None, lam=None, basis=None,
                 f"for this basis, got {w.size}; use a smaller basis")
         th_ls, P_ls = theta, Pt
         wt = (1.0 / np.sqrt(ref[:, :, None] * ref[:, None, :])
-              if weighting == "relative" else None)
+              if weighting == "relative" else np.ones(Pt.shape))
+        # entries of a channel without power at a sample carry no weight
+        # (the scalar fit's S <= 0 samples): Phi_ii = 0 is noise or a zero
+        if not np.all(live):
+            wt = wt * (live[:, :, None] & live[:, None, :])
+        elif weighting != "relative":
+            wt = None
     else:
         K = dft_grid_size(len(basis)) if n_grid is None else int(n_grid)
         if K < len(basis) + 1:
@@ -808,18 +935,26 @@ def fit_matrix_spectrum(omega, Phi, *, order=None, lam=None, basis=None,
         P_ls = np.empty((K + 1, p, p), dtype=complex)
         for i in range(p):
             for j in range(p):
-                re = uniform_grid_samples(theta, Pt[:, i, j].real, K,
+                ok = live[:, i] & live[:, j]
+                re = uniform_grid_samples(theta[ok], Pt[ok, i, j].real, K,
                                           kind=interpolation, s_pi=None)
-                im = uniform_grid_samples(theta, Pt[:, i, j].imag, K,
+                im = uniform_grid_samples(theta[ok], Pt[ok, i, j].imag, K,
                                           kind=interpolation, s_pi=0.0)
                 P_ls[:, i, j] = re + 1j * im
         P_ls = (P_ls + np.conj(np.swapaxes(P_ls, 1, 2))) / 2
         wt = np.broadcast_to(dft_weights(K)[:, None, None], P_ls.shape)
-    Kref = _coherency(Pt)
+    # the floor interpolates the samples where every channel has power
+    full = np.all(live, axis=1)
+    if not np.any(full):
+        raise ValueError(
+            "Phi has no sample at which every auto-spectrum is positive: the "
+            "coherency of the channels is not defined anywhere")
+    Kref = _coherency(Pt[full])
     evK = np.linalg.eigvalsh(Kref)
-    floor = _interpolated_floor(theta, ref, Kref)
-    margin = 1e-3 * _FLOOR * max(float(np.min(evK[:, 0] * ref.min(axis=1))),
-                                 1e-9 * float(ref.max()))
+    floor = _interpolated_floor(theta[full], ref[full], Kref)
+    margin = 1e-3 * _FLOOR * max(
+        float(np.min(evK[:, 0] * ref[full].min(axis=1))),
+        1e-9 * float(ref.max()))
 
     def make_pr(b, notes):
         """Least squares on basis b, made strictly positive real."""
@@ -979,7 +1114,8 @@ def fit_matrix_spectrum(omega, Phi, *, order=None, lam=None, basis=None,
             # the degree asked; R more only if it is not within tolerance
             targets = [order, order + R]
         tried, chosen = [], None
-        for n in targets:
+
+        def candidates(n):
             cands = []
             res = att(n)
             if res is not None:
@@ -1000,12 +1136,25 @@ def fit_matrix_spectrum(omega, Phi, *, order=None, lam=None, basis=None,
                 tried.append(f"cascade of the order-{n - R} model: {e:.3g}")
                 cands.append((e, n, "cascade", Gc, res))
             cands = [c for c in cands if np.isfinite(c[0])]
-            if cands:
-                top = min(cands, key=lambda c: c[0])
+            return min(cands, key=lambda c: c[0]) if cands else None
+
+        for n in targets:
+            top = candidates(n)
+            if top is not None:
                 if chosen is None or top[0] < chosen[0]:
                     chosen = top
                 if chosen[0] <= 1.0:
                     break
+        if order is None and chosen is not None and chosen[0] <= 1.0:
+            # the automatic order counts truncations of the full-order fit;
+            # a smaller degree can meet the tolerances once relocated (an
+            # exact factor does): fewer states while one stays within them
+            n = chosen[1] - 1
+            while n >= 1:
+                top = candidates(n)
+                if top is None or top[0] > 1.0:
+                    break
+                chosen, n = top, n - 1
         if chosen is None:   # neither at this degree: cascade, more states
             res = att(targets[0])
             Gc = Wd * res[2][3]
@@ -1023,8 +1172,10 @@ def fit_matrix_spectrum(omega, Phi, *, order=None, lam=None, basis=None,
     names = {key: val for key, val in labels.items() if val is not None}
     if sysname is not None:
         names["name"] = sysname
-    G_ss = ct.ss(G_ss.A, G_ss.B, k[:, None] * np.asarray(G_ss.C),
-                 k[:, None] * np.asarray(G_ss.D), **names)
+    G_rot = G_ss
+    T = k[:, None] * rot
+    G_ss = ct.ss(G_ss.A, G_ss.B, T @ np.asarray(G_ss.C),
+                 T @ np.asarray(G_ss.D), **names)
     poles = np.linalg.eigvals(G_ss.A)
     zeros = _transmission_zeros(G_ss)
     if np.any(poles.real >= 0) or np.any(zeros.real >= 0):
@@ -1033,12 +1184,13 @@ def fit_matrix_spectrum(omega, Phi, *, order=None, lam=None, basis=None,
             f"phase (max Re pole {poles.real.max():.3g}, max Re zero "
             f"{zeros.real.max(initial=-np.inf):.3g})")
     fit = MatrixSpectrumFit(
-        G=ct.tf(G_ss, **names), G_ss=G_ss, order=G_ss.nstates, lam=lam,
+        G=_normalized_tf(G_rot, rot, k, lam, names), G_ss=G_ss,
+        order=G_ss.nstates, lam=lam,
         basis=basis, omega=w, S=P, theta=theta, coefficients=pr.coefficients,
         H=pr.H, H_raw=H_raw, H_reduced=pr.H, positivity=pr, ssv=bal[1],
         prior=None if all(W is None for W in Ws) else Ws,
-        relative_degree=r_auto, scale=k, notes=notes, cycles=bool(cycles),
-        onesided=bool(onesided), method=method, weighting=weighting,
+        relative_degree=r_auto, scale=k, rotation=rot, notes=notes,
+        cycles=bool(cycles), onesided=bool(onesided), method=method, weighting=weighting,
         reduction="stochastic", refined=None, extrapolation="free",
         floor=None)
     err = fit.error_db()
