@@ -606,7 +606,7 @@ def simulate_profile(G, length, spacing, *, psd=None, seed=None,
 
     See Also
     --------
-    white_noise_response, gfs_control.road.white_noise_intensity
+    gfs_control.vehicles.white_noise_response, gfs_control.road.white_noise_intensity
 
     Examples
     --------
