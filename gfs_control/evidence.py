@@ -16,15 +16,16 @@ from dataclasses import replace
 import numpy as np
 
 from .likelihood import (Whittle, bic, bin_correlation, goodness_of_fit,
-                         log_spectrum_sd, spectral_lines, whittle_deviance)
+                         spectral_lines, whittle_deviance)
 from .objective import FilterResiduals
 from .polish import levenberg_marquardt
-from .refine import _interlaced, _log_spectrum, _pack, _unpack
+from .objective import _pack, _unpack
+from .refine import _interlaced
 from .score import Roots
 from .selection import Candidate
 from .stages import assemble, noisy_widths, resonance_finder
 
-__all__ = ["LikelihoodSearch", "log_spectrum_band"]
+__all__ = ["LikelihoodSearch"]
 
 #: A fit at a larger order is tried until the BIC has risen above its
 #: smallest value at this many orders in a row.
@@ -322,29 +323,6 @@ class LikelihoodSearch:
                 + ", ".join(f"{x:.4g}" for x in f) + " (spectral lines, or "
                 "resonances narrower than a bin) are fitted by its poles: "
                 "leaving them out scored a larger BIC")
-
-
-def log_spectrum_band(roots, likelihood, omega):
-    """Standard deviation of ``ln |G(j omega)|^2`` of a filter fitted by
-    :class:`~gfs_control.algorithm.LikelihoodSearch` (normalized units): the Fisher information
-    of its likelihood (:func:`~gfs_control.algorithm.log_spectrum_sd`).
-
-    Parameters
-    ----------
-    roots : Roots
-    likelihood : tuple
-        ``(w, dof, gamma, leakage)`` of the search's bins.
-    omega : ndarray
-        Normalized frequencies.
-    """
-    w, dof, gamma, (window, bin_width, detrend) = likelihood
-    prob = FilterResiduals(w, np.ones(w.size), max_points=w.size,
-                           leakage=window, bin_width=bin_width,
-                           detrend=detrend)
-    x, shape = _pack(roots.zeros, roots.poles, roots.gain)
-    J = prob.log_expectation(x, shape)[1]
-    Je = _log_spectrum(x, shape, np.asarray(omega, dtype=float) ** 2)[1]
-    return log_spectrum_sd(J, dof, Je, gamma)
 
 
 def _adapted(roots, m, n, w):

@@ -29,8 +29,9 @@ import control as ct
 
 from .quartercar import GOLDEN_CAR
 from .road import spatial_to_temporal_filter, _positive
+from .noise import stationary_covariance
 from .simulate import (_filter_and_intensity, simulate_profile,
-                       stationary_covariance, white_noise_response)
+                       white_noise_response)
 
 __all__ = ["half_car", "HalfCarStudy", "half_car_study", "TrackProfiles",
            "simulate_tracks"]

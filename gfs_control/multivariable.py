@@ -57,7 +57,7 @@ from .factor import spectral_factor
 from .placement import default_basis, find_resonances
 from .prior import check_prior, decay_prior, relative_degree
 from .reduction import _ct_balance, _project, _stochastic_balance
-from .result import SpectrumFit
+from .result import PLOTTERS, SpectrumFit
 from .summand import spectral_summand
 from .mv_coefficients import *  # noqa: F401,F403
 from .mv_coefficients import MatrixLstsq
@@ -66,12 +66,11 @@ from .mv_positivity import (MatrixPositiveRealFit,
                             enforce_matrix_positive_real,
                             is_matrix_positive_real, matrix_response,
                             matrix_spectrum_minimum, matrix_summand_spectrum)
-from .halfcar import *  # noqa: F401,F403
-from . import mv_coefficients as _mvc, mv_positivity as _mvp, halfcar as _hc
+from . import mv_coefficients as _mvc, mv_positivity as _mvp
 
 # one import line in __init__ exports the p x p stages and the half car too
 __all__ = ["MatrixSpectrumFit", "fit_matrix_spectrum", "matrix_filter_spectrum",
-           "coherence_of"] + _mvc.__all__ + _mvp.__all__ + _hc.__all__
+           "coherence_of"] + _mvc.__all__ + _mvp.__all__
 
 _FLOOR = 0.1   # positivity floor: Phi_hat >= Phi / 10 (SISO: -10 dB)
 _POSITIVITY = ("auto", "constrained", "lift", "raise")
@@ -227,7 +226,7 @@ class MatrixSpectrumFit(SpectrumFit):
             raise ValueError(
                 f"band is not available for p x p fits, got {band=!r}; "
                 "leave band=None for the covariance matrix")
-        from .simulate import stationary_covariance
+        from .noise import stationary_covariance
 
         G = self.G_ss
         p = G.noutputs
@@ -386,9 +385,7 @@ class MatrixSpectrumFit(SpectrumFit):
         >>> axs.shape, axs[1, 0].get_xlabel(), axs[0, 1].get_title()
         ((2, 2), '$\\\\omega$ [rad/s]', 'phase 0-1')
         """
-        from .plotting import _plot_matrix_fit
-
-        return _plot_matrix_fit(self, fig=fig, ax=ax, **kwargs)
+        return PLOTTERS["matrix"](self, fig=fig, ax=ax, **kwargs)
 
 
 def _as_matrix_samples(omega, Phi, hermitian_tol, psd_tol):

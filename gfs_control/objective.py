@@ -25,14 +25,168 @@ Examples
 True
 """
 
+import functools
+
 import numpy as np
 
 from .leakage import LeakageOperator, dft_bin_width
-from .placement import noise_level
+from .likelihood import log_spectrum_sd
+from .placement import NOISY_DB, noise_level
 
-__all__ = ["LogError", "FilterResiduals"]
+__all__ = ["LogError", "FilterResiduals", "log_spectrum_band"]
 
 _DB = 10.0 / np.log(10.0)
+
+
+def _sections(roots):
+    """Split stable roots into 2nd-order (a1, a0) pairs and 1st-order c's."""
+    r = np.asarray(roots, dtype=complex)
+    tol = 1e-9 * np.maximum(1.0, np.abs(r))
+    cpx = r[r.imag > tol]
+    real = np.sort(r[np.abs(r.imag) <= tol].real)
+    secs = [(-2.0 * q.real, abs(q) ** 2) for q in cpx]
+    while real.size >= 2:  # neighbouring real roots share a section
+        secs.append((-(real[0] + real[1]), real[0] * real[1]))
+        real = real[2:]
+    return secs, [-x for x in real]
+
+
+def _roots(secs, first):
+    out = []
+    for a1, a0 in secs:
+        out.extend(np.roots([1.0, a1, a0]))
+    out.extend(-c for c in first)
+    return np.array(out, dtype=complex)
+
+
+def _wz(secs):
+    """(a1, a0) -> (natural frequency, damping); a real pair has zeta > 1."""
+    return [(np.sqrt(a0), a1 / (2.0 * np.sqrt(a0))) for a1, a0 in secs]
+
+
+def _pack(zeros, poles, gain):
+    zs, zf = _sections(zeros)
+    ps, pf = _sections(poles)
+    x = np.log(np.r_[np.ravel(_wz(zs)), zf, np.ravel(_wz(ps)), pf,
+                     gain].astype(float))
+    return x, (len(zs), len(zf), len(ps), len(pf))
+
+
+def _unpack(x, shape):
+    e = np.exp(np.minimum(np.maximum(x, -300.0), 300.0))
+    nzs, nzf, nps, npf = shape
+    i = 0
+    zs = e[i:i + 2 * nzs].reshape(-1, 2); i += 2 * nzs
+    zf = e[i:i + nzf]; i += nzf
+    ps = e[i:i + 2 * nps].reshape(-1, 2); i += 2 * nps
+    pf = e[i:i + npf]
+
+    def a(wz):  # (wn, zeta) -> (a1, a0)
+        return [(2 * z * wn, wn * wn) for wn, z in wz]
+
+    return _roots(a(zs), zf), _roots(a(ps), pf), e[-1]
+
+
+@functools.lru_cache(maxsize=64)
+def _slots(shape):
+    """Indices of the log wn of the sections and of the first-order
+    sections in the parameters, their signs (+1 zeros, -1 poles), and the
+    indices of the sections' log zeta."""
+    nzs, nzf, nps, npf = shape
+    iw = np.r_[2 * np.arange(nzs), 2 * nzs + nzf + 2 * np.arange(nps)]
+    i1 = np.r_[2 * nzs + np.arange(nzf), 2 * (nzs + nps) + nzf + np.arange(npf)]
+    return (iw.astype(int), i1.astype(int), np.r_[np.ones(nzs), -np.ones(nps)],
+            np.r_[np.ones(nzf), -np.ones(npf)], iw.astype(int) + 1)
+
+
+def _log_spectrum(x, shape, w2):
+    """``ln |G(j omega)|^2`` and its Jacobian in the log parameters."""
+    e = np.exp(np.minimum(np.maximum(x, -300.0), 300.0))
+    iw, i1, s2, s1, iz = _slots(shape)
+    w2c = w2[:, None]
+    J = np.empty((w2.size, x.size))   # every column is set below
+    J[:, -1] = 2.0
+    wn, z = e[iw], e[iz]
+    a1, a0 = 2.0 * z * wn, wn * wn
+    q = a0 - w2c
+    t = a1 * a1 * w2c
+    d = q * q + t
+    j1 = s2 * (2.0 * t / d)                       # d/d log a1 (= d/d log zeta)
+    j0 = s2 * (2.0 * q * a0 / d)                  # d/d log a0
+    J[:, iw] = j1 + 2.0 * j0                      # d/d log wn
+    J[:, iz] = j1
+    c2 = e[i1] ** 2
+    d1 = w2c + c2
+    J[:, i1] = s1 * (2.0 * c2 / d1)
+    val = (2.0 * x[-1] + np.log(d) @ s2 + np.log(d1) @ s1)
+    return val, J
+
+
+def _binned(omega, S, max_points):
+    """Samples (averaged in log-spaced bins if more than `max_points`) and
+    their least-squares weights.
+
+    A bin is averaged only where that loses nothing: on a noisy estimate
+    (:func:`~gfs_control.algorithm.noise_level` above :data:`~gfs_control.algorithm.NOISY_DB`) always, on samples of a
+    spectrum only where ``log S`` is a straight line in ``log omega`` within
+    the bin (to 0.01 dB), so that a sharp peak keeps its samples.  A sample
+    at ``omega = 0`` is kept as it is, with the weight of the lowest one.
+
+    A point's squared weight is ``sqrt(n * L)``: ``n`` samples covering a
+    log-frequency width ``L`` (in mean sample widths), the geometric mean of
+    one weight per sample and one per unit of log frequency.  On a
+    logarithmic grid both are the same; on the linear grid of an FFT
+    estimate weighting by samples leaves the lowest decade with 1 % of the
+    weight (unfitted), and weighting by width lets its few noisy samples
+    carry a hundred times the weight of one at the top.
+    """
+    zero = (omega == 0) & (S > 0)
+    ok = (omega > 0) & (S > 0)
+    w, s = omega[ok], S[ok]
+    lw = np.log(w)
+    d = np.gradient(lw) if w.size > 1 else np.ones(w.size)
+    d = d / d.mean()
+    if w.size <= max_points:
+        wb, lsb, wtb = w, np.log(s), d ** 0.25
+    else:
+        wb, lsb, wtb = _log_bins(lw, np.log(s), d, max_points,
+                                 noise_level(w, s) > NOISY_DB)
+    if np.any(zero):
+        wb = np.r_[np.zeros(np.count_nonzero(zero)), wb]
+        lsb = np.r_[np.log(S[zero]), lsb]
+        wtb = np.r_[np.full(np.count_nonzero(zero), wtb[0] if wtb.size else 1.0),
+                    wtb]
+    return wb, lsb, wtb
+
+
+def _log_bins(lw, ls, d, max_points, noisy):
+    """Averages in `max_points` log-spaced bins; see :func:`_binned`."""
+    edges = np.linspace(lw[0], lw[-1], max_points + 1)
+    idx = np.clip(np.searchsorted(edges, lw, side="right") - 1,
+                  0, max_points - 1)
+    cnt = np.bincount(idx, minlength=max_points)
+    sx = np.bincount(idx, lw, max_points)
+    sy = np.bincount(idx, ls, max_points)
+    width = np.bincount(idx, d, max_points)
+    k = cnt > 0
+    keep = np.zeros(lw.size, dtype=bool)  # samples not averaged
+    if not noisy:
+        # straight line through each bin (least squares), and its residual
+        n = np.maximum(cnt, 1)
+        mx, my = sx / n, sy / n
+        sxx = np.bincount(idx, (lw - mx[idx]) ** 2, max_points)
+        sxy = np.bincount(idx, (lw - mx[idx]) * (ls - my[idx]), max_points)
+        slope = np.where(sxx > 0, sxy / np.where(sxx > 0, sxx, 1.0), 0.0)
+        res = np.abs(ls - my[idx] - slope[idx] * (lw - mx[idx]))
+        worst = np.zeros(max_points)
+        np.maximum.at(worst, idx, res)
+        curved = worst > 0.01 / _DB
+        keep = curved[idx]
+        k &= ~curved
+    w_out = np.r_[np.exp(sx[k] / cnt[k]), np.exp(lw[keep])]
+    order = np.argsort(w_out, kind="stable")
+    return (w_out[order], np.r_[sy[k] / cnt[k], ls[keep]][order],
+            np.r_[(cnt[k] * width[k]) ** 0.25, d[keep] ** 0.25][order])
 
 
 class LogError:
@@ -105,7 +259,6 @@ class FilterResiduals:
     def __init__(self, omega, S, *, max_points=1024, leakage=None,
                  bin_width=None, detrend="constant", min_width=0.25,
                  loss=None):
-        from .refine import _binned     # the binning is the refinement's
         omega = np.asarray(omega, dtype=float)
         w, ls, wt = _binned(omega, np.asarray(S, dtype=float), max_points)
         self.w, self.log_samples, self.weights = w, ls, wt
@@ -165,7 +318,6 @@ class FilterResiduals:
 
     def box_for(self, x, shape):
         """The default box widened to hold the log parameters `x`."""
-        from .refine import _slots
         iw, i1, _, _, iz = _slots(shape)
         lw = x[np.r_[iw, i1]]
         b = self.box
@@ -177,7 +329,6 @@ class FilterResiduals:
         """Parameters ``y`` of the filter `x` (log parameters, as
         ``gfs_control.refine._pack`` gives them), projected into the
         bounds of `box` (default: a box that holds `x`), and the bounds."""
-        from .refine import _slots
         box = self.box_for(x, shape) if box is None else box
         lo, hi = self.bounds(shape, box)
         iw, _, _, _, iz = _slots(shape)
@@ -191,7 +342,6 @@ class FilterResiduals:
         return self._to_x(y, shape)[0]
 
     def _to_x(self, y, shape):
-        from .refine import _slots
         iw, _, _, _, iz = _slots(shape)
         x = np.array(y, dtype=float)
         lzr, dlzr = self.zeta_req(y[iw])
@@ -203,7 +353,6 @@ class FilterResiduals:
         """``v`` (the model's log spectrum at ``w``, through the window at
         an estimate's lowest bins) and ``dv/dx`` in the log parameters
         `x` (``gfs_control.refine._pack``)."""
-        from .refine import _log_spectrum
         v, J = _log_spectrum(x, shape, self._w2)
         leak = self.leak
         if leak is not None:  # the estimate's expectation, low bins
@@ -216,7 +365,6 @@ class FilterResiduals:
 
     def log_spectrum(self, y, shape):
         """``v`` (:meth:`log_expectation`) and ``dv/dy``."""
-        from .refine import _slots
         iw, _, _, _, iz = _slots(shape)
         x, zr, dlzr = self._to_x(y, shape)
         v, J = self.log_expectation(x, shape)
@@ -248,3 +396,26 @@ class FilterResiduals:
         e = self.errors(y, shape)
         return (float(np.sqrt(np.average(e * e, weights=self.weights ** 2))),
                 float(np.max(np.abs(e))))
+
+
+def log_spectrum_band(roots, likelihood, omega):
+    """Standard deviation of ``ln |G(j omega)|^2`` of a filter fitted by
+    :class:`~gfs_control.algorithm.LikelihoodSearch` (normalized units): the Fisher information
+    of its likelihood (:func:`~gfs_control.algorithm.log_spectrum_sd`).
+
+    Parameters
+    ----------
+    roots : Roots
+    likelihood : tuple
+        ``(w, dof, gamma, leakage)`` of the search's bins.
+    omega : ndarray
+        Normalized frequencies.
+    """
+    w, dof, gamma, (window, bin_width, detrend) = likelihood
+    prob = FilterResiduals(w, np.ones(w.size), max_points=w.size,
+                           leakage=window, bin_width=bin_width,
+                           detrend=detrend)
+    x, shape = _pack(roots.zeros, roots.poles, roots.gain)
+    J = prob.log_expectation(x, shape)[1]
+    Je = _log_spectrum(x, shape, np.asarray(omega, dtype=float) ** 2)[1]
+    return log_spectrum_sd(J, dof, Je, gamma)

@@ -24,7 +24,7 @@ import numpy as np
 import control as ct
 
 from .response import _siso
-from .result import SpectrumFit
+from .result import PLOTTERS, SpectrumFit
 
 
 __all__ = ["plot_fit", "bode_filter", "plot_hsv"]
@@ -541,3 +541,8 @@ def _plot_matrix_fit(fit, *, fig=None, ax=None, omega=None, cycles=None,
         elif not fig.get_suptitle():
             fig.suptitle(_display_name(fit.G))
     return axs
+
+
+# the results' plot() methods call these (result.py cannot import this module:
+# plots stand above the results)
+PLOTTERS.update(fit=plot_fit, matrix=_plot_matrix_fit)

@@ -32,9 +32,9 @@ import numpy as np
 import control as ct
 
 from .road import spatial_to_temporal_filter, _positive
-from .simulate import (MAX_SAMPLES, stationary_covariance, white_noise_response,
-                       _check_max_samples, _check_stationary,
-                       _filter_and_intensity, _n_samples, _rng, _stable_ss)
+from .noise import _check_stationary, _stable_ss, stationary_covariance
+from .simulate import (MAX_SAMPLES, white_noise_response, _check_max_samples,
+                       _filter_and_intensity, _n_samples, _rng)
 
 __all__ = ["GOLDEN_CAR", "quarter_car", "RideStudy", "ride_study"]
 

@@ -17,6 +17,11 @@ _DB = 10.0 / np.log(10.0)
 
 __all__ = ["SpectrumFit"]
 
+#: The plot functions of the results, ``{"fit": ..., "matrix": ...}``, set
+#: by :mod:`gfs_control.plotting` when it is imported (the package imports
+#: it): plots stand above the results, and nothing here imports them.
+PLOTTERS = {}
+
 
 class SpectrumFit:
     """Result of :func:`~gfs_control.fit_spectrum`.
@@ -160,7 +165,7 @@ class SpectrumFit:
         >>> bool(np.isclose(ct.norm(Gd, 2) ** 2, fit.variance(), rtol=1e-6))
         True
         """
-        from .simulate import discretize_noise
+        from .noise import discretize_noise
 
         return discretize_noise(self.G_ss, dt, intensity=self.noise_intensity)
 
@@ -370,7 +375,7 @@ class SpectrumFit:
         True
         """
         from scipy.stats import norm
-        from .evidence import log_spectrum_band
+        from .objective import log_spectrum_band
 
         if self._likelihood is None:
             raise ValueError(
@@ -400,9 +405,7 @@ class SpectrumFit:
         >>> len(axs)
         2
         """
-        from .plotting import plot_fit
-
-        return plot_fit(self, **kwargs)
+        return PLOTTERS["fit"](self, **kwargs)
 
     def error_db(self, omega=None, S=None):
         """Error ``10 log10(|G|^2 / S)`` in dB (default: at the samples).

@@ -16,7 +16,8 @@ Examples
 
 from .quartercar import *  # noqa: F401,F403
 from .halfcar import *  # noqa: F401,F403
-from .simulate import stationary_covariance, white_noise_response  # noqa: F401
+from .noise import stationary_covariance  # noqa: F401
+from .simulate import white_noise_response  # noqa: F401
 from . import quartercar as _qc, halfcar as _hc, simulate as _sim
 
 #: The modules whose public names this namespace holds.
