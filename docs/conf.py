@@ -38,6 +38,7 @@ extensions = [
     "sphinx.ext.mathjax",
     "numpydoc",
     "myst_nb",
+    "gfs_api",      # bare names in docstrings found on the face or in a namespace
 ]
 # No intersphinx: the build must not need the network, and the inventories
 # of numpy, scipy and python-control are only online.  Every reference to

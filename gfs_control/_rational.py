@@ -2,13 +2,13 @@
 
 A spectrum ``S = |G(j omega)|^2`` of a rational filter with n poles and
 relative degree r is a rational function of ``x = omega^2``, and vector
-fitting of it (:func:`~gfs_control.algorithm.vector_fit`, the Sanathanan-Koerner iteration in
+fitting of it (:func:`vector_fit`, the Sanathanan-Koerner iteration in
 partial fractions) recovers it exactly whatever the sampling, so a
 resonance narrower than the sample spacing, which the orthonormal-basis
 estimate of a fixed basis resolves only slowly, is recovered exactly.
 :func:`rational_start` runs it from poles and zeros interlaced over the
 band, without a previous estimate.  The candidate it returns is scored like
-every other start (:class:`~gfs_control.algorithm.Scorer`); it is used only where it scores better.
+every other start (:class:`Scorer`); it is used only where it scores better.
 """
 
 import numpy as np
@@ -36,7 +36,7 @@ def rational_start(omega, S, n, r):
     Returns
     -------
     Roots or None
-        Unit gain (the caller's measure sets it, :meth:`~gfs_control.algorithm.Scorer.fit_gain`);
+        Unit gain (the caller's measure sets it, :meth:`Scorer.fit_gain`);
         None if the vector fit fails (no iterate positive at every sample),
         puts a zero more than a thousand times above the band (the data
         then have a higher relative degree), or there are too few samples.

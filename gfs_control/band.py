@@ -1,6 +1,6 @@
 """The last stage of a fit: what the filter does outside the data band.
 
-White noise through ``fit.G`` has the variance :meth:`~gfs_control.SpectrumFit.variance`,
+White noise through ``fit.G`` has the variance :meth:`SpectrumFit.variance`,
 over the whole axis, while the data only cover ``[omega_min, omega_max]``.
 
 * ``gfs.band.flat_level_missed`` and ``gfs.band.choose_extrapolation``
@@ -9,7 +9,7 @@ over the whole axis, while the data only cover ``[omega_min, omega_max]``.
   extension is kept only where the free filter leaves ``S(omega_min)`` by
   more than ``FLAT_DB`` below the band and holding it costs at most
   ``max(0.05 dB, 10 %)`` of in-band error.
-* :func:`~gfs_control.algorithm.band_check` measures how much of the variance lies below and above
+* :func:`band_check` measures how much of the variance lies below and above
   the band, and how level the spectrum stays below it with
   ``extrapolation='flat'``.  (It makes no guess at Hz passed as rad per
   unit: a peak at a round frequency is as likely in either unit.)
@@ -17,7 +17,7 @@ over the whole axis, while the data only cover ``[omega_min, omega_max]``.
   the integral of the samples.
 
 Each says so in notes and, where a figure a user takes from the filter is
-not the data's, in a :class:`~gfs_control.FitWarning`.
+not the data's, in a :class:`FitWarning`.
 """
 
 import numpy as np
@@ -45,7 +45,7 @@ OUTSIDE_SHARE = 0.5
 
 def _below_deviation(roots, samples):
     """Largest dB distance of the (normalized) filter `roots` from the
-    flat level of `samples` (:func:`~gfs_control.algorithm.extend_below`), from the bottom of its
+    flat level of `samples` (:func:`extend_below`), from the bottom of its
     extension up to ``omega_min``."""
     w = samples.w[samples.w > 0]
     grid = np.geomspace(w[0], w[samples.n_below], 200)
@@ -130,7 +130,7 @@ def band_check(fit, samples):
         The returned fit.
     samples : Samples
         The samples it was fitted to, with the flat extrapolation of
-        :func:`~gfs_control.algorithm.extend_below` if there is one (``samples.n_below``).
+        :func:`extend_below` if there is one (``samples.n_below``).
 
     Returns
     -------
@@ -201,7 +201,7 @@ def variance_check(fit, samples, search):
     spectrum at the same frequencies, so that a grid too coarse for a sharp
     peak (where the rule itself is off) does not count against an exact
     filter; the warning states the filter's exact figure,
-    ``fit.variance(band)`` (:func:`~gfs_control.algorithm.band_power`), beside the samples'.
+    ``fit.variance(band)`` (:func:`band_power`), beside the samples'.
 
     Parameters
     ----------

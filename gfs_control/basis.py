@@ -64,7 +64,7 @@ _KINDS = ("fir", "laguerre", "kautz", "takenaka_malmquist")
 
 
 def _check_poles(poles):
-    """Poles for :class:`~gfs_control.algorithm.OrthonormalBasis`: 1-D, inside the disc, pairs adjacent.
+    """Poles for :class:`OrthonormalBasis`: 1-D, inside the disc, pairs adjacent.
 
     Returns a complex array with each conjugate pair written positive
     imaginary part first, as the cascade expects.
@@ -99,8 +99,8 @@ def _check_poles(poles):
 class OrthonormalBasis:
     """Real rational orthonormal basis with prescribed discrete-time poles.
 
-    Build one with :func:`~gfs_control.fir`, :func:`~gfs_control.laguerre`, :func:`~gfs_control.kautz` or
-    :func:`~gfs_control.takenaka_malmquist` rather than directly.
+    Build one with :func:`fir`, :func:`laguerre`, :func:`kautz` or
+    :func:`takenaka_malmquist` rather than directly.
 
     Parameters
     ----------
@@ -326,7 +326,7 @@ def laguerre(pole, M):
     ----------
     pole : float
         Real discrete-time pole, ``-1 < pole < 1``.  Use
-        :func:`~gfs_control.algorithm.poles_to_discrete` to place it from a continuous-time pole.
+        :func:`poles_to_discrete` to place it from a continuous-time pole.
     M : int
         Number of basis functions.
 

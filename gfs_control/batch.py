@@ -1,8 +1,8 @@
-"""Many spectra at once: :func:`~gfs_control.fit_spectra`, serial or on any executor.
+"""Many spectra at once: :func:`fit_spectra`, serial or on any executor.
 
 A survey (road segments, wind records, test runs) gives many spectra, often
-on one frequency grid.  :func:`~gfs_control.fit_spectra` fits each with
-:func:`~gfs_control.fit_spectrum`, in-process or on a ``concurrent.futures.Executor``:
+on one frequency grid.  :func:`fit_spectra` fits each with
+:func:`fit_spectrum`, in-process or on a ``concurrent.futures.Executor``:
 a ``ProcessPoolExecutor``, or the ``client.get_executor()`` of a
 ``dask.distributed`` cluster (``pip install 'gfs_control[distributed]'``).
 Results come back in input order, a failure in the place of its spectrum.
@@ -33,7 +33,7 @@ def fit_spectra(omega, S_rows=None, *, executor=None, errors="return",
                 progress=None, chunksize=None, **fit_kwargs):
     """Fit shaping filters to many spectra, serially or on an executor.
 
-    Each spectrum is fitted by :func:`~gfs_control.fit_spectrum` with the same options;
+    Each spectrum is fitted by :func:`fit_spectrum` with the same options;
     the results come back as a list in input order.  Two forms:
 
     - ``fit_spectra(omega, S_rows)``: K spectra on one grid, `omega` of
@@ -45,11 +45,11 @@ def fit_spectra(omega, S_rows=None, *, executor=None, errors="return",
     Parameters
     ----------
     omega : array_like, shape (N,), or sequence of (omega, S) pairs
-        The common frequency grid (as for :func:`~gfs_control.fit_spectrum`), or, with
+        The common frequency grid (as for :func:`fit_spectrum`), or, with
         ``S_rows=None``, the pairs.
     S_rows : array_like, shape (K, N), or sequence of K arrays, optional
         One spectrum per row, sampled at `omega`.  Rows of shape (N, p, p)
-        (density matrices) are fitted by :func:`~gfs_control.fit_matrix_spectrum`.
+        (density matrices) are fitted by :func:`fit_matrix_spectrum`.
     executor : concurrent.futures.Executor, optional
         Where the fits run: a ``ProcessPoolExecutor``, or
         ``client.get_executor()`` of a ``dask.distributed.Client`` (so a
@@ -58,7 +58,7 @@ def fit_spectra(omega, S_rows=None, *, executor=None, errors="return",
     errors : {'return', 'raise'}
         What a spectrum that cannot be fitted gives: 'return' (default)
         the exception object in its place in the list, the other fits
-        unaffected, and one :class:`~gfs_control.FitWarning` for the batch that names
+        unaffected, and one :class:`FitWarning` for the batch that names
         the failed items; 'raise' raises the first failure that comes back
         (in input order when serial), after cancelling the fits not yet
         started, as an exception of the same type whose message starts
@@ -78,7 +78,7 @@ def fit_spectra(omega, S_rows=None, *, executor=None, errors="return",
         on that, in tasks of 100 fits (seconds each) it is negligible.
         Ignored when serial.
     **fit_kwargs
-        Options of :func:`~gfs_control.fit_spectrum` (``order=``, ``lam=``, ``basis=``,
+        Options of :func:`fit_spectrum` (``order=``, ``lam=``, ``basis=``,
         ``cycles=``, ...), the same for every spectrum.
 
     Returns
@@ -98,10 +98,10 @@ def fit_spectra(omega, S_rows=None, *, executor=None, errors="return",
     ValueError
         For malformed arguments (lengths that do not match, a bad `errors`
         value, an `executor` that is not an Executor, an option of
-        :func:`~gfs_control.fit_spectrum` out of range), before any fit runs; the
+        :func:`fit_spectrum` out of range), before any fit runs; the
         message names the argument.
     TypeError
-        For a keyword that :func:`~gfs_control.fit_spectrum` does not take.
+        For a keyword that :func:`fit_spectrum` does not take.
     Exception
         With ``errors='raise'``, the first failure, its message starting
         with ``item i:``.
@@ -133,10 +133,10 @@ def fit_spectra(omega, S_rows=None, *, executor=None, errors="return",
     speed-up here anyway) warnings of concurrent fits may be attributed to
     the wrong spectrum.
 
-    The results are the fits that :func:`~gfs_control.fit_spectrum` gives for each
+    The results are the fits that :func:`fit_spectrum` gives for each
     spectrum in a loop, whatever the executor: a fit depends on its data
     and options only.  Workers send fits back pickled; a
-    :class:`~gfs_control.SpectrumFit` pickles (its state-space systems are stored by
+    :class:`SpectrumFit` pickles (its state-space systems are stored by
     their matrices and signal names).
 
     Fits are small dense problems: several worker processes, each with a

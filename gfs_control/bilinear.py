@@ -127,7 +127,7 @@ def c2d_bilinear(sys, lam):
 
 
 def _c2d(A, B, C, D, lam):
-    """Arrays of :func:`~gfs_control.algorithm.c2d_bilinear` (n >= 1)."""
+    """Arrays of :func:`c2d_bilinear` (n >= 1)."""
     M = lam * np.eye(A.shape[0]) - A
     LB = np.linalg.solve(M, B)
     CL = np.linalg.solve(M.T, C.T).T
@@ -137,7 +137,7 @@ def _c2d(A, B, C, D, lam):
 
 
 def _d2c(A, B, C, D, lam):
-    """Arrays of :func:`~gfs_control.algorithm.d2c_bilinear` (n >= 1, no eigenvalue at -1)."""
+    """Arrays of :func:`d2c_bilinear` (n >= 1, no eigenvalue at -1)."""
     ApI = A + np.eye(A.shape[0])
     KB = np.linalg.solve(ApI, B)
     CK = np.linalg.solve(ApI.T, C.T).T
@@ -156,7 +156,7 @@ def d2c_bilinear(sysd, lam):
         C = sqrt(2 lam) Cd K, D = Dd - Cd K Bd.
 
     python-control has no discrete-to-continuous conversion; this is the exact
-    inverse of :func:`~gfs_control.algorithm.c2d_bilinear`.
+    inverse of :func:`c2d_bilinear`.
 
     Parameters
     ----------
@@ -202,8 +202,8 @@ def d2c_bilinear(sysd, lam):
 def poles_to_discrete(poles, lam):
     """Map continuous-time poles to the discrete domain, ``z = (lam+s)/(lam-s)``.
 
-    Use it to place the poles of a basis (:func:`~gfs_control.takenaka_malmquist`,
-    :func:`~gfs_control.laguerre`, :func:`~gfs_control.kautz`) from prior knowledge of the continuous-time
+    Use it to place the poles of a basis (:func:`takenaka_malmquist`,
+    :func:`laguerre`, :func:`kautz`) from prior knowledge of the continuous-time
     spectrum.  Stable poles (``Re s < 0``) map inside the unit disc.
 
     Examples

@@ -4,18 +4,18 @@
 spectrum of Akcay & Turkay's Section V; ``python -m gfs_control fit FILE``
 fits a table of frequency and spectrum samples.  Both print the filter
 (zeros, poles, gain), the error over the band and the Hankel singular values,
-and can write the filter as JSON (:func:`~gfs_control.save_filter`) and a PNG figure.
+and can write the filter as JSON (:func:`save_filter`) and a PNG figure.
 
-``--json OUT`` writes as :func:`~gfs_control.save_filter` does: a regular file is
+``--json OUT`` writes as :func:`save_filter` does: a regular file is
 replaced only once the new one is complete, a character device or FIFO
 (``/dev/stdout``, a named pipe) is written into, a socket is refused.
 
 Exit status: 0 on success, 1 if the fit fails (for example
-:class:`~gfs_control.NotPositiveRealError`), 2 for bad arguments (``--order 0``,
+:class:`NotPositiveRealError`), 2 for bad arguments (``--order 0``,
 ``--lam nan``), an unreadable or malformed input file, or an output that
 cannot be written (``--json /dev/full``: no space left on the device).
 "Wrote OUT" is printed only once OUT is written.  Errors are one line on
-stderr, and so is each warning of the fit (a :class:`~gfs_control.FitWarning`).
+stderr, and so is each warning of the fit (a :class:`FitWarning`).
 """
 
 import argparse

@@ -163,14 +163,14 @@ def constrained_lstsq_coefficients(basis, theta, S, theta_c, floor, *,
 
     Solves ``min ||W (Theta_N c - S)||`` subject to
     ``Theta(theta_c) c >= floor`` exactly (LSI by NNLS).  Use it through
-    :func:`~gfs_control.algorithm.enforce_positive_real`, which picks the constraint points so that
+    :func:`enforce_positive_real`, which picks the constraint points so that
     the result is strictly positive real on the whole circle.
 
     Parameters
     ----------
     basis : OrthonormalBasis
     theta, S, weights
-        As in :func:`~gfs_control.algorithm.lstsq_coefficients`.
+        As in :func:`lstsq_coefficients`.
     theta_c : array_like, shape (L,)
         Constraint angles.
     floor : array_like, shape (L,)
@@ -265,7 +265,7 @@ def dft_coefficients(theta, S, M, *, n_grid=None, kind="linear", s_pi=0.0):
     """FIR coefficients by the inverse DFT of uniformly resampled data, eq. (34).
 
     The samples are interpolated onto ``K + 1`` uniform points on [0, pi]
-    (:func:`~gfs_control.algorithm.uniform_grid_samples`), extended evenly to 2K points
+    (:func:`uniform_grid_samples`), extended evenly to 2K points
     (``S~_{K+l} = S~_{K-l}``), and ``c_k = (1/2K) sum_l S~_l e^{j 2 pi k l/2K}``.
 
     Parameters
@@ -275,9 +275,9 @@ def dft_coefficients(theta, S, M, *, n_grid=None, kind="linear", s_pi=0.0):
     M : int
         Number of FIR basis functions.
     n_grid : int, optional
-        K; default :func:`~gfs_control.algorithm.dft_grid_size` (M); must be at least ``M + 1``.
+        K; default :func:`dft_grid_size` (M); must be at least ``M + 1``.
     kind, s_pi
-        See :func:`~gfs_control.algorithm.uniform_grid_samples`.
+        See :func:`uniform_grid_samples`.
 
     Returns
     -------

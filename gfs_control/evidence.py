@@ -1,14 +1,14 @@
 """The decisions of a fit to an estimate, made by its likelihood.
 
 On an estimate whose degrees of freedom are known (``fit_spectrum(dof=)``,
-:func:`~gfs_control.fit_signal`) or read off its scatter, :class:`~gfs_control.algorithm.LikelihoodSearch`
-takes the place of :class:`~gfs_control.algorithm.OrderSearch`: each filter is polished by
-maximum likelihood (the Whittle deviance, :class:`~gfs_control.algorithm.Whittle`, through the
+:func:`fit_signal`) or read off its scatter, :class:`LikelihoodSearch`
+takes the place of :class:`OrderSearch`: each filter is polished by
+maximum likelihood (the Whittle deviance, :class:`Whittle`, through the
 window's kernel at the lowest bins), in the stable, minimum-phase
 parametrization of the refinement; the order and the relative degree (1 or
 2, and the one read at the top of the band) are those of the smallest BIC
-(:func:`~gfs_control.algorithm.bic`, corrected for the correlation of neighbouring bins).  A
-spectral line (:func:`~gfs_control.algorithm.spectral_lines`) is taken out of the fit and named.
+(:func:`bic`, corrected for the correlation of neighbouring bins).  A
+spectral line (:func:`spectral_lines`) is taken out of the fit and named.
 """
 
 from dataclasses import replace
@@ -53,7 +53,7 @@ class LikelihoodSearch:
     Attributes
     ----------
     gamma : float
-        Bin correlation of the window (:func:`~gfs_control.algorithm.bin_correlation`).
+        Bin correlation of the window (:func:`bin_correlation`).
     tried : dict
         ``(order, relative degree)`` -> Candidate.
     lines : list of ndarray
@@ -64,7 +64,7 @@ class LikelihoodSearch:
     largest : int
         The largest order tried.
     p_value : float or None
-        Goodness of fit of the returned filter (:func:`~gfs_control.algorithm.goodness_of_fit`).
+        Goodness of fit of the returned filter (:func:`goodness_of_fit`).
     missed : str or None
         Warning text: with ``order=None``, the model family does not
         explain the estimate even at the largest order tried.
@@ -98,7 +98,7 @@ class LikelihoodSearch:
         return cand.roots.zeros.size + cand.roots.poles.size + 1
 
     def criterion(self, cand):
-        """The BIC of a candidate (:func:`~gfs_control.algorithm.bic`)."""
+        """The BIC of a candidate (:func:`bic`)."""
         n = int(np.count_nonzero(self.dof > 0))
         return bic(self._deviance(cand.roots), self.n_params(cand), n,
                    self.gamma)
@@ -203,7 +203,7 @@ class LikelihoodSearch:
     def run(self):
         """The candidate to return.
 
-        Where the estimate has spectral lines (:func:`~gfs_control.algorithm.spectral_lines`), the
+        Where the estimate has spectral lines (:func:`spectral_lines`), the
         search runs again with their bins left out.  The lines are left out
         if that is the smaller BIC over all the bins, the lines' bins
         counted as free values (one parameter each, deviance 0): the line

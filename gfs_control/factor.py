@@ -59,10 +59,10 @@ def spectral_factor(H, *, check=True):
     ----------
     H : control.StateSpace
         Discrete-time spectral summand ``(A, F, C, E/2)``, stable; SISO, or
-        square p x p (:func:`~gfs_control.algorithm.spectral_summand` with matrix coefficients).
+        square p x p (:func:`spectral_summand` with matrix coefficients).
     check : bool
         Test strict positive realness on the whole circle first (exact, see
-        :func:`~gfs_control.algorithm.spectrum_minimum`, :func:`~gfs_control.algorithm.matrix_spectrum_minimum`), and the
+        :func:`spectrum_minimum`, :func:`matrix_spectrum_minimum`), and the
         factor's stability and minimum phase after.
 
     Returns

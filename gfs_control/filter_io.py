@@ -5,7 +5,7 @@ A filter file is a JSON object (``"format": "gfs_control.filter"``,
 python-control's coefficient order (``num``, ``den``, highest power first, as
 ``ct.tf`` takes them), with the same filter as ``zeros``, ``poles`` and
 ``gain`` (``[re, im]`` pairs; ``G = gain * prod(s - z) / prod(s - p)``).  A
-p x p filter (a :class:`~gfs_control.MatrixSpectrumFit`) is stored whole in state space,
+p x p filter (a :class:`MatrixSpectrumFit`) is stored whole in state space,
 its ``A``, ``B``, ``C``, ``D`` and state names (``"form": "ss"``).  Every
 file keeps the system's ``name``, ``inputs`` and ``outputs``, the sampling
 time ``dt`` (0 for continuous time), and, for a fit, ``lam``, ``order``,
@@ -13,7 +13,7 @@ time ``dt`` (0 for continuous time), and, for a fit, ``lam``, ``order``,
 data band ``omega_min``, ``omega_max`` (rad/unit, as ``fit.omega``) and a
 summary of the fit; free-form ``meta`` goes with it.  Floats are written
 with full precision, so the coefficients round-trip exactly.
-:func:`~gfs_control.read_spectrum` reads the two-column tables of frequency and spectrum
+:func:`read_spectrum` reads the two-column tables of frequency and spectrum
 that the command line fits.
 """
 
@@ -54,9 +54,9 @@ class FilterInfo:
         Order of the filter (of a fit: ``fit.order``).
     noise_intensity : float or None
         Intensity of the white noise that drives the filter to the fitted
-        spectrum (:attr:`~gfs_control.SpectrumFit.noise_intensity`).
+        spectrum (:attr:`SpectrumFit.noise_intensity`).
     cycles, onesided : bool or None
-        The density convention of the fitted data (:func:`~gfs_control.fit_spectrum`).
+        The density convention of the fitted data (:func:`fit_spectrum`).
     omega_min, omega_max : float or None
         The band of the data, rad per unit (as ``fit.omega``, also with
         ``cycles=True``).
@@ -64,7 +64,7 @@ class FilterInfo:
         Summary of the fit: ``method``, ``basis``, ``notes`` and the errors
         in dB (``max_abs_error_db``, ``rms_error_db``).
     meta : dict
-        The extra fields given to :func:`~gfs_control.save_filter`.
+        The extra fields given to :func:`save_filter`.
 
     Examples
     --------
@@ -121,7 +121,7 @@ def save_filter(path, fit_or_G, **meta):
         ``noise_intensity``, ``cycles``, ``onesided``, the band of the data,
         the error summary and the notes) or a system.  A SISO filter is
         saved as a transfer function, a p x p one (a
-        :class:`~gfs_control.MatrixSpectrumFit`'s ``G_ss``, any MIMO system) in state
+        :class:`MatrixSpectrumFit`'s ``G_ss``, any MIMO system) in state
         space; both with their system, input and output names.
     **meta
         Extra JSON-serializable fields, stored under ``"meta"``.
@@ -425,7 +425,7 @@ def _check_version(data, path):
 
 
 def load_filter(path, *, return_info=False):
-    """Read a filter written by :func:`~gfs_control.save_filter`.
+    """Read a filter written by :func:`save_filter`.
 
     Parameters
     ----------

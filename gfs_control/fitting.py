@@ -4,9 +4,9 @@
 a function of plain data (:mod:`.samples`, :mod:`.prior`, :mod:`.stages`):
 normalize, priors, basis, coefficients, positive summand, factor and reduce,
 then the choice of the order with relocation and refinement
-(:class:`~gfs_control.algorithm.OrderSearch`), each candidate scored by one :class:`~gfs_control.algorithm.Scorer`, and
-:func:`~gfs_control.algorithm.finish`, which maps the filter back to the user's units, measures it
-and builds the :class:`~gfs_control.SpectrumFit`.
+(:class:`OrderSearch`), each candidate scored by one :class:`Scorer`, and
+:func:`finish`, which maps the filter back to the user's units, measures it
+and builds the :class:`SpectrumFit`.
 """
 
 import warnings
@@ -57,7 +57,7 @@ def fit_spectrum(omega, S, *, order=None, lam=None, basis=None, method="auto",
     at full order followed by balanced stochastic truncation (relative
     error), and a short refinement of the dB error.  The paper's recipe is
     ``lam=0.2, basis=gfs.fir(126), method='dft', prior=None,
-    reduction='summand', refine=False`` (see :func:`~gfs_control.paper_recipe`).
+    reduction='summand', refine=False`` (see :func:`paper_recipe`).
 
     Parameters
     ----------
@@ -67,13 +67,13 @@ def fit_spectrum(omega, S, *, order=None, lam=None, basis=None, method="auto",
         Spectrum samples ``S(j omega) = |G(j omega)|^2`` (a row or column,
         shape (1, N) or (N, 1), is the same one spectrum).  A density matrix
         of p > 1 channels (auto- and cross-spectra, Hermitian), or its
-        diagonal, is fitted by :func:`~gfs_control.fit_matrix_spectrum` with the options
+        diagonal, is fitted by :func:`fit_matrix_spectrum` with the options
         that apply to it (`cycles` and `onesided` included; the others must
         keep their defaults or name what the p x p fit does:
         ``reduction='stochastic'``, ``refine=False``,
         ``extrapolation='free'``, ``relocate=False``, ``floor=None``) and
         gives a
-        :class:`~gfs_control.MatrixSpectrumFit`, a :class:`~gfs_control.SpectrumFit` whose `G` is
+        :class:`MatrixSpectrumFit`, a :class:`SpectrumFit` whose `G` is
         p x p.  Complex samples
         are allowed (eq. 7): the imaginary part is treated as noise and only
         the real part is fitted; negative values from noise are allowed.
@@ -83,28 +83,28 @@ def fit_spectrum(omega, S, *, order=None, lam=None, basis=None, method="auto",
         states).  Default: on samples of a spectrum, the smallest order
         whose returned filter (relative degree, relocation and refinement
         included) is within `tol_db` of the samples; if no order is, the
-        best one found, with a :class:`~gfs_control.FitWarning`.  On an estimate (see
+        best one found, with a :class:`FitWarning`.  On an estimate (see
         `dof`), the order of the smallest BIC of its likelihood, with a
-        :class:`~gfs_control.FitWarning` if even the largest order tried fails the
+        :class:`FitWarning` if even the largest order tried fails the
         goodness-of-fit test at 1 %; a given order above the smallest BIC
         over the orders up to it is lowered to that order, with a note (a
         higher order would fit the estimate's noise).
     lam : float, optional
-        Scaling of the bilinear map; default :func:`~gfs_control.algorithm.default_lam`, the
+        Scaling of the bilinear map; default :func:`default_lam`, the
         geometric mean of the positive frequencies.
     basis : OrthonormalBasis, optional
-        Default :func:`~gfs_control.algorithm.default_basis` (data-placed poles).
+        Default :func:`default_basis` (data-placed poles).
     method : {'auto', 'lstsq', 'dft'}
         Coefficient estimator; 'auto' is least squares.  'dft' needs an FIR
         basis and follows Section V (uniform grid, see
-        :func:`~gfs_control.algorithm.dft_coefficients`).
+        :func:`dft_coefficients`).
     weighting : {'auto', 'relative', 'absolute'}
         Least-squares weights: 'relative' (default) weighs sample k by
         ``1/S_k`` (smoothed), so small values count as much as large ones;
         'absolute' is the paper's (26).  Ignored by 'dft'.
     prior : 'auto', None or control.TransferFunction
         'auto': read the decay at the top of the band
-        (:func:`~gfs_control.algorithm.relative_degree`); a spectrum falling like
+        (:func:`relative_degree`); a spectrum falling like
         ``omega^(-2r)`` is fitted as ``S |W_r|^-2`` with
         ``W_r = (lam/(s+lam))^r`` (on the circle this divides out exactly
         the zero of order 2r at ``theta = pi``, ``|W_r|^2 = cos(theta/2)^2r``),
@@ -112,16 +112,16 @@ def fit_spectrum(omega, S, *, order=None, lam=None, basis=None, method="auto",
         continuous-time W: fit ``S/|W|^2`` and return ``W G_hat``.
     positivity : {'auto', 'constrained', 'lift', 'raise'}
         What to do when the summand is not strictly positive real on the
-        whole circle (exact test, :func:`~gfs_control.algorithm.spectrum_minimum`): 'constrained'
+        whole circle (exact test, :func:`spectrum_minimum`): 'constrained'
         (default) solves the least squares again subject to
         ``S_hat >= 0.1 x`` the data envelope, exchanging constraint points
-        until the exact test passes (:func:`~gfs_control.algorithm.enforce_positive_real`), and
+        until the exact test passes (:func:`enforce_positive_real`), and
         lifts (below) if the exchange does not converge; 'lift' raises
         ``c_0``, which always succeeds; 'raise' raises
-        :class:`~gfs_control.NotPositiveRealError`.
+        :class:`NotPositiveRealError`.
     reduction : {'auto', 'stochastic', 'summand'}
         'stochastic' (default): factor at full order, then balanced
-        stochastic truncation (:func:`~gfs_control.algorithm.stochastic_truncation`), which keeps
+        stochastic truncation (:func:`stochastic_truncation`), which keeps
         stability and minimum phase and bounds the relative error, so
         positivity is never lost.  'summand': the paper's Step 3, balanced
         truncation of the summand (absolute error); if that loses
@@ -129,18 +129,18 @@ def fit_spectrum(omega, S, *, order=None, lam=None, basis=None, method="auto",
         (its poles as a basis).
     refine : {'auto', 'lsq', 'minimax', False}
         Refinement of the dB error from the GFS estimate
-        (:func:`~gfs_control.algorithm.refine_filter`), kept only if it improves: 'lsq' (default)
+        (:func:`refine_filter`), kept only if it improves: 'lsq' (default)
         the RMS error, 'minimax' also the largest error; False: none.  On
-        noisy samples (:func:`~gfs_control.algorithm.noise_level` above :data:`~gfs_control.algorithm.NOISY_DB` dB) every
+        noisy samples (:func:`noise_level` above :data:`NOISY_DB` dB) every
         peak or notch of the refined filter spans at least sixteen sample
         spacings, or an eighth of the samples if fewer
-        (:func:`~gfs_control.algorithm.noisy_min_width`; a quarter of a
+        (:func:`noisy_min_width`; a quarter of a
         spacing otherwise), so that it fits the spectrum and not the bumps
         of the estimate (16 measured best of 8, 16 and 32 on Welch
         estimates of split power-law and ISO 8608 road profiles, an eighth
         on short Welch estimates of an AR(2) model), except within a fifth of a decade of a peak or
         notch that stands ten noise levels out of the samples
-        (:func:`~gfs_control.algorithm.find_resonances`), where a quarter is kept.
+        (:func:`find_resonances`), where a quarter is kept.
     tol_db : float
         Tolerance of the automatic order (``order=None``), in dB: the
         largest ``|10 log10(|G|^2 / S)|`` over the samples.
@@ -160,14 +160,14 @@ def fit_spectrum(omega, S, *, order=None, lam=None, basis=None, method="auto",
         which removes their leakage bias (+2.3 dB at the first bin of the
         benchmark's Welch road estimate).  'auto' (default): 'hann', the
         default window of ``scipy.signal.welch``, when the samples are
-        noisy (:func:`~gfs_control.algorithm.noise_level` above :data:`~gfs_control.algorithm.NOISY_DB` dB) and lie on a
+        noisy (:func:`noise_level` above :data:`NOISY_DB` dB) and lie on a
         DFT grid, else None.
     detrend : {'constant', None}
         With `leakage`: the estimate's per-segment detrending, 'constant'
         (the default of ``scipy.signal.welch``) or None.  Only bin 1
         depends on it.
     n_grid, interpolation, s_pi
-        Options of the DFT estimator (:func:`~gfs_control.algorithm.dft_coefficients`): grid
+        Options of the DFT estimator (:func:`dft_coefficients`): grid
         half-length, 'linear' or 'cubic', value at ``theta = pi``.
     cycles : bool
         False (default): `omega` in rad per unit and S per rad per unit.
@@ -182,7 +182,7 @@ def fit_spectrum(omega, S, *, order=None, lam=None, basis=None, method="auto",
         it, and that extrapolation can hold most of the variance).
         'flat': the spectrum is held level, within 3 dB of
         ``S(omega_min)`` down to ``omega_min / 100``, the usual physical
-        assumption for road and wind spectra (:func:`~gfs_control.algorithm.extend_below`: the
+        assumption for road and wind spectra (:func:`extend_below`: the
         samples get a level extension that every decision is scored on).
         'auto' (default): the samples are fitted free; where they rise
         towards the bottom of the band (slope below ``omega^-0.5``, not a
@@ -190,25 +190,25 @@ def fit_spectrum(omega, S, *, order=None, lam=None, basis=None, method="auto",
         ``S(omega_min)`` by more than 3 dB below it, they are fitted again
         held level, and that fit is returned if its in-band error is at
         most ``max(0.05 dB, 10 %)`` above the free one's; otherwise the free
-        fit is returned with a :class:`~gfs_control.FitWarning` giving the share of its
+        fit is returned with a :class:`FitWarning` giving the share of its
         variance below the band (``gfs.band.choose_extrapolation``).  A
-        :class:`~gfs_control.FitWarning` also says when more than half of
-        :meth:`~gfs_control.SpectrumFit.variance` lies outside the band where the filter
-        extrapolates freely (:func:`~gfs_control.algorithm.band_check`), when 'flat' misses its
+        :class:`FitWarning` also says when more than half of
+        :meth:`SpectrumFit.variance` lies outside the band where the filter
+        extrapolates freely (:func:`band_check`), when 'flat' misses its
         3 dB, and when the variance over the band is more than 20 % off the
         integral of the samples (``gfs.band.variance_check``);
         ``fit.notes`` gives the split below, in and above the band.
     floor : 'auto', None or float
         Samples below ``floor`` times the largest one are raised to that
         level, and the filter is fitted, decided and measured above it
-        (:func:`~gfs_control.algorithm.apply_floor`): for spectra with exponential cuts
+        (:func:`apply_floor`): for spectra with exponential cuts
         (Pierson-Moskowitz, JONSWAP) sampled far below their peak, which
         span more dynamic range than a rational filter and its Riccati
         factor can follow.  'auto' (default): ``1e-6`` (60 dB below the
         peak) for samples that span more than 120 dB and fall, below that
         level, more steeply than ``omega^(+-40)`` (an exponential cut),
         else no floor (the level was measured on those spectra; see
-        :func:`~gfs_control.algorithm.apply_floor`).  None: no floor.  ``fit.floor`` gives the
+        :func:`apply_floor`).  None: no floor.  ``fit.floor`` gives the
         level used and a note says how many samples it raised;
         ``fit.score`` is measured above it.
     dof : float or array_like, optional
@@ -219,11 +219,11 @@ def fit_spectrum(omega, S, *, order=None, lam=None, basis=None, method="auto",
         by maximum likelihood (the Whittle deviance, through the window at
         the lowest bins as `leakage` says), and ``order=None`` is the
         order, and relative degree, of the smallest BIC
-        (:mod:`gfs_control.likelihood`, :class:`~gfs_control.algorithm.LikelihoodSearch`); a
+        (:mod:`gfs_control.likelihood`, :class:`LikelihoodSearch`); a
         spectral line is left out of the fit and named.  Default: on noisy
-        samples (:func:`~gfs_control.algorithm.noise_level` above ``NOISY_DB``) ``nu`` is read off
-        their scatter (:func:`~gfs_control.algorithm.dof_from_noise`) and the notes say so; on
-        samples of a spectrum, None.  :func:`~gfs_control.fit_signal` computes ``nu``
+        samples (:func:`noise_level` above ``NOISY_DB``) ``nu`` is read off
+        their scatter (:func:`dof_from_noise`) and the notes say so; on
+        samples of a spectrum, None.  :func:`fit_signal` computes ``nu``
         from the window and the overlap.  Only with the default
         refinement and prior (``refine=False`` or an explicit prior keep
         the GFS filter and ``tol_db``).
@@ -234,8 +234,8 @@ def fit_spectrum(omega, S, *, order=None, lam=None, basis=None, method="auto",
     onesided : bool
         True (default): S is one-sided, its variance ``integral_0^inf S``;
         False: two-sided, ``integral_-inf^inf S``.  With `cycles`, this sets
-        :attr:`~gfs_control.SpectrumFit.noise_intensity`, the white-noise intensity that
-        reproduces S through ``fit.G``, and :meth:`~gfs_control.SpectrumFit.variance`;
+        :attr:`SpectrumFit.noise_intensity`, the white-noise intensity that
+        reproduces S through ``fit.G``, and :meth:`SpectrumFit.variance`;
         the fit itself is the same.
 
     Returns
@@ -260,11 +260,11 @@ def fit_spectrum(omega, S, *, order=None, lam=None, basis=None, method="auto",
 
     Notes
     -----
-    The fit runs on normalized samples (:func:`~gfs_control.algorithm.prepare_samples`), so its dB
+    The fit runs on normalized samples (:func:`prepare_samples`), so its dB
     error does not depend on the units of `omega` or `S`.  Every decision
     (the order, the relative degree, relocation, keeping the refinement)
     compares the filters that would be returned, by one measure
-    (:class:`~gfs_control.algorithm.Scorer`): the largest dB error over the samples, or on noisy
+    (:class:`Scorer`): the largest dB error over the samples, or on noisy
     samples the RMS error.  ``fit.notes`` ends with what the returned
     filter measures.
 
@@ -324,7 +324,7 @@ def fit_spectrum(omega, S, *, order=None, lam=None, basis=None, method="auto",
 
 def _with_dof(smp, opts):
     """Noisy samples without `dof`: ``nu`` read off their scatter
-    (:func:`~gfs_control.algorithm.dof_from_noise`, with the window `leakage` names or would
+    (:func:`dof_from_noise`, with the window `leakage` names or would
     assume), for the likelihood fit."""
     if smp.dof is not None or not smp.noisy or not opts.refine or (
             opts.prior is not None and not isinstance(opts.prior, str)):
@@ -337,7 +337,7 @@ def _with_dof(smp, opts):
 
 def _fit_samples(smp, opts, lam_n, names):
     """The stages after the samples: one search per plausible prior, the
-    better one finished (:func:`~gfs_control.algorithm.finish`); the fit and its warning texts."""
+    better one finished (:func:`finish`); the fit and its warning texts."""
     # one search per plausible prior (two if the top-of-band slope lies
     # between relative degrees, or on a noisy estimate within two of its
     # standard errors of another), the better returned
@@ -424,7 +424,7 @@ def _is_density_matrix(S):
 
 def _matrix(omega, S, *, siso_only, **kwargs):
     """A p x p density matrix (S of shape (N, p, p), or (N, p) for a
-    diagonal one): :func:`~gfs_control.fit_matrix_spectrum`."""
+    diagonal one): :func:`fit_matrix_spectrum`."""
     from .multivariable import fit_matrix_spectrum
 
     shape = np.shape(S)
@@ -450,7 +450,7 @@ def _matrix(omega, S, *, siso_only, **kwargs):
 
 def _search(smp, opts, lam_n, pri):
     """Basis, coefficients, positive summand, factor, and the decisions
-    (:class:`~gfs_control.algorithm.OrderSearch`) for one prior."""
+    (:class:`OrderSearch`) for one prior."""
     notes = []
     basis = choose_basis(smp, pri.s_fit, lam_n, opts)
     est = estimate(smp, pri.s_fit, basis, lam_n, opts)
@@ -483,7 +483,7 @@ def _by_likelihood(smp, opts, pri):
 
 
 def paper_recipe():
-    """Keyword arguments of the paper's Section V recipe, for :func:`~gfs_control.fit_spectrum`.
+    """Keyword arguments of the paper's Section V recipe, for :func:`fit_spectrum`.
 
     ``lam = 0.2``, FIR basis with ``M = 126``, 129/256-point DFT (34) after
     linear interpolation with ``S = 0`` at ``theta = pi``, balanced truncation

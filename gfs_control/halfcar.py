@@ -16,11 +16,11 @@ Per wheel the defaults are the IRI Golden Car of
 ``rho = 0.5 m`` and the track ``b = 1.5 m`` are assumptions of this model
 (typical passenger-car values), not taken from a standard.
 
-:func:`~gfs_control.vehicles.half_car_study` drives it with a p = 2 road filter (from
+:func:`half_car_study` drives it with a p = 2 road filter (from
 :func:`gfs_control.fit_matrix_spectrum` on
 :func:`gfs_control.road.two_track_spectrum`) through ``control.interconnect``
 and gives RMS responses from the Lyapunov equation and from an exact
-sampled simulation; :func:`~gfs_control.vehicles.simulate_tracks` gives left and right profiles
+sampled simulation; :func:`simulate_tracks` gives left and right profiles
 from the one 2 x 2 filter.
 """
 
@@ -98,7 +98,7 @@ def half_car(m_s=500.0, I_x=500.0 * 0.5 ** 2, b=1.5, m_u=0.15 * 250.0,
 
 
 class HalfCarStudy:
-    """Result of :func:`~gfs_control.vehicles.half_car_study`.
+    """Result of :func:`half_car_study`.
 
     Attributes
     ----------
@@ -178,7 +178,7 @@ def half_car_study(G_road, v, car=None, *, psd=None, duration=None,
     v : float
         Speed, m/s.
     car : control.StateSpace, optional
-        Default :func:`~gfs_control.vehicles.half_car`.
+        Default :func:`half_car`.
     psd : {None, 'one-sided', 'two-sided'}
         Convention of the spectrum a bare filter was fitted to (per
         cycle/m); default one-sided.  None for a fit, which knows its own.
@@ -238,7 +238,7 @@ def half_car_study(G_road, v, car=None, *, psd=None, duration=None,
 
 
 class TrackProfiles:
-    """Left and right road profiles from one 2 x m filter (:func:`~gfs_control.vehicles.simulate_tracks`).
+    """Left and right road profiles from one 2 x m filter (:func:`simulate_tracks`).
 
     Attributes
     ----------
@@ -285,7 +285,7 @@ def simulate_tracks(G, length, spacing, *, psd=None, seed=None):
     length, spacing : float
         m.
     psd : {None, 'one-sided', 'two-sided'}
-        As :func:`~gfs_control.simulate_profile`: for a bare filter (default one-sided);
+        As :func:`simulate_profile`: for a bare filter (default one-sided);
         None for a fit.
     seed : None, int or numpy.random.Generator
 

@@ -13,15 +13,15 @@ Whittle deviance
 which is 0 for a model through every sample, and about ``N`` for the true
 spectrum.  Neighbouring bins of a tapered estimate are correlated, so that
 ``D`` carries ``gamma`` times less information than ``N`` independent bins
-would: ``gamma = 1 + 2 sum_k |rho_k|^2`` (:func:`~gfs_control.algorithm.bin_correlation`), 1.944
+would: ``gamma = 1 + 2 sum_k |rho_k|^2`` (:func:`bin_correlation`), 1.944
 for the Hann window.
 
 This module gives the deviance as least-squares residuals for the
-refinement (:class:`~gfs_control.algorithm.Whittle`), the evidence of an order (:func:`~gfs_control.algorithm.bic`), a
-goodness-of-fit test (:func:`~gfs_control.algorithm.goodness_of_fit`), spectral lines that no
-continuous spectrum explains (:func:`~gfs_control.algorithm.spectral_lines`), ``nu`` read off the
-scatter of an estimate (:func:`~gfs_control.algorithm.dof_from_noise`) and the noise band of a
-fitted spectrum (:func:`~gfs_control.algorithm.log_spectrum_sd`).
+refinement (:class:`Whittle`), the evidence of an order (:func:`bic`), a
+goodness-of-fit test (:func:`goodness_of_fit`), spectral lines that no
+continuous spectrum explains (:func:`spectral_lines`), ``nu`` read off the
+scatter of an estimate (:func:`dof_from_noise`) and the noise band of a
+fitted spectrum (:func:`log_spectrum_sd`).
 
 Examples
 --------
@@ -142,7 +142,7 @@ def bic(deviance, n_params, n_bins, gamma=1.0):
     """Bayesian information criterion of a fit to an estimate.
 
     ``deviance / gamma + n_params ln(n_bins / gamma)``: the deviance and the
-    number of bins as that many independent ones (:func:`~gfs_control.algorithm.bin_correlation`).
+    number of bins as that many independent ones (:func:`bin_correlation`).
     The order with the smallest value is the one the evidence supports.
 
     Examples
@@ -212,7 +212,7 @@ def spectral_lines(log_samples, dof, omega=None, *, lobe=2, reach=12):
     (`lobe` bins either side).  A bin needs three neighbours on each side
     (none at the ends of the band).  Whether a line is a periodic component or a
     resonance narrower than a bin, the estimate cannot tell; the fit
-    decides by the evidence (:class:`~gfs_control.algorithm.LikelihoodSearch`).
+    decides by the evidence (:class:`LikelihoodSearch`).
 
     Returns
     -------
@@ -265,12 +265,12 @@ def spectral_lines(log_samples, dof, omega=None, *, lobe=2, reach=12):
 
 
 def dof_from_noise(noise_db, window="hann"):
-    """``nu`` of an estimate from its scatter (:func:`~gfs_control.algorithm.noise_level`, dB).
+    """``nu`` of an estimate from its scatter (:func:`noise_level`, dB).
 
     ``noise_level`` measures the standard deviation of ``10 log10 P`` from
     second differences.  For ``P = S chi2_nu / nu`` with the powers of bins
     one and two apart correlated by ``c1``, ``c2`` (the window's,
-    :func:`~gfs_control.algorithm.bin_correlation`), the second difference has the variance
+    :func:`bin_correlation`), the second difference has the variance
     ``(6 - 8 c1 + 2 c2) sd^2`` with ``sd = 10 / ln 10 sqrt(psi'(nu / 2))``;
     solved for ``nu``.  On simulated Hann-window Welch estimates of white
     noise with 2 to 128 segments the ratio of the measured scatter to the

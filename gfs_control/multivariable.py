@@ -16,19 +16,19 @@ independent white noises, its outputs have the auto- and cross-spectra
    rotated channels fall off one by one (``G = K V diag(W) G_hat``).
    Entries of a channel whose auto-spectrum is 0 at a sample carry no
    weight there.
-2. One scalar orthonormal basis in every entry (:func:`~gfs_control.algorithm.default_basis`, plus
+2. One scalar orthonormal basis in every entry (:func:`default_basis`, plus
    a pair at each resonance of each auto-spectrum).
 3. Real p x p coefficient matrices by least squares on the real and
-   imaginary parts of the entries (:class:`~gfs_control.algorithm.MatrixLstsq`), each entry
+   imaginary parts of the entries (:class:`MatrixLstsq`), each entry
    weighted by ``1/sqrt(S_ii S_jj)`` (relative error of the autos, absolute
    error of the coherency).
 4. The exact p x p positive-real test on the whole circle
-   (:func:`~gfs_control.algorithm.matrix_spectrum_minimum`) and, where it fails, least squares
+   (:func:`matrix_spectrum_minimum`) and, where it fails, least squares
    under ``Phi_hat >= Phi/10`` by cutting planes, or a lift
-   (:func:`~gfs_control.algorithm.enforce_matrix_positive_real`).
+   (:func:`enforce_matrix_positive_real`).
 5. The Riccati factor (30)-(32) with matrix ``R = D + D^T``
-   (:func:`~gfs_control.algorithm.spectral_factor`), mapped to continuous time, then balanced
-   stochastic truncation (:func:`~gfs_control.algorithm.stochastic_truncation`), which keeps
+   (:func:`spectral_factor`), mapped to continuous time, then balanced
+   stochastic truncation (:func:`stochastic_truncation`), which keeps
    stability and every transmission zero in the open left half-plane.
 6. Generalized-orthonormal-basis steps: the reduced model's poles join the
    basis and the fit is repeated while it gets closer to the data.
@@ -122,13 +122,13 @@ def _coherency(Phi):
 
 
 class MatrixSpectrumFit(SpectrumFit):
-    """Result of :func:`~gfs_control.fit_matrix_spectrum`: a :class:`~gfs_control.SpectrumFit` whose
+    """Result of :func:`fit_matrix_spectrum`: a :class:`SpectrumFit` whose
     filter is p x p.
 
     What applies to a p x p filter is as in SISO (`G`, `G_ss`, `Gd`, `H`,
     `coefficients`, `noise_intensity`, `cycles`, `onesided`, `notes`,
     :meth:`spectrum`, :meth:`error_db`, :meth:`variance`,
-    :meth:`~gfs_control.SpectrumFit.sample`);
+    :meth:`SpectrumFit.sample`);
     `S` is the (N, p, p) density matrix, :meth:`variance` gives the output
     covariance matrix, and the coherence has its own methods.
 
@@ -172,10 +172,10 @@ class MatrixSpectrumFit(SpectrumFit):
         column scaled, so that the priors ``W_i`` divide out the relative
         degree of each rotated channel).
     cycles, onesided : bool
-        The density conventions of the data (as :func:`~gfs_control.fit_spectrum`): with
+        The density conventions of the data (as :func:`fit_spectrum`): with
         ``cycles=True`` the frequencies were given in cycles per unit and
         `omega` is ``2 pi`` times them; they set
-        :attr:`~gfs_control.SpectrumFit.noise_intensity`.
+        :attr:`SpectrumFit.noise_intensity`.
     method, weighting : str
         The options used.
     reduction : str
@@ -206,10 +206,10 @@ class MatrixSpectrumFit(SpectrumFit):
 
     def variance(self, band=None):
         """Output covariance matrix of the filter driven by
-        :attr:`~gfs_control.SpectrumFit.noise_intensity`, (p, p): ``q C P C^T``.
+        :attr:`SpectrumFit.noise_intensity`, (p, p): ``q C P C^T``.
 
         Infinite in the rows and columns of channels with a direct
-        feedthrough (biproper rows), as :meth:`~gfs_control.SpectrumFit.variance`.
+        feedthrough (biproper rows), as :meth:`SpectrumFit.variance`.
         `band` is not available for p x p fits (ValueError).
 
         Examples
@@ -359,7 +359,7 @@ class MatrixSpectrumFit(SpectrumFit):
         its cross-spectrum ``Phi_ij`` above it (in degrees, drawn where the
         coherence is at least 1e-3; elsewhere the data do not define it).
         The frequency axis is labelled in the fit's unit (cycles per unit
-        with ``cycles=True``), as :func:`~gfs_control.plot_fit` does; the panels are named
+        with ``cycles=True``), as :func:`plot_fit` does; the panels are named
         after the filter's outputs and the figure after the filter.
 
         Parameters
@@ -370,7 +370,7 @@ class MatrixSpectrumFit(SpectrumFit):
             Axes to draw in instead.
         **kwargs
             `omega`, `cycles`, `units`, `label`, `show_data`, `quantity`
-            and `title` as for :func:`~gfs_control.plot_fit` (`title` is the figure's).
+            and `title` as for :func:`plot_fit` (`title` is the figure's).
 
         Returns
         -------
@@ -738,21 +738,21 @@ def fit_matrix_spectrum(omega, Phi, *, order=None, lam=None, basis=None,
         filter is within them of the data.
     lam : float, optional
         Scaling of the bilinear map; default the geometric mean of the
-        positive frequencies (as :func:`~gfs_control.algorithm.default_lam`).
+        positive frequencies (as :func:`default_lam`).
     basis : OrthonormalBasis, optional
         Scalar basis for every entry; default real poles over the band plus
         a pair at each resonance of each auto-spectrum.
     method : {'auto', 'lstsq', 'dft'}
         Least squares (default) or, with an FIR basis, the inverse DFT (34)
         of the entries interpolated onto the uniform grid (computed as the
-        least-squares fit on the grid with :func:`~gfs_control.algorithm.dft_weights`, which equals
+        least-squares fit on the grid with :func:`dft_weights`, which equals
         it).
     weighting : {'auto', 'relative', 'absolute'}
         'relative' (default) weighs entry (i, j) by ``1/sqrt(S_ii S_jj)``
         (smoothed); 'absolute' the paper's (26).
     prior : 'auto', None, a system or a list of p systems
         'auto': channel i falling off like ``omega^(-2 r_i)`` (its
-        auto-spectrum, :func:`~gfs_control.algorithm.relative_degree`) is divided by
+        auto-spectrum, :func:`relative_degree`) is divided by
         ``W_i = (lam/(s + lam))^(r_i)`` and G keeps relative degree r_i in
         that row at the same order; this handles a singular ``Phi(inf)``
         when whole channels are strictly proper.  A system or list: fit
@@ -762,7 +762,7 @@ def fit_matrix_spectrum(omega, Phi, *, order=None, lam=None, basis=None,
         When the summand is not strictly positive real (exact test):
         'constrained' (default) least squares under
         ``Phi_hat >= Phi/10`` by cutting planes, falling back to 'lift'
-        (``C_0 += delta I``); 'raise' raises :class:`~gfs_control.NotPositiveRealError`.
+        (``C_0 += delta I``); 'raise' raises :class:`NotPositiveRealError`.
     tol_db, tol_coherence : float
         Tolerances of the automatic order (and of the relocation trigger).
     relocate : int
@@ -774,11 +774,11 @@ def fit_matrix_spectrum(omega, Phi, *, order=None, lam=None, basis=None,
     hermitian_tol, psd_tol : float
         Tolerances of the checks on Phi (relative).
     cycles, onesided : bool
-        The density conventions, as in :func:`~gfs_control.fit_spectrum`: with
+        The density conventions, as in :func:`fit_spectrum`: with
         ``cycles=True`` `omega` is in cycles per unit (Hz, cycles/m) and Phi
         per cycle per unit; the filter is fitted as
         ``G(j 2 pi f) G(j 2 pi f)^H = Phi(f)`` and returned in rad per unit.
-        With `onesided` they set :attr:`~gfs_control.SpectrumFit.noise_intensity`, the
+        With `onesided` they set :attr:`SpectrumFit.noise_intensity`, the
         intensity of each of the p white noises that reproduces Phi.
     inputs, outputs, name : str or list of str, optional
         Signal names of ``fit.G`` and ``fit.G_ss`` (a str ``'w'`` gives

@@ -31,7 +31,7 @@ def imag_regressor(basis, theta):
     """Regressor of the imaginary part of a cross-spectrum.
 
     Rows ``[2 Im B~_1(e^{j theta_k}), ..., 2 Im B~_M(e^{j theta_k})]``, the
-    companion of :func:`~gfs_control.algorithm.regressor` (28) for ``Im Phi_ij``.
+    companion of :func:`regressor` (28) for ``Im Phi_ij``.
 
     Examples
     --------

@@ -16,7 +16,7 @@ level-set iteration of Boyd, Balakrishnan, Bruinsma and Steinbuch (between
 crossings the number of eigenvalues below the level is constant).  For
 p = 1 the pencil is the SISO one.
 
-Enforcement (:func:`~gfs_control.algorithm.enforce_matrix_positive_real`) is least squares subject
+Enforcement (:func:`enforce_matrix_positive_real`) is least squares subject
 to ``v^H Phi_hat(theta) v >= v^H F(theta) v`` for a floor matrix F: one cut
 per angle, along the direction where ``Phi_hat`` falls furthest below F
 (Kelley's cutting planes for the semi-infinite matrix inequality), angles
@@ -156,7 +156,7 @@ def matrix_spectrum_minimum(H, *, rtol=1e-10, maxiter=60):
     """Global minimum over theta of the smallest eigenvalue of ``Phi(theta)``.
 
     Exact up to rounding (level-set iteration on
-    :func:`~gfs_control.algorithm.matrix_level_crossings`, then a local polish).
+    :func:`matrix_level_crossings`, then a local polish).
 
     Returns
     -------
@@ -231,7 +231,7 @@ def is_matrix_positive_real(H, *, floor=0.0):
 
 
 class MatrixPositiveRealFit:
-    """Result of :func:`~gfs_control.algorithm.enforce_matrix_positive_real`.
+    """Result of :func:`enforce_matrix_positive_real`.
 
     Attributes
     ----------

@@ -5,7 +5,7 @@ sampled every h is, exactly, ``x[k+1] = Ad x[k] + v[k]`` with
 ``v[k] ~ N(0, Qd)`` (Van Loan's matrix exponential), and its stationary
 state covariance solves ``A P + P A^T + q B B^T = 0``.  These are the
 numerics that :mod:`gfs_control.simulate`, the result's
-:meth:`~gfs_control.SpectrumFit.sample` and the p x p fit share; the module
+:meth:`SpectrumFit.sample` and the p x p fit share; the module
 stands below all of them.
 """
 

@@ -2,12 +2,12 @@
 
 Two parts, kept apart so that either can be swapped:
 
-- the *model*, :class:`~gfs_control.algorithm.FilterResiduals`: a stable, minimum-phase filter in
+- the *model*, :class:`FilterResiduals`: a stable, minimum-phase filter in
   the log parameters of ``gfs_control.refine`` (``log wn``, ``log(zeta -
   zeta_req)``, ``log c`` per section, ``log k``), its log spectrum
   ``v = ln |G(j omega)|^2`` at the samples (seen through an FFT window's
   kernel at the lowest bins of an estimate), and the Jacobian of ``v``;
-- the *loss*, :class:`~gfs_control.algorithm.LogError`: residuals ``r(v)`` and ``dr/dv`` for the
+- the *loss*, :class:`LogError`: residuals ``r(v)`` and ``dr/dv`` for the
   least-squares solver, here the weighted dB error of the samples.  Another
   loss (the likelihood of an estimate) is another class with the same two
   attributes and one method.
@@ -127,7 +127,7 @@ def _binned(omega, S, max_points):
     their least-squares weights.
 
     A bin is averaged only where that loses nothing: on a noisy estimate
-    (:func:`~gfs_control.algorithm.noise_level` above :data:`~gfs_control.algorithm.NOISY_DB`) always, on samples of a
+    (:func:`noise_level` above :data:`NOISY_DB`) always, on samples of a
     spectrum only where ``log S`` is a straight line in ``log omega`` within
     the bin (to 0.01 dB), so that a sharp peak keeps its samples.  A sample
     at ``omega = 0`` is kept as it is, with the weight of the lowest one.
@@ -228,7 +228,7 @@ class FilterResiduals:
         (as the refinement bins them).
     max_points : int
     leakage, bin_width, detrend
-        As for :func:`~gfs_control.algorithm.refine_filter`: the window of an FFT
+        As for :func:`refine_filter`: the window of an FFT
         estimate, whose lowest bins are compared with the filter's spectrum
         seen through the window's kernel.
     min_width : float or array_like
@@ -237,7 +237,7 @@ class FilterResiduals:
         ``zeta = zeta_req(wn) + exp(t)``.
     loss : callable, optional
         ``loss(v) -> (r, dr/dv)`` for the log spectrum ``v`` at the binned
-        frequencies ``w``; default :class:`~gfs_control.algorithm.LogError` of the binned
+        frequencies ``w``; default :class:`LogError` of the binned
         samples.
 
     Attributes
@@ -251,7 +251,7 @@ class FilterResiduals:
         True for samples of a spectrum: no estimate's window, one
         `min_width` for all (an estimate gets one per sample).
     noise_db : float
-        :func:`~gfs_control.algorithm.noise_level` of the binned samples.
+        :func:`noise_level` of the binned samples.
     nev : int
         Residual evaluations so far.
     """
@@ -400,8 +400,8 @@ class FilterResiduals:
 
 def log_spectrum_band(roots, likelihood, omega):
     """Standard deviation of ``ln |G(j omega)|^2`` of a filter fitted by
-    :class:`~gfs_control.algorithm.LikelihoodSearch` (normalized units): the Fisher information
-    of its likelihood (:func:`~gfs_control.algorithm.log_spectrum_sd`).
+    :class:`LikelihoodSearch` (normalized units): the Fisher information
+    of its likelihood (:func:`log_spectrum_sd`).
 
     Parameters
     ----------

@@ -1,9 +1,9 @@
 """Basis poles placed from the data: the paper's "prior knowledge", automated.
 
 The generalized orthonormal bases of Section IV code prior knowledge of the
-spectrum in their poles.  Without prior knowledge, :func:`~gfs_control.algorithm.default_basis`
+spectrum in their poles.  Without prior knowledge, :func:`default_basis`
 takes it from the samples: real poles spread over the band, plus a complex
-pair at each resonance that :func:`~gfs_control.algorithm.find_resonances` locates.
+pair at each resonance that :func:`find_resonances` locates.
 """
 
 import numpy as np
@@ -13,10 +13,10 @@ from .bilinear import poles_to_discrete
 
 __all__ = ["NOISY_DB", "default_basis", "find_resonances", "noise_level"]
 
-#: Noise level (dB, :func:`~gfs_control.algorithm.noise_level`) above which samples are treated as
+#: Noise level (dB, :func:`noise_level`) above which samples are treated as
 #: a noisy estimate rather than values of a spectrum.
 NOISY_DB = 0.3
-#: :func:`~gfs_control.algorithm.find_resonances` also searches a noisy estimate averaged (in dB)
+#: :func:`find_resonances` also searches a noisy estimate averaged (in dB)
 #: over this many samples.
 NOISY_SMOOTH = 5
 
@@ -28,8 +28,8 @@ def default_basis(omega, lam, *, S=None, per_decade=4, extend=0.0,
     Real continuous-time poles ``-omega_k`` log-spaced at `per_decade` per
     decade over the band (extended by `extend` decades on each side), plus,
     when `S` is given, a complex pair at each resonance peak found in the
-    data (:func:`~gfs_control.algorithm.find_resonances`); all mapped to the disc with
-    :func:`~gfs_control.algorithm.poles_to_discrete`.  Real poles this dense approximate the
+    data (:func:`find_resonances`); all mapped to the disc with
+    :func:`poles_to_discrete`.  Real poles this dense approximate the
     power laws of road and wind spectra to a fraction of a dB.
 
     Parameters
@@ -106,7 +106,7 @@ def find_resonances(omega, S, *, min_db=3.0, averaged=True):
     log-log line through the samples a fifth of a decade (and at least two
     samples) away on either side counts as a peak; its half-power width
     gives the damping, ``zeta ~ (w2 - w1) / (2 w0)``.  On noisy samples a
-    peak must stand ten noise levels (:func:`~gfs_control.algorithm.noise_level`) above the line,
+    peak must stand ten noise levels (:func:`noise_level`) above the line,
     if that is more than `min_db` (the bumps of an estimate are not
     resonances, a peak far above its noise is), and only the highest sample
     within a fifth of a decade counts; peaks that the estimate averaged

@@ -4,7 +4,7 @@ Every helper takes ``ax=`` to draw into existing axes (so several fits can
 share a figure) and returns the axes it drew on.
 
 The frequency axis is labelled in the unit of the fit: a
-:class:`~gfs_control.SpectrumFit` made with ``cycles=True`` is drawn against cycles per
+:class:`SpectrumFit` made with ``cycles=True`` is drawn against cycles per
 unit (``n = omega / (2 pi)``), one made in rad per unit against ``omega``,
 and ``cycles=`` overrides either.  ``units=`` names the independent
 variable: ``"s"`` gives "rad/s" (or "Hz"), ``"m"`` "rad/m" (or "cycles/m");
@@ -128,8 +128,8 @@ def plot_fit(fit, *, ax=None, omega=None, cycles=None, label=None,
     Parameters
     ----------
     fit : SpectrumFit
-        Result of :func:`~gfs_control.fit_spectrum`.  A :class:`~gfs_control.MatrixSpectrumFit` is
-        drawn as :meth:`~gfs_control.MatrixSpectrumFit.plot` draws it.
+        Result of :func:`fit_spectrum`.  A :class:`MatrixSpectrumFit` is
+        drawn as :meth:`MatrixSpectrumFit.plot` draws it.
     ax : pair of matplotlib Axes, optional
         Axes for the spectrum and for the error (for example from
         ``plt.subplots(2, 1, sharex=True)``).  Default: a new figure.
@@ -166,7 +166,7 @@ def plot_fit(fit, *, ax=None, omega=None, cycles=None, label=None,
         ``[spectrum axes, error axes]``.  A fit to an estimate (``dof``)
         also shades where the spectrum lies given each sample (95 %, from
         ``chi2_nu``), the filter's noise band
-        (:meth:`~gfs_control.SpectrumFit.spectrum_band`) and marks spectral lines left
+        (:meth:`SpectrumFit.spectrum_band`) and marks spectral lines left
         out of the fit (dotted).  A fit with a floor
         (``fit.floor``) draws it as a dashed line, shows the error above it
         only, and its spectrum axis runs from two decades below the floor to one
@@ -413,7 +413,7 @@ def plot_hsv(fit, *, ax=None, which="hankel", title=None):
         factor (``fit.ssv``, when the fit used balanced stochastic
         truncation).
     title : str or False, optional
-        Default: the filter's name, as :func:`~gfs_control.plot_fit` gives it, unless
+        Default: the filter's name, as :func:`plot_fit` gives it, unless
         `ax` has a title.  False: none.
 
     Returns
@@ -469,7 +469,7 @@ def _channel_names(G, p):
 def _plot_matrix_fit(fit, *, fig=None, ax=None, omega=None, cycles=None,
                      label=None, show_data=True, units=None, quantity=None,
                      title=None, min_coherence=1e-3):
-    """The p x p grid of :meth:`~gfs_control.MatrixSpectrumFit.plot` (documented there)."""
+    """The p x p grid of :meth:`MatrixSpectrumFit.plot` (documented there)."""
     from .multivariable import coherence_of
 
     p = fit.S.shape[1]

@@ -1,18 +1,18 @@
 """Local polish of a filter: Levenberg-Marquardt, then Lawson's minimax.
 
 Both work on a residual function ``fun(y) -> (r, J)`` over a box
-``lo <= y <= hi`` (:class:`~gfs_control.algorithm.FilterResiduals`), from a
-start that vector fitting (:func:`~gfs_control.algorithm.vector_fit`) has already brought close, so
+``lo <= y <= hi`` (:class:`FilterResiduals`), from a
+start that vector fitting (:func:`vector_fit`) has already brought close, so
 that tens of steps suffice:
 
-- :func:`~gfs_control.algorithm.levenberg_marquardt` minimizes ``|r|^2``: Marquardt's scaling
+- :func:`levenberg_marquardt` minimizes ``|r|^2``: Marquardt's scaling
   (the diagonal of ``J^T J``), Nielsen's damping update, steps projected on
   the box, each solved by a Cholesky factorization of the p x p normal
   matrix (p <= 2 n + 1 parameters, against m residuals: cheaper than an
   m x p SVD for m >> p).  It stops when the cost has gained less than
   `rel_gain` over the last `window` steps, at a target, or after
   `max_iter` steps.
-- :func:`~gfs_control.algorithm.lawson` moves towards the smallest largest error (Lawson's
+- :func:`lawson` moves towards the smallest largest error (Lawson's
   iteratively reweighted least squares): each round multiplies a sample's
   weight by its absolute error and takes one LM step; it keeps the
   iterate with the smallest largest error.
@@ -36,19 +36,19 @@ __all__ = ["PolishResult", "levenberg_marquardt", "lawson"]
 
 
 class PolishResult:
-    """Result of :func:`~gfs_control.algorithm.levenberg_marquardt` or :func:`~gfs_control.algorithm.lawson`.
+    """Result of :func:`levenberg_marquardt` or :func:`lawson`.
 
     Attributes
     ----------
     y : ndarray
-        The parameters reached (the best ones seen, for :func:`~gfs_control.algorithm.lawson`).
+        The parameters reached (the best ones seen, for :func:`lawson`).
     cost : float
-        ``|r|^2`` there (for :func:`~gfs_control.algorithm.lawson`: the largest absolute error).
+        ``|r|^2`` there (for :func:`lawson`: the largest absolute error).
     steps : int
         Accepted steps (LM) or rounds (Lawson).
     reason : str
         Why it stopped: 'gain', 'target', 'steps' or 'stuck' ('target' or
-        'steps' for :func:`~gfs_control.algorithm.lawson`).
+        'steps' for :func:`lawson`).
     """
 
     def __init__(self, y, cost, steps, reason):

@@ -190,7 +190,7 @@ def _chebyshev_crossings(a):
 
 def _symplectic(A, B, C, R):
     """The standard 2n x 2n eigenproblem of the pencil of
-    :func:`~gfs_control.algorithm.level_crossings` with ``u`` eliminated (``R`` != 0), or None when
+    :func:`level_crossings` with ``u`` eliminated (``R`` != 0), or None when
     ``F = A - B C / R`` or the result is too ill conditioned for it.
 
     ``u = -(C x + B^T w) / R`` leaves ``L_r v = z N_r v`` with
@@ -279,7 +279,7 @@ def level_crossings(H, level=0.0):
 
 
 def _pencil_crossings(A, B, C, D, level, *, reduce=True):
-    """:func:`~gfs_control.algorithm.level_crossings` from the 2n x 2n reduction (`reduce` and
+    """:func:`level_crossings` from the 2n x 2n reduction (`reduce` and
     well conditioned) or the full (2n+1)-square pencil."""
     n = A.shape[0]
     R = 2.0 * D - level
@@ -297,7 +297,7 @@ def spectrum_minimum(H, *, rtol=1e-10, maxiter=60):
     """Global minimum of ``S(theta) = 2 Re H(e^{j theta})`` on the circle.
 
     Exact up to rounding (level-set iteration on the crossings of
-    :func:`~gfs_control.algorithm.level_crossings`, with a local polish), not a sampled estimate.
+    :func:`level_crossings`, with a local polish), not a sampled estimate.
     The best point of a grid, polished, is the first level; each exact
     level set then either brackets a lower point (polished, the next level)
     or proves there is none, so a minimum that the grid finds costs one
@@ -386,7 +386,7 @@ def _grid(A):
 def is_positive_real(H, *, floor=0.0):
     """True if ``2 Re H(e^{j theta}) > floor`` for every theta (exact test).
 
-    One eigenproblem (:func:`~gfs_control.algorithm.level_crossings` at the level `floor`): no
+    One eigenproblem (:func:`level_crossings` at the level `floor`): no
     crossing on the circle and one value above `floor` prove it by
     continuity.  A sample at or below `floor` on the grid of 16 points per
     state and at the angles of the poles disproves it without one.
@@ -441,7 +441,7 @@ def lift_summand(H, min_value):
 
 
 class PositiveRealFit:
-    """Result of :func:`~gfs_control.algorithm.enforce_positive_real`.
+    """Result of :func:`enforce_positive_real`.
 
     Attributes
     ----------
@@ -497,16 +497,16 @@ def enforce_positive_real(basis, theta, S, floor, *, weights=None,
     ----------
     basis : OrthonormalBasis
     theta, S, weights
-        The least-squares problem (26), as in :func:`~gfs_control.algorithm.lstsq_coefficients`.
+        The least-squares problem (26), as in :func:`lstsq_coefficients`.
     floor : callable
         ``floor(theta) > 0``: the lowest admissible estimated spectrum.
     scheme : {'constrained', 'lift'}
         ``'constrained'``: least squares subject to ``S_hat >= floor`` on a
         set of angles, enlarged by the points where the exact test of
-        :func:`~gfs_control.algorithm.level_crossings` still finds ``S_hat`` crossing `margin` (the
+        :func:`level_crossings` still finds ``S_hat`` crossing `margin` (the
         crossings and the middle of each interval between them) until it
         finds none (an exchange method).  ``'lift'``: raise ``c_0`` until
-        ``min S_hat = min floor`` (:func:`~gfs_control.algorithm.lift_summand`).
+        ``min S_hat = min floor`` (:func:`lift_summand`).
     coefficients : array_like, optional
         Unconstrained solution, if already computed; returned unchanged when
         it is strictly positive real.

@@ -7,7 +7,7 @@ singular (``E - C P C^T -> 0``).  Two ways around it, both on purpose:
 * ``prior=W``: a known stable, minimum-phase factor (the paper's convergence
   factor ``chi(s) = 0.3/(s + 0.3)`` is one).  ``S / |W|^2`` is fitted and
   ``W G_hat`` returned.
-* automatic: :func:`~gfs_control.algorithm.relative_degree` reads the slope of the data at the top
+* automatic: :func:`relative_degree` reads the slope of the data at the top
   of the band; a spectrum falling like ``omega^(-2r)`` is divided by
   ``|W_r|^2`` with ``W_r = (lam/(s+lam))^r`` for the fit, and the final
   filter gets relative degree r.  Under the bilinear map
@@ -70,7 +70,7 @@ def top_slope(omega, S, *, top=0.15):
 
     The least-squares line through ``log S`` against ``log omega`` over the
     top `top` fraction of the band (in decades, at least 4 samples), as
-    :func:`~gfs_control.algorithm.relative_degree` reads it; the standard error is that of the
+    :func:`relative_degree` reads it; the standard error is that of the
     slope of a regression with independent residuals.
 
     Returns
@@ -122,7 +122,7 @@ def check_prior(W):
     """Validate a prior factor: continuous-time, SISO, stable, minimum phase.
 
     Returns it as a StateSpace.  The messages name the argument
-    ``prior`` of :func:`~gfs_control.fit_spectrum`.
+    ``prior`` of :func:`fit_spectrum`.
 
     A prior must be proper with finite coefficients and have at least one
     pole: a static gain is refused, because dividing S by a constant and
@@ -211,7 +211,7 @@ def _fit_gain(zeros, poles, omega, S):
 
 
 class PriorChoice:
-    """The known factor of a fit (the priors stage of :func:`~gfs_control.fit_spectrum`).
+    """The known factor of a fit (the priors stage of :func:`fit_spectrum`).
 
     Attributes
     ----------
@@ -275,12 +275,12 @@ def choose_prior(samples, prior, lam, *, degree=None, slope=None):
     ----------
     samples : Samples
     prior : 'auto', None or system
-        As in :func:`~gfs_control.fit_spectrum`.
+        As in :func:`fit_spectrum`.
     lam : float
         The normalized scaling of the bilinear map.
     degree, slope : int, float, optional
         With ``prior='auto'``: this relative degree (and the slope behind
-        it) instead of the one :func:`~gfs_control.algorithm.relative_degree` reads.
+        it) instead of the one :func:`relative_degree` reads.
 
     Returns
     -------
@@ -320,14 +320,14 @@ def choose_prior(samples, prior, lam, *, degree=None, slope=None):
 
 
 #: On a noisy estimate, the relative degrees within this many standard
-#: errors of the top-of-band slope (:func:`~gfs_control.algorithm.top_slope`) are both fitted.
+#: errors of the top-of-band slope (:func:`top_slope`) are both fitted.
 NOISY_SLOPE_SE = 2.0
 
 
 def prior_choices(samples, prior, lam):
     """The priors a fit tries: one, or with ``prior='auto'`` two: on samples
     of a spectrum when the slope lies between two relative degrees
-    (:attr:`~gfs_control.algorithm.PriorChoice.ambiguous`), on a noisy estimate when
+    (:attr:`PriorChoice.ambiguous`), on a noisy estimate when
     ``NOISY_SLOPE_SE = 2`` standard errors of the slope reach another
     degree (the shallower one if both do).  The fit keeps the better
     score.

@@ -17,7 +17,7 @@ Index from longitudinal road profile", Transp. Res. Rec. 1501:1-12, 1995;
 ASTM E1926), scaled to ``m_s = 250`` kg.  The outputs depend only on these
 ratios.
 
-:func:`~gfs_control.ride_study` drives the car with a spatial road filter G (fitted to a
+:func:`ride_study` drives the car with a spatial road filter G (fitted to a
 one-sided PSD in m^2/(cycle/m), see :mod:`gfs_control.road`) at speed v:
 ``G_t(s) = G(s / v) / sqrt(v)`` driven by white noise of intensity 1/2
 (:func:`gfs_control.road.spatial_to_temporal_filter`), connected to the car
@@ -101,7 +101,7 @@ def quarter_car(m_s=250.0, m_u=0.15 * 250.0, k_s=63.3 * 250.0, c_s=6.0 * 250.0,
 
 
 class RideStudy:
-    """Result of :func:`~gfs_control.ride_study`.
+    """Result of :func:`ride_study`.
 
     Attributes
     ----------
@@ -169,7 +169,7 @@ def ride_study(G_road, v, car=None, *, psd=None, duration=None, dt=None,
     biproper, as a fit of a spectrum flat at the top of its band is) has
     infinite variance: its RMS is ``inf`` and
     a ``RuntimeWarning`` says so.  The body acceleration and suspension
-    travel of :func:`~gfs_control.vehicles.quarter_car` have no feedthrough from the road, so they
+    travel of :func:`quarter_car` have no feedthrough from the road, so they
     are finite for any proper road filter.
 
     Parameters
@@ -180,7 +180,7 @@ def ride_study(G_road, v, car=None, *, psd=None, duration=None, dt=None,
     v : float
         Speed, m/s.
     car : control.StateSpace, optional
-        Single-input (road height) vehicle model; default :func:`~gfs_control.vehicles.quarter_car`.
+        Single-input (road height) vehicle model; default :func:`quarter_car`.
     psd : {None, "one-sided", "two-sided"}
         Convention of the road spectrum (per cycle/m) a bare filter
         `G_road` was fitted to, default one-sided; None for a fit, which

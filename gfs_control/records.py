@@ -3,13 +3,13 @@
 ``fit_signal(x, fs)`` estimates the one-sided density of a record by
 ``scipy.signal.welch`` (of a p-channel record, the p x p density matrix by
 ``scipy.signal.csd``), attaches to every bin its equivalent degrees of
-freedom (:func:`~gfs_control.algorithm.welch_dof`, exact for the window and the overlap) and fits
-the estimate with :func:`~gfs_control.fit_spectrum`.  :func:`~gfs_control.welch_estimate` gives the
-estimate alone, as an :class:`~gfs_control.algorithm.WelchEstimate` with its chi-squared band.
+freedom (:func:`welch_dof`, exact for the window and the overlap) and fits
+the estimate with :func:`fit_spectrum`.  :func:`welch_estimate` gives the
+estimate alone, as an :class:`WelchEstimate` with its chi-squared band.
 
 Convention: ``Phi[k, i, j] = scipy.signal.csd(x[j], x[i])[1][k]``
 (``csd(x, y)`` averages ``conj(X) Y``), so ``Phi_ij = sum_k G_ik conj(G_jk)``
-as in :func:`~gfs_control.fit_matrix_spectrum`.
+as in :func:`fit_matrix_spectrum`.
 """
 
 import operator
@@ -39,7 +39,7 @@ def welch_dof(window, nperseg, noverlap, n_segments):
     window with itself shifted by ``j D`` samples, ``D = nperseg - noverlap``
     and ``K = n_segments`` (Welch 1967; Percival & Walden 1993, Sec. 6.17).
     A bin of the estimate is then distributed as ``S chi2_nu / nu`` (except
-    at DC and Nyquist, see :func:`~gfs_control.algorithm.welch_bin_dof`).
+    at DC and Nyquist, see :func:`welch_bin_dof`).
 
     Parameters
     ----------
@@ -98,7 +98,7 @@ def welch_bin_dof(frequency, fs, dof):
 class WelchEstimate:
     """A Welch estimate of a record's density, with its statistics.
 
-    Returned by :func:`~gfs_control.welch_estimate`.
+    Returned by :func:`welch_estimate`.
 
     Attributes
     ----------
@@ -112,7 +112,7 @@ class WelchEstimate:
         one-sided too); for p channels the Hermitian matrices
         ``Phi[k, i, j] = csd(x[j], x[i])``, complex.
     dof : ndarray, shape (N,)
-        Equivalent degrees of freedom of each bin (:func:`~gfs_control.algorithm.welch_dof`, halved
+        Equivalent degrees of freedom of each bin (:func:`welch_dof`, halved
         at Nyquist).
     window : str, tuple or ndarray
         The window as given.
@@ -284,8 +284,8 @@ def fit_signal(x, fs=1.0, *, nperseg=None, window="hann", noverlap=None,
                detrend="constant", **fit_kwargs):
     """Fit a shaping filter to a record: Welch's estimate, then its fit.
 
-    The estimate is :func:`~gfs_control.welch_estimate`; it is fitted by
-    :func:`~gfs_control.fit_spectrum` with ``cycles=True, onesided=True``, and, for one
+    The estimate is :func:`welch_estimate`; it is fitted by
+    :func:`fit_spectrum` with ``cycles=True, onesided=True``, and, for one
     channel, as an estimate: ``dof=`` its degrees of freedom per bin and
     ``leakage=`` the window (if it is one of 'hann', 'hamming', 'boxcar',
     else None) with `detrend` ('linear' is not modelled: ``leakage=None``).
@@ -298,15 +298,15 @@ def fit_signal(x, fs=1.0, *, nperseg=None, window="hann", noverlap=None,
     fs : float
         Sampling frequency; the filter is in rad per unit of ``1/fs``.
     nperseg, window, noverlap, detrend
-        Options of the estimate, as :func:`~gfs_control.welch_estimate`.
+        Options of the estimate, as :func:`welch_estimate`.
     **fit_kwargs
-        Options of :func:`~gfs_control.fit_spectrum` (`order`, `tol_db`, `leakage`...),
+        Options of :func:`fit_spectrum` (`order`, `tol_db`, `leakage`...),
         except `cycles`, `onesided` and `dof`, which are set here.
 
     Returns
     -------
     SpectrumFit or MatrixSpectrumFit
-        With two more attributes: ``estimate`` (the :class:`~gfs_control.algorithm.WelchEstimate`) and
+        With two more attributes: ``estimate`` (the :class:`WelchEstimate`) and
         ``record_variance`` (its variance, to compare with
         ``fit.variance()``); a note in ``fit.notes`` describes the estimate.
 

@@ -148,7 +148,7 @@ def hankel_singular_values(sys, *, input_normal=False):
     """Hankel singular values of a stable discrete-time system, descending.
 
     ``sqrt(eig(P Q))`` from the discrete Gramians; for a continuous-time
-    system use ``control.hsvd``.  The bilinear map :func:`~gfs_control.algorithm.d2c_bilinear`
+    system use ``control.hsvd``.  The bilinear map :func:`d2c_bilinear`
     leaves them unchanged.
 
     Examples
@@ -177,7 +177,7 @@ def balanced_truncation(sys, order, *, input_normal=False):
         Number of states to keep, ``1 <= order <= sys.nstates``; it must
         not exceed the number of nonzero Hankel singular values.
     input_normal : bool
-        See :func:`~gfs_control.algorithm.gramians`.
+        See :func:`gramians`.
 
     Returns
     -------
@@ -300,7 +300,7 @@ def stochastic_singular_values(G):
 
     For a stable, minimum-phase, biproper continuous-time G they lie in
     [0, 1]; truncating those after `r` bounds the relative error of the
-    reduced filter (see :func:`~gfs_control.algorithm.stochastic_truncation`).
+    reduced filter (see :func:`stochastic_truncation`).
 
     Examples
     --------
@@ -319,7 +319,7 @@ def stochastic_truncation(G, order):
     Reduces a stable, minimum-phase, biproper G to `order` states.  The
     result is again stable and minimum phase, and its relative error obeys
     ``||G^{-1}(G - Gr)||_inf <= prod_{k > order} (1 + s_k)/(1 - s_k) - 1``
-    with `s` the :func:`~gfs_control.algorithm.stochastic_singular_values` (Green 1988), which is
+    with `s` the :func:`stochastic_singular_values` (Green 1988), which is
     the error that matters on the log axes spectra are read on; balanced
     truncation of the summand bounds only the absolute error.
 

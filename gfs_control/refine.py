@@ -10,16 +10,16 @@ is Hurwitz, so no iterate can leave the set of stable, minimum-phase filters,
 whatever the optimizer does.
 
 Each start goes through three steps (issue 22): vector fitting of
-``|G|^2`` as a rational function of ``omega^2`` (:func:`~gfs_control.algorithm.vector_fit`, 5-8
+``|G|^2`` as a rational function of ``omega^2`` (:func:`vector_fit`, 5-8
 linear least-squares solves), a Levenberg-Marquardt polish of the dB
-residuals in the parametrization above (:func:`~gfs_control.algorithm.levenberg_marquardt`, tens
+residuals in the parametrization above (:func:`levenberg_marquardt`, tens
 of steps), and on samples of a spectrum Lawson's reweighting towards the
-smallest largest error (:func:`~gfs_control.algorithm.lawson`); ``objective='minimax'`` has a
+smallest largest error (:func:`lawson`); ``objective='minimax'`` has a
 longer Lawson phase.  The starts are the given filter and a deterministic
 generic one, and the result is kept only if it improves on the given
 filter.  With more than ``max_points`` samples the data are averaged in
 log-spaced frequency bins first.  What is minimized is a part of its own
-(:class:`~gfs_control.algorithm.FilterResiduals` with a loss such as :class:`~gfs_control.algorithm.LogError`), so that
+(:class:`FilterResiduals` with a loss such as :class:`LogError`), so that
 another objective can take the place of the dB error.
 
 Two options make it fit estimates rather than samples of a spectrum:
@@ -70,7 +70,7 @@ def _polynomials(zeros, poles, gain):
 
 
 def _section_arrays(zeros, poles, gain):
-    """``(A, B, C, D)`` of the series of sections of :func:`~gfs_control.algorithm.filter_from_roots`
+    """``(A, B, C, D)`` of the series of sections of :func:`filter_from_roots`
     (bare arrays: no python-control object is built)."""
     zeros = np.asarray(zeros, dtype=complex)
     poles = np.asarray(poles, dtype=complex)
@@ -111,7 +111,7 @@ def _section_arrays(zeros, poles, gain):
 
 
 class RefinedFilter:
-    """Result of :func:`~gfs_control.algorithm.refine_filter`.
+    """Result of :func:`refine_filter`.
 
     Attributes
     ----------
@@ -119,7 +119,7 @@ class RefinedFilter:
         Of the returned filter (all in the open left half-plane).
     gain : float
     G, G_ss : control.TransferFunction, control.StateSpace
-        The filter (:func:`~gfs_control.algorithm.filter_from_roots`, built on first use).
+        The filter (:func:`filter_from_roots`, built on first use).
     accepted : bool
         True if the refinement lowered the objective (else the start is
         returned unchanged).
@@ -200,7 +200,7 @@ def _featured(n_poles, n_zeros, omega, peaks, notches):
 #: rounding.
 _EXACT_DB = 1e-9
 
-#: No Lawson rounds on samples whose :func:`~gfs_control.algorithm.noise_level` exceeds this (dB):
+#: No Lawson rounds on samples whose :func:`noise_level` exceeds this (dB):
 #: the benchmark's spectra are at most 0.011 dB, samples with 5 %
 #: multiplicative noise about 0.2 dB.
 LAWSON_NOISE_DB = 0.05
@@ -215,12 +215,12 @@ def refine_filter(zeros, poles, gain, omega, S, *, objective="lsq",
 
     Each start goes through three steps: vector fitting of ``|G|^2`` as a
     rational function of ``omega^2`` from the start's poles
-    (:func:`~gfs_control.algorithm.vector_fit`, kept only where it scores
+    (:func:`vector_fit`, kept only where it scores
     better than the start), a Levenberg-Marquardt polish of the residuals
-    (:func:`~gfs_control.algorithm.levenberg_marquardt`, in the stable,
+    (:func:`levenberg_marquardt`, in the stable,
     minimum-phase parametrization below) and, on samples of a spectrum, a
     Lawson phase towards the smallest largest error
-    (:func:`~gfs_control.algorithm.lawson`).
+    (:func:`lawson`).
 
     Parameters
     ----------
@@ -233,7 +233,7 @@ def refine_filter(zeros, poles, gain, omega, S, *, objective="lsq",
         Data; samples with ``S <= 0`` are ignored.
     objective : {'lsq', 'minimax'}
         'lsq': the RMS dB error, followed on samples of a spectrum (no
-        estimate's window, a :func:`~gfs_control.algorithm.noise_level` of at most
+        estimate's window, a :func:`noise_level` of at most
         ``LAWSON_NOISE_DB = 0.05`` dB) by a short Lawson phase (16 rounds);
         'minimax': the same with a longer one (30 rounds) and the start at
         `features`.
@@ -251,7 +251,7 @@ def refine_filter(zeros, poles, gain, omega, S, *, objective="lsq",
     features : callable, optional
         Returns ``(peaks, notches)``, upper-half-plane roots for one more
         start with pole pairs at the peaks and zero pairs at the notches
-        (e.g. :func:`~gfs_control.algorithm.find_resonances` of ``S`` and of ``1/S``); used with
+        (e.g. :func:`find_resonances` of ``S`` and of ``1/S``); used with
         ``objective='minimax'`` only, and called only if that start is
         reached.
     leakage : {None, 'hann', 'hamming', 'boxcar'}
@@ -259,7 +259,7 @@ def refine_filter(zeros, poles, gain, omega, S, *, objective="lsq",
         FFT-based estimate (Welch, periodogram) with that window, and the
         filter's spectrum is compared with the estimate's expectation, its
         spectrum seen through the window's kernel, at the lowest 32 bins
-        (:class:`~gfs_control.algorithm.LeakageOperator`); this removes the upward bias of the
+        (:class:`LeakageOperator`); this removes the upward bias of the
         first bins of a steeply falling spectrum.
     bin_width : float, optional
         The estimate's bin width in the units of `omega`; by default read
@@ -281,7 +281,7 @@ def refine_filter(zeros, poles, gain, omega, S, *, objective="lsq",
         `target_db` (dB), and no further start is tried.
     loss : callable, optional
         ``loss(v) -> (r, dr/dv)``: residuals of the log spectrum ``v`` at
-        the binned samples (:class:`~gfs_control.algorithm.FilterResiduals`);
+        the binned samples (:class:`FilterResiduals`);
         default the weighted dB error.  Another loss is minimized by the
         polish alone (no vector fitting, no Lawson phase) and results are
         compared by its sum of squares.
@@ -304,7 +304,7 @@ def refine_filter(zeros, poles, gain, omega, S, *, objective="lsq",
     to noise could put one between two samples).  It is imposed by the
     change of variables ``zeta = zeta_req(wn) + exp(t)``.
 
-    Results are compared as the pipeline's :class:`~gfs_control.algorithm.Scorer` compares them:
+    Results are compared as the pipeline's :class:`Scorer` compares them:
     by the largest dB error, then the RMS, on samples of a spectrum; by the
     RMS, then the largest, on an estimate.  The result is the given filter
     unchanged unless a search improves on it.

@@ -182,7 +182,7 @@ def evaluator(sys):
     """A function ``p -> sys(p)`` for 1-D arrays of points, Schur form cached.
 
     Use it where one system is evaluated many times (minimization, level
-    sets); :func:`~gfs_control.algorithm.ss_response` is ``evaluator(sys)(points)``.
+    sets); :func:`ss_response` is ``evaluator(sys)(points)``.
 
     Examples
     --------

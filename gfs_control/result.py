@@ -1,4 +1,4 @@
-"""The result of a fit: :class:`~gfs_control.SpectrumFit`."""
+"""The result of a fit: :class:`SpectrumFit`."""
 
 import io
 import pickle
@@ -24,7 +24,7 @@ PLOTTERS = {}
 
 
 class SpectrumFit:
-    """Result of :func:`~gfs_control.fit_spectrum`.
+    """Result of :func:`fit_spectrum`.
 
     Attributes
     ----------
@@ -76,17 +76,17 @@ class SpectrumFit:
         ``2 arctan(omega / lam)``.
     score : Score
         The returned filter measured against the samples
-        (:class:`~gfs_control.algorithm.Scorer`): ``score.max_db``, ``score.rms_db``.
+        (:class:`Scorer`): ``score.max_db``, ``score.rms_db``.
     cycles, onesided : bool
-        The density conventions of the data (:func:`~gfs_control.fit_spectrum`).
+        The density conventions of the data (:func:`fit_spectrum`).
     extrapolation : {'flat', 'free'}
         What was done below the band (``'auto'`` resolved).
     floor : float or None
         The level, in the units of `S`, to which samples below it were
-        raised (``floor=`` of :func:`~gfs_control.fit_spectrum`); `score` and the final
+        raised (``floor=`` of :func:`fit_spectrum`); `score` and the final
         note are measured above it.  None: no floor.
     dof : ndarray or None
-        On an estimate (``fit_spectrum(dof=)``, :func:`~gfs_control.fit_signal`, or
+        On an estimate (``fit_spectrum(dof=)``, :func:`fit_signal`, or
         noisy samples whose degrees of freedom were read off their scatter):
         ``nu`` per sample, in the order of `omega`.  None on samples of a
         spectrum.
@@ -152,7 +152,7 @@ class SpectrumFit:
         unit white noise whose samples, every `dt`, have exactly the
         statistics of `G` driven by :attr:`noise_intensity`.
 
-        This is :func:`~gfs_control.discretize_noise` of `G_ss` (the innovations model,
+        This is :func:`discretize_noise` of `G_ss` (the innovations model,
         SISO); ``G`` must be strictly proper.
 
         Examples
@@ -171,7 +171,7 @@ class SpectrumFit:
 
     def _summand(self, name):
         """`H`, `H_raw` or `H_reduced` in the units of S, built on first use
-        from the normalized summand :func:`~gfs_control.algorithm.finish` left (or given as is)."""
+        from the normalized summand :func:`finish` left (or given as is)."""
         d = self.__dict__
         if name not in d:
             part = d["_summands"][name]
@@ -275,7 +275,7 @@ class SpectrumFit:
 
     def _powers(self, edges):
         """:meth:`variance` in each band between consecutive `edges` (the
-        data's frequency unit), from one Gramian (:func:`~gfs_control.algorithm.band_power`)."""
+        data's frequency unit), from one Gramian (:func:`band_power`)."""
         c = 2.0 * np.pi if self.cycles else 1.0
         ws = self.w_scale
         if self.__dict__.get("_sections") is None:   # bare arrays, once
@@ -394,7 +394,7 @@ class SpectrumFit:
         return S * np.exp(-z * sd), S * np.exp(z * sd)
 
     def plot(self, **kwargs):
-        """Data and fitted spectrum, error in dB beneath; see :func:`~gfs_control.plot_fit`.
+        """Data and fitted spectrum, error in dB beneath; see :func:`plot_fit`.
 
         Returns the array of the two Axes.
 

@@ -35,7 +35,7 @@ _FLAT_POINTS = 25
 #: bottom of the band more steeply than ``omega^FLAT_SLOPE``.
 FLAT_SLOPE = -0.5
 #: ``floor='auto'``: samples spanning more than ``FLOOR_SPAN_DB`` are fitted
-#: above ``FLOOR_AUTO`` times their peak (see :func:`~gfs_control.algorithm.apply_floor`).
+#: above ``FLOOR_AUTO`` times their peak (see :func:`apply_floor`).
 FLOOR_SPAN_DB = 120.0
 FLOOR_AUTO = 1e-6
 #: ... and fall, somewhere below that floor, more steeply than
@@ -154,22 +154,22 @@ class Samples:
     w, s : ndarray
         The normalized samples every later stage works on.
     noise_db : float
-        :func:`~gfs_control.algorithm.noise_level` of the samples.
+        :func:`noise_level` of the samples.
     n_zeroed : int
         Samples more than :data:`ZERO_DB` below their neighbours, set to 0
         in `s` (they carry no weight, like samples ``<= 0``).
     bin_width : float or None
         Normalized bin width ``d`` if the samples lie on a DFT grid
-        ``k d`` (:func:`~gfs_control.algorithm.dft_bin_width`), else None.
+        ``k d`` (:func:`dft_bin_width`), else None.
     n_below : int
         How many of `w`, `s` are not data but the flat extrapolation below
-        the band (:func:`~gfs_control.algorithm.extend_below`), placed before the lowest positive
+        the band (:func:`extend_below`), placed before the lowest positive
         frequency; `omega`, `S` are the data only.
     below_level : float or None
         The normalized level of that extrapolation.
     floor_level : float or None
         The normalized level the samples below it were raised to
-        (:func:`~gfs_control.algorithm.apply_floor`); None: no floor.
+        (:func:`apply_floor`); None: no floor.
     n_floored : int
         How many samples were raised to it.
 
@@ -329,7 +329,7 @@ def extend_below(samples, extrapolation, lam=None):
     Parameters
     ----------
     samples : Samples
-        From :func:`~gfs_control.algorithm.prepare_samples`.
+        From :func:`prepare_samples`.
     extrapolation : {'flat', 'free', 'auto'}
         'free': nothing is added, the filter extrapolates as it fits.
         'flat': samples at the level ``S(omega_min)`` are added from
@@ -346,7 +346,7 @@ def extend_below(samples, extrapolation, lam=None):
         sample lies at ``omega = 0``: the data give the level there.
     lam : float, optional
         The (normalized) scaling of the bilinear map: the extension stops
-        six decades below it, as the band may (:func:`~gfs_control.algorithm.check_lam`).
+        six decades below it, as the band may (:func:`check_lam`).
 
     Returns
     -------
@@ -415,12 +415,12 @@ def apply_floor(samples, floor):
     1256 dB, and the Riccati factor (30) of their summand does not exist.
     Samples below ``floor`` times the peak are raised to that level and the
     fit follows the spectrum above it; the returned filter is measured
-    above the floor only (:attr:`~gfs_control.algorithm.Samples.scored`).
+    above the floor only (:attr:`Samples.scored`).
 
     Parameters
     ----------
     samples : Samples
-        From :func:`~gfs_control.algorithm.prepare_samples`.
+        From :func:`prepare_samples`.
     floor : 'auto', None or float
         None: nothing is done.  A number in (0, 1): the floor relative to
         the largest sample.  'auto': ``FLOOR_AUTO = 1e-6`` (60 dB below the

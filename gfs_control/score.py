@@ -1,16 +1,16 @@
 """One measure of a candidate filter against the data.
 
-Every decision of :func:`~gfs_control.fit_spectrum` (the automatic order, the relative
+Every decision of :func:`fit_spectrum` (the automatic order, the relative
 degree, relocation, keeping the refinement) compares candidate filters by
-:class:`~gfs_control.algorithm.Scorer`, and the final guard reports what it measures on the filter
-that is returned.  Candidates are kept as :class:`~gfs_control.algorithm.Roots` (zeros, poles and
+:class:`Scorer`, and the final guard reports what it measures on the filter
+that is returned.  Candidates are kept as :class:`Roots` (zeros, poles and
 gain of the normalized filter) between the stages; python-control objects
 are built once, at the end.
 
 The error at a sample is ``e_k = 10 log10(Shat_k / S_k)`` in dB, where
 ``Shat = |G(j omega)|^2``, or, for an FFT estimate whose window leakage is
 modelled, the filter's spectrum seen through the window at the lowest bins
-(:class:`~gfs_control.algorithm.LeakageOperator`).  Samples with ``S_k <= 0`` carry no information
+(:class:`LeakageOperator`).  Samples with ``S_k <= 0`` carry no information
 about a log error and are skipped; a sample at ``omega = 0`` counts like any
 other.
 """
@@ -129,7 +129,7 @@ def log_spectrum(roots, omega):
 
 @dataclass(frozen=True)
 class Score:
-    """A candidate filter measured against the data by :class:`~gfs_control.algorithm.Scorer`.
+    """A candidate filter measured against the data by :class:`Scorer`.
 
     Attributes
     ----------
@@ -145,7 +145,7 @@ class Score:
         largest error is set by the noise; ``(deviance, rms_db)`` on an
         estimate of known degrees of freedom.
     deviance : float or None
-        The Whittle deviance (:func:`~gfs_control.algorithm.whittle_deviance`) on an estimate of
+        The Whittle deviance (:func:`whittle_deviance`) on an estimate of
         known degrees of freedom (``Scorer(dof=)``), else None.
     """
 
@@ -172,9 +172,9 @@ class Scorer:
     leakage : {None, 'hann', 'hamming', 'boxcar'}
         With a window, the filter's spectrum is compared through it at the
         lowest bins (the expectation of an FFT estimate,
-        :class:`~gfs_control.algorithm.LeakageOperator`), with `bin_width` and `detrend`.
+        :class:`LeakageOperator`), with `bin_width` and `detrend`.
     weights : array_like, optional
-        Weights of the RMS error (default: :func:`~gfs_control.algorithm.log_weights`).
+        Weights of the RMS error (default: :func:`log_weights`).
     dof : array_like, optional
         The equivalent degrees of freedom of an estimate, one per sample:
         candidates are then compared by their Whittle deviance

@@ -1,10 +1,10 @@
 """The decisions of a fit, made on the filters that would be returned.
 
-:class:`~gfs_control.algorithm.OrderSearch` builds, for an order n, the filter :func:`~gfs_control.algorithm.assemble`
+:class:`OrderSearch` builds, for an order n, the filter :func:`assemble`
 makes of the reduced factor, tries one relocation of the basis and one
-refinement, and keeps whichever :class:`~gfs_control.algorithm.Scorer` rates best; with
+refinement, and keeps whichever :class:`Scorer` rates best; with
 ``order=None`` it takes the smallest n whose kept filter meets ``tol_db``.
-:func:`~gfs_control.algorithm.finish` maps the chosen filter back to the user's units, measures it
+:func:`finish` maps the chosen filter back to the user's units, measures it
 once more and writes the notes from that measurement.
 """
 
@@ -126,7 +126,7 @@ class OrderSearch:
     def starts(self, n):
         """The order-n filters before refinement (built once).
 
-        The first is the plain construction of :func:`~gfs_control.algorithm.assemble` from the
+        The first is the plain construction of :func:`assemble` from the
         reduced factor, or from one relocation of the basis when the best
         start is more than ``tol_db`` off and the relocated one scores
         better; the others follow, best first.
@@ -186,7 +186,7 @@ class OrderSearch:
         Nothing is refined on samples of a spectrum that a start already
         meets within ``1e-3 tol_db`` (the refinement could not change a
         table of dB errors).  Otherwise the plain start (the detected
-        relative degree, :meth:`starts`) is refined (:func:`~gfs_control.algorithm.refine_filter`
+        relative degree, :meth:`starts`) is refined (:func:`refine_filter`
         with ``starts='given'``); where that misses ``tol_db``, the best
         other start too; then, unless within 1e-3 dB, the generic start
         against the better of them (``starts='generic'``).  Each search
@@ -228,7 +228,7 @@ class OrderSearch:
         return best
 
     def _refined(self, cand, starts, target):
-        """`cand` refined (:func:`~gfs_control.algorithm.refine_stage`) from `starts`."""
+        """`cand` refined (:func:`refine_stage`) from `starts`."""
         r3, res, notes = refine_stage(cand.roots, self.samples, self.prior,
                                       self.opts, self.leakage, self.features,
                                       starts=starts, target_db=target)
@@ -303,9 +303,9 @@ class OrderSearch:
 def finish(samples, opts, lam, search, names=None):
     """The filter in the user's units, measured once more, as a SpectrumFit.
 
-    Returns the fit and the texts of the :class:`~gfs_control.FitWarning` s it calls for
+    Returns the fit and the texts of the :class:`FitWarning` s it calls for
     (a missed ``tol_db``, the variance outside the band,
-    :func:`~gfs_control.algorithm.band_check`), which ``fit.notes`` state too.
+    :func:`band_check`), which ``fit.notes`` state too.
 
     Raises ValueError if the filter cannot be represented in double
     precision in the user's units (poles or gain beyond 1e308).

@@ -22,7 +22,7 @@ triangular form as :func:`gfs_control.algorithm.ss_response`), one first-order
 ``scipy.signal.lfilter`` per state, in blocks: O(n^2 N) time, O(n N) memory
 only if the states are kept.
 
-For road profiles (:func:`~gfs_control.simulate_profile`) the spatial filter G is fitted
+For road profiles (:func:`simulate_profile`) the spatial filter G is fitted
 as in :mod:`gfs_control.road` (``|G(j 2 pi n)|^2 = S(n)``, one-sided, per
 cycle/m) and the white noise has the intensity
 :func:`gfs_control.road.white_noise_intensity` gives, 1/2 for a one-sided S.
@@ -53,8 +53,8 @@ MAX_SAMPLES = 10**8
 def _filter_and_intensity(G, psd, name, siso=True):
     """``(state space, intensity q, psd)`` of a filter or a SpectrumFit.
 
-    A :class:`~gfs_control.SpectrumFit` brings its own intensity
-    (:attr:`~gfs_control.SpectrumFit.noise_intensity`, from the `cycles` and `onesided`
+    A :class:`SpectrumFit` brings its own intensity
+    (:attr:`SpectrumFit.noise_intensity`, from the `cycles` and `onesided`
     it was fitted with) and convention; a bare filter gets
     :func:`gfs_control.road.white_noise_intensity` of `psd` (per cycle).
     With ``siso=False`` p x m filters (and p x p fits) are accepted.
@@ -145,9 +145,9 @@ def _run(Ad, L, C, x0, n_steps, rng, keep_states):
 def white_noise_response(sys, T, *, intensity=1.0, seed=None, return_states=False):
     """Sampled response of a stable system to continuous white noise.
 
-    The samples at the times `T` are exact (see :func:`~gfs_control.discretize_noise`) and
+    The samples at the times `T` are exact (see :func:`discretize_noise`) and
     stationary: the initial state is drawn from the stationary covariance
-    (:func:`~gfs_control.vehicles.stationary_covariance`).
+    (:func:`stationary_covariance`).
 
     Parameters
     ----------
@@ -172,7 +172,7 @@ def white_noise_response(sys, T, *, intensity=1.0, seed=None, return_states=Fals
     Raises
     ------
     ValueError
-        If `sys` is unstable (see :func:`~gfs_control.vehicles.stationary_covariance`), not
+        If `sys` is unstable (see :func:`stationary_covariance`), not
         continuous time or not strictly proper, has non-finite coefficients,
         or `T` is not uniform.
 
@@ -212,7 +212,7 @@ def white_noise_response(sys, T, *, intensity=1.0, seed=None, return_states=Fals
 
 
 class RoadProfile:
-    """A simulated road profile, result of :func:`~gfs_control.simulate_profile`.
+    """A simulated road profile, result of :func:`simulate_profile`.
 
     Unpacks as ``x, z = profile``.  From a p-output filter (a p x p fit
     of a density matrix, e.g. both wheel tracks of
@@ -241,7 +241,7 @@ class RoadProfile:
     covariance : ndarray, shape (p, p)
         Covariance of the outputs in theory, ``C P C^T`` ((1, 1) for one).
     sysd : control.StateSpace
-        The exact sampled model (:func:`~gfs_control.discretize_noise`), driven by unit
+        The exact sampled model (:func:`discretize_noise`), driven by unit
         discrete white noise, that generated `z`.
 
     Examples
@@ -325,7 +325,7 @@ def simulate_profile(G, length, spacing, *, psd=None, seed=None,
 
     The profile is the output of G driven by white noise in x of the
     intensity that reproduces the fitted spectrum, sampled exactly at
-    spacing h (:func:`~gfs_control.vehicles.white_noise_response`).  Pass the fit itself,
+    spacing h (:func:`white_noise_response`).  Pass the fit itself,
     ``gfs.simulate_profile(fit, ...)``: the intensity is then
     ``fit.noise_intensity``, right for the units the fit was given
     (``cycles=``, ``onesided=``), and the profile's variance is
@@ -339,7 +339,7 @@ def simulate_profile(G, length, spacing, *, psd=None, seed=None,
     level and not by a slow drift the data never saw; the default
     ``'auto'`` holds it there only where that costs no in-band accuracy,
     and otherwise says how much of the variance lies below the band
-    (:func:`~gfs_control.fit_spectrum`).
+    (:func:`fit_spectrum`).
 
     The PSD of the *samples* (e.g. ``scipy.signal.welch(z, fs=1/spacing)``)
     is S folded about the Nyquist frequency ``1 / (2 h)`` (aliasing); it

@@ -1,20 +1,20 @@
-"""The stages of :func:`~gfs_control.fit_spectrum` between the samples and the result.
+"""The stages of :func:`fit_spectrum` between the samples and the result.
 
 Each stage is a function of plain data with one decision to make:
 
 ===========================  ===============================================
-:func:`~gfs_control.algorithm.check_options`        the options, validated (no numerics)
-:func:`~gfs_control.algorithm.choose_basis`         the default basis or the user's
-:func:`~gfs_control.algorithm.estimate`             coefficients on the basis: least squares or DFT
-:func:`~gfs_control.algorithm.positive_summand`     a strictly positive-real summand (and which fix)
-:func:`~gfs_control.algorithm.factor_and_reduce`    the Riccati factor and its truncations
-:func:`~gfs_control.algorithm.assemble`             the filters of a given order, prior put back
-:func:`~gfs_control.algorithm.refine_stage`         the dB refinement of one candidate
+:func:`check_options`        the options, validated (no numerics)
+:func:`choose_basis`         the default basis or the user's
+:func:`estimate`             coefficients on the basis: least squares or DFT
+:func:`positive_summand`     a strictly positive-real summand (and which fix)
+:func:`factor_and_reduce`    the Riccati factor and its truncations
+:func:`assemble`             the filters of a given order, prior put back
+:func:`refine_stage`         the dB refinement of one candidate
 ===========================  ===============================================
 
 All of them work in normalized units (:mod:`.samples`); candidates travel as
-:class:`~gfs_control.algorithm.Roots`, and every comparison between candidates is made by one
-:class:`~gfs_control.algorithm.Scorer` on the filter that would be returned.
+:class:`Roots`, and every comparison between candidates is made by one
+:class:`Scorer` on the filter that would be returned.
 """
 
 import operator
@@ -88,7 +88,7 @@ _LAM_DECADES = 6  # how far lam may lie from the band
 
 @dataclass(frozen=True)
 class FitOptions:
-    """The options of :func:`~gfs_control.fit_spectrum`, validated, 'auto' resolved where
+    """The options of :func:`fit_spectrum`, validated, 'auto' resolved where
     it does not depend on the data."""
 
     order: int | None
@@ -150,7 +150,7 @@ def check_options(*, order=None, lam=None, basis=None, method="auto",
                   leakage="auto", detrend="constant", n_grid=None,
                   interpolation="linear", s_pi=0.0, cycles=False,
                   onesided=True, extrapolation="auto", floor="auto"):
-    """Validate the options of :func:`~gfs_control.fit_spectrum` (no look at the data).
+    """Validate the options of :func:`fit_spectrum` (no look at the data).
 
     Returns
     -------
@@ -268,7 +268,7 @@ def check_lam(lam, samples):
 
 
 def choose_basis(samples, s_fit, lam, opts):
-    """The user's basis, or :func:`~gfs_control.algorithm.default_basis` placed from the data.
+    """The user's basis, or :func:`default_basis` placed from the data.
 
     The default has 4 real poles per decade of band; a requested order
     above that (a narrow band) gets denser poles, ``order + 2`` over the
@@ -571,7 +571,7 @@ def _roots_of(A, B, C, D):
 
 def factor_and_reduce(est, pr, reduction, positivity, w_scale=1.0,
                       s_scale=1.0):
-    """The factor-and-reduce stage; see :class:`~gfs_control.algorithm.Reduced`."""
+    """The factor-and-reduce stage; see :class:`Reduced`."""
     return Reduced(est, pr, reduction, positivity, w_scale, s_scale)
 
 
@@ -647,12 +647,12 @@ def assemble(g_hat, prior, n, scorer):
 
 def refine_stage(start, samples, prior, opts, leakage, features, *,
                  starts="both", target_db=None):
-    """The refinement stage: :func:`~gfs_control.algorithm.refine_filter` of one candidate.
+    """The refinement stage: :func:`refine_filter` of one candidate.
 
     With an explicit prior, ``G_hat`` is refined against ``S / |W|^2`` and
     the prior put back; otherwise the whole filter against S.  `starts` and
-    `target_db` are :func:`~gfs_control.algorithm.refine_filter`'s.  Returns the refined Roots
-    (normalized), the :class:`~gfs_control.algorithm.RefinedFilter` and notes.
+    `target_db` are :func:`refine_filter`'s.  Returns the refined Roots
+    (normalized), the :class:`RefinedFilter` and notes.
     """
     w = samples.w
     if prior.explicit:
@@ -717,7 +717,7 @@ def noisy_widths(w, pos, features):
     """Narrowest peak or notch, in sample spacings, at each of the noisy
     samples `w` (``pos``: those that count), and a note saying so.
 
-    No narrow peak or notch on noise (:func:`~gfs_control.algorithm.noisy_min_width`), except
+    No narrow peak or notch on noise (:func:`noisy_min_width`), except
     within a fifth of a decade of the resonances that stand ten noise
     levels out of the estimate (``features()``, :func:`resonance_finder`),
     where a quarter of a spacing is allowed.

@@ -25,8 +25,8 @@ def spectral_summand(basis, coefficients):
     basis : OrthonormalBasis
         Basis of size M.
     coefficients : array_like, shape (M + 1,) or (M + 1, p, p)
-        ``[c_0, ..., c_M]`` from :func:`~gfs_control.algorithm.lstsq_coefficients` or
-        :func:`~gfs_control.algorithm.dft_coefficients`; or real p x p matrices ``[C_0, ..., C_M]``
+        ``[c_0, ..., c_M]`` from :func:`lstsq_coefficients` or
+        :func:`dft_coefficients`; or real p x p matrices ``[C_0, ..., C_M]``
         (``C_0`` symmetric) for a p x p spectrum.
 
     Returns

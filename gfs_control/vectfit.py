@@ -34,7 +34,7 @@ __all__ = ["VectorFit", "vector_fit"]
 
 
 class VectorFit:
-    """Result of :func:`~gfs_control.algorithm.vector_fit`.
+    """Result of :func:`vector_fit`.
 
     Attributes
     ----------

@@ -1,9 +1,9 @@
 """Vehicle studies driven by fitted filters, one namespace away:
 ``gfs.vehicles``.
 
-The quarter car (:func:`~gfs_control.vehicles.quarter_car`, the Golden Car
+The quarter car (:func:`quarter_car`, the Golden Car
 of ISO 8608 studies) and the half car on two correlated tracks
-(:func:`~gfs_control.vehicles.half_car_study`), with the covariance
+(:func:`half_car_study`), with the covariance
 helpers they are built on.  ``gfs.ride_study`` and ``gfs.RideStudy`` are on
 the package face.
 

@@ -183,3 +183,32 @@ def write_api(outdir, package="gfs_control"):
             with open(path, "w") as f:           # unchanged pages stay cached
                 f.write(text)
     return pages
+
+
+#: Where a bare name in a docstring is looked up, in this order: the face,
+#: then the namespaces that hold the rest (``:func:`prepare_samples```
+#: finds ``gfs_control.algorithm.prepare_samples``).
+_SPACES = ("gfs_control.", "gfs_control.algorithm.", "gfs_control.vehicles.")
+
+
+def _resolve(app, env, node, contnode):
+    """A cross-reference Sphinx did not resolve, tried on the face and in
+    the namespaces (the docstrings name the building blocks bare)."""
+    if node.get("refdomain") != "py":
+        return None
+    target = node["reftarget"]
+    rest = target[len("gfs_control."):] if target.startswith("gfs_control.") else target
+    domain = env.get_domain("py")
+    for space in _SPACES:
+        if space + rest in domain.objects:
+            return domain.resolve_xref(env, node["refdoc"], app.builder,
+                                       node["reftype"], space + rest, node,
+                                       contnode)
+    return None
+
+
+def setup(app):
+    """The Sphinx extension: bare names resolved on the face or in the
+    namespaces (``extensions = [..., "gfs_api"]``)."""
+    app.connect("missing-reference", _resolve)
+    return {"parallel_read_safe": True, "parallel_write_safe": True}
