@@ -44,7 +44,6 @@ argument).
 import operator
 
 import numpy as np
-import scipy.linalg as sla
 import control as ct
 from scipy.ndimage import median_filter
 
@@ -810,33 +809,55 @@ def fit_matrix_spectrum(omega, Phi, *, order=None, lam=None, basis=None,
     >>> fit.G_ss.nstates, bool(fit.relative_error() < 1e-4)
     (4, True)
     """
+    w, P = _as_matrix_samples(omega, Phi, hermitian_tol, psd_tol)
+    opts = _check_matrix_options(
+        P.shape[1], cycles=cycles, onesided=onesided, lam=lam, method=method,
+        weighting=weighting, positivity=positivity, tol_db=tol_db,
+        tol_coherence=tol_coherence, basis=basis, order=order,
+        relocate=relocate, inputs=inputs, outputs=outputs, name=name)
+    if cycles:
+        w = 2.0 * np.pi * w
+    lam = _default_or_checked_lam(w, lam)
+    order = opts["order"]
+    ch = _scaled_channels(P, w, prior, lam)                          # 1.
+    search = _MatrixSearch(w, lam, ch, basis, opts, n_grid,          # 2.-6.
+                           interpolation)
+    notes = list(ch["notes"])
+    R = int(ch["r_auto"].sum())
+    if not R:                                                        # 7.
+        best = search.best(order)
+        G_ss = (ch["Wd"] * best[2][3] if ch["Wd"] is not None
+                else best[2][3])
+    else:
+        G_ss, best, note = _with_relative_degree(search, order, ch)
+        notes.append(note)
+    return _matrix_fit(G_ss, best, search, ch, P, notes, opts,
+                       cycles=cycles, onesided=onesided)
+
+
+def _check_matrix_options(p, *, cycles, onesided, lam, method, weighting,
+                          positivity, tol_db, tol_coherence, basis, order,
+                          relocate, inputs, outputs, name):
+    """The options of :func:`fit_matrix_spectrum`, validated, 'auto'
+    resolved, for p channels: a dict (``lam`` is checked by
+    :func:`_default_or_checked_lam`)."""
     for flag, val in (("cycles", cycles), ("onesided", onesided)):
         if not isinstance(val, (bool, np.bool_)):
             raise ValueError(f"{flag} must be True or False, got {flag}={val!r}")
-    w, P = _as_matrix_samples(omega, Phi, hermitian_tol, psd_tol)
-    if cycles:
-        w = 2.0 * np.pi * w
-    p = P.shape[1]
-    labels = {key: _labels(key, val, p) for key, val in
-              (("inputs", inputs), ("outputs", outputs))}
+    names = {key: lab for key, val in (("inputs", inputs), ("outputs", outputs))
+             if (lab := _labels(key, val, p)) is not None}
     if name is not None and not isinstance(name, str):
         raise ValueError(f"name must be a string (or None), got {name=!r}")
-    sysname = name       # `name` is reused by the option checks below
-    if lam is None:
-        wp = w[w > 0]
-        if wp.size == 0:
-            raise ValueError("omega has no positive frequency to set lam from")
-        lam = float(np.sqrt(wp.min() * wp.max()))
-    else:
-        lam = _check_lam(lam)
-    for name, val, allowed in (("method", method, _METHODS),
-                               ("weighting", weighting, _WEIGHTING),
-                               ("positivity", positivity, _POSITIVITY)):
+    if name is not None:
+        names["name"] = name
+    for key, val, allowed in (("method", method, _METHODS),
+                              ("weighting", weighting, _WEIGHTING),
+                              ("positivity", positivity, _POSITIVITY)):
         if not (isinstance(val, str) and val in allowed):
-            raise ValueError(f"{name} must be one of {allowed}, got {val!r}")
-    for name, val in (("tol_db", tol_db), ("tol_coherence", tol_coherence)):
+            raise ValueError(f"{key} must be one of {allowed}, got {val!r}")
+    for key, val in (("tol_db", tol_db), ("tol_coherence", tol_coherence)):
         if not (np.isfinite(val) and val > 0):
-            raise ValueError(f"{name} must be a positive number, got {name}={val}")
+            raise ValueError(f"{key} must be a positive number, got {key}={val}")
     if basis is not None and not isinstance(basis, OrthonormalBasis):
         raise ValueError(
             f"basis must be an OrthonormalBasis (gfs.fir, gfs.laguerre, "
@@ -856,12 +877,32 @@ def fit_matrix_spectrum(omega, Phi, *, order=None, lam=None, basis=None,
     except TypeError:
         raise ValueError(
             f"relocate must be a non-negative integer, got {relocate=!r}") from None
-    method = "lstsq" if method == "auto" else method
-    weighting = "relative" if weighting == "auto" else weighting
-    positivity = "constrained" if positivity == "auto" else positivity
-    notes = []
+    return dict(order=order, relocate=relocate, tol_db=tol_db,
+                tol_coherence=tol_coherence, names=names,
+                method="lstsq" if method == "auto" else method,
+                weighting="relative" if weighting == "auto" else weighting,
+                positivity="constrained" if positivity == "auto" else positivity)
 
-    # 1. constant channel scaling K, channel priors W_i
+
+def _default_or_checked_lam(w, lam):
+    """``lam``: the geometric mean of the positive band by default."""
+    if lam is not None:
+        return _check_lam(lam)
+    wp = w[w > 0]
+    if wp.size == 0:
+        raise ValueError("omega has no positive frequency to set lam from")
+    return float(np.sqrt(wp.min() * wp.max()))
+
+
+def _scaled_channels(P, w, prior, lam):
+    """Stage 1: the constant channel scaling K, a rotation where Phi(inf) is
+    singular and no channel spans its null space, the channel priors W_i,
+    and the samples divided by them: a dict with ``k``, ``rot``, ``Pk``
+    (scaled), ``Ws``, ``Wd`` (their block diagonal, or None), ``r_auto``,
+    ``Pt`` (scaled and divided), ``autos`` (its diagonal), ``ref`` (their
+    positive envelopes), ``live`` (autos > 0) and ``notes``."""
+    p = P.shape[1]
+    notes = []
     d = np.real(np.diagonal(P, axis1=1, axis2=2))
     k = np.sqrt(np.array([np.median(d[d[:, i] > 0, i]) for i in range(p)]))
     Pk = P / (k[:, None] * k[None, :])
@@ -893,75 +934,103 @@ def fit_matrix_spectrum(omega, Phi, *, order=None, lam=None, basis=None,
         if W is not None:
             wv[:, i] = matrix_response(W, 1j * w)[:, 0, 0]
     Pt = Pk / (wv[:, :, None] * np.conj(wv[:, None, :]))
-    dt_ = np.real(np.diagonal(Pt, axis1=1, axis2=2))
-    ref = np.stack([_positive_envelope(dt_[:, i]) for i in range(p)], axis=1)
-    live = dt_ > 0
+    autos = np.real(np.diagonal(Pt, axis1=1, axis2=2))
+    live = autos > 0
     if dead_samples := int(np.sum(~np.all(live, axis=1))):
         notes.append(f"{dead_samples} sample(s) with an auto-spectrum <= 0: "
                      "the entries of that channel there carry no weight")
-    theta = omega_to_theta(w, lam)
+    Wd = (ct.append(*[ct.ss([], [], [], 1.0) if W is None else W for W in Ws])
+          if any(W is not None for W in Ws) else None)
+    return dict(k=k, rot=rot, Pk=Pk, Ws=Ws, Wd=Wd, r_auto=r_auto, Pt=Pt,
+                autos=autos, live=live, notes=notes,
+                ref=np.stack([_positive_envelope(autos[:, i])
+                              for i in range(p)], axis=1))
 
-    # 2. basis; 3. the least-squares problem
-    own_basis = basis is None
-    if own_basis:
-        basis = _matrix_basis(w, lam, dt_, per_decade=4)  # the smaller one
-    if order is not None and order > p * len(basis):
-        raise ValueError(
-            f"order must not exceed p * M = {p * len(basis)} for this basis, "
-            f"got {order=}")
-    if method == "lstsq":
-        if w.size < len(basis) + 1:
-            raise ValueError(
-                f"least squares needs at least M+1={len(basis) + 1} samples "
-                f"for this basis, got {w.size}; use a smaller basis")
-        th_ls, P_ls = theta, Pt
-        wt = (1.0 / np.sqrt(ref[:, :, None] * ref[:, None, :])
-              if weighting == "relative" else np.ones(Pt.shape))
-        # entries of a channel without power at a sample carry no weight
-        # (the scalar fit's S <= 0 samples): Phi_ii = 0 is noise or a zero
-        if not np.all(live):
-            wt = wt * (live[:, :, None] & live[:, None, :])
-        elif weighting != "relative":
-            wt = None
-    else:
-        K = dft_grid_size(len(basis)) if n_grid is None else int(n_grid)
-        if K < len(basis) + 1:
-            raise ValueError(
-                f"n_grid must be at least M + 1 = {len(basis) + 1}, got n_grid={K}")
-        th_ls = np.pi * np.arange(K + 1) / K
-        P_ls = np.empty((K + 1, p, p), dtype=complex)
-        for i in range(p):
-            for j in range(p):
-                ok = live[:, i] & live[:, j]
-                re = uniform_grid_samples(theta[ok], Pt[ok, i, j].real, K,
-                                          kind=interpolation, s_pi=None)
-                im = uniform_grid_samples(theta[ok], Pt[ok, i, j].imag, K,
-                                          kind=interpolation, s_pi=0.0)
-                P_ls[:, i, j] = re + 1j * im
-        P_ls = (P_ls + np.conj(np.swapaxes(P_ls, 1, 2))) / 2
-        wt = np.broadcast_to(dft_weights(K)[:, None, None], P_ls.shape)
-    # the floor interpolates the samples where every channel has power
-    full = np.all(live, axis=1)
-    if not np.any(full):
-        raise ValueError(
-            "Phi has no sample at which every auto-spectrum is positive: the "
-            "coherency of the channels is not defined anywhere")
-    Kref = _coherency(Pt[full])
-    evK = np.linalg.eigvalsh(Kref)
-    floor = _interpolated_floor(theta[full], ref[full], Kref)
-    margin = 1e-3 * _FLOOR * max(
-        float(np.min(evK[:, 0] * ref[full].min(axis=1))),
-        1e-9 * float(ref.max()))
 
-    def make_pr(b, notes):
+class _MatrixSearch:
+    """Stages 2-6 of the p x p fit on the scaled, prior-divided samples:
+    basis, the least-squares (or DFT) problem, the strictly positive-real
+    summand, the factor and its balanced stochastic truncation, the order
+    and the relocation steps; ``best(order)`` is the best over the starting
+    bases, built once per order."""
+
+    def __init__(self, w, lam, ch, basis, opts, n_grid, interpolation):
+        Pt, ref, live = ch["Pt"], ch["ref"], ch["live"]
+        self.w, self.lam, self.Pt = w, lam, Pt
+        self.p = p = Pt.shape[1]
+        self.opts = opts
+        self.theta = theta = omega_to_theta(w, lam)
+        self.own_basis = basis is None
+        if self.own_basis:
+            basis = _matrix_basis(w, lam, ch["autos"], per_decade=4)
+        order = opts["order"]
+        if order is not None and order > p * len(basis):
+            raise ValueError(
+                f"order must not exceed p * M = {p * len(basis)} for this "
+                f"basis, got {order=}")
+        if opts["method"] == "lstsq":
+            if w.size < len(basis) + 1:
+                raise ValueError(
+                    f"least squares needs at least M+1={len(basis) + 1} "
+                    f"samples for this basis, got {w.size}; use a smaller "
+                    "basis")
+            self.th_ls, self.P_ls = theta, Pt
+            wt = (1.0 / np.sqrt(ref[:, :, None] * ref[:, None, :])
+                  if opts["weighting"] == "relative" else np.ones(Pt.shape))
+            # entries of a channel without power at a sample carry no
+            # weight (the scalar fit's S <= 0 samples)
+            if not np.all(live):
+                wt = wt * (live[:, :, None] & live[:, None, :])
+            elif opts["weighting"] != "relative":
+                wt = None
+        else:
+            K = dft_grid_size(len(basis)) if n_grid is None else int(n_grid)
+            if K < len(basis) + 1:
+                raise ValueError(f"n_grid must be at least M + 1 = "
+                                 f"{len(basis) + 1}, got n_grid={K}")
+            self.th_ls = np.pi * np.arange(K + 1) / K
+            P_ls = np.empty((K + 1, p, p), dtype=complex)
+            for i in range(p):
+                for j in range(p):
+                    ok = live[:, i] & live[:, j]
+                    re = uniform_grid_samples(theta[ok], Pt[ok, i, j].real, K,
+                                              kind=interpolation, s_pi=None)
+                    im = uniform_grid_samples(theta[ok], Pt[ok, i, j].imag, K,
+                                              kind=interpolation, s_pi=0.0)
+                    P_ls[:, i, j] = re + 1j * im
+            self.P_ls = (P_ls + np.conj(np.swapaxes(P_ls, 1, 2))) / 2
+            wt = np.broadcast_to(dft_weights(K)[:, None, None],
+                                 self.P_ls.shape)
+        self.wt = wt
+        # the floor interpolates the samples where every channel has power
+        full = np.all(live, axis=1)
+        if not np.any(full):
+            raise ValueError(
+                "Phi has no sample at which every auto-spectrum is positive: "
+                "the coherency of the channels is not defined anywhere")
+        Kref = _coherency(Pt[full])
+        evK = np.linalg.eigvalsh(Kref)
+        self.floor = _interpolated_floor(theta[full], ref[full], Kref)
+        self.margin = 1e-3 * _FLOOR * max(
+            float(np.min(evK[:, 0] * ref[full].min(axis=1))),
+            1e-9 * float(ref.max()))
+        # the default basis at two densities (4 and 8 real poles per
+        # decade): the one whose reduced model scores best is kept
+        self.starts = ([basis] if not self.own_basis else
+                       [_matrix_basis(w, lam, ch["autos"], per_decade=k)
+                        for k in (4, 8)])
+        self._best = {}
+
+    def positive_summand(self, b, notes):
         """Least squares on basis b, made strictly positive real."""
-        prob = MatrixLstsq(b, th_ls, P_ls, wt)
+        prob = MatrixLstsq(b, self.th_ls, self.P_ls, self.wt)
         c0 = prob.solve()
         Hc = spectral_summand(b, c0)
-        if is_matrix_positive_real(Hc, floor=margin):
+        if is_matrix_positive_real(Hc, floor=self.margin):
             return MatrixPositiveRealFit(c0, Hc, None, 0, "none"), Hc
         m = matrix_spectrum_minimum(Hc)
-        where = float(theta_to_omega(m.theta, lam))
+        where = float(theta_to_omega(m.theta, self.lam))
+        positivity = self.opts["positivity"]
         if positivity == "raise":
             raise NotPositiveRealError(
                 f"the p x p spectral summand is not strictly positive real: "
@@ -969,8 +1038,9 @@ def fit_matrix_spectrum(omega, Phi, *, order=None, lam=None, basis=None,
                 f" at theta={m.theta:.6g} rad (omega={where:.6g}); use "
                 "positivity='constrained' or 'lift' to enforce it",
                 min_value=m.value, theta=m.theta, omega=where)
-        fix = enforce_matrix_positive_real(prob, floor, scheme=positivity,
-                                           coefficients=c0, margin=margin)
+        fix = enforce_matrix_positive_real(prob, self.floor, scheme=positivity,
+                                           coefficients=c0,
+                                           margin=self.margin)
         how = (f"{fix.scheme!r} in {fix.rounds} round(s)" if fix.scheme !=
                "lift" else f"'lift' (Phi_hat + {fix.lift:.3g} I)")
         notes.append(
@@ -978,11 +1048,11 @@ def fit_matrix_spectrum(omega, Phi, *, order=None, lam=None, basis=None,
             f"{m.value:.3g} at omega={where:.4g}); fixed by {how}")
         return fix, Hc
 
-    def stage(b):
+    def stage(self, b):
         """Fit on basis b to the full-order factor; its notes kept apart."""
         notes = []
-        pr_, Hraw = make_pr(b, notes)
-        G_full = d2c_bilinear(spectral_factor(pr_.H, check=False), lam)
+        pr_, Hraw = self.positive_summand(b, notes)
+        G_full = d2c_bilinear(spectral_factor(pr_.H, check=False), self.lam)
         try:
             bal = _stochastic_balance(G_full)
         except (np.linalg.LinAlgError, ValueError):
@@ -993,60 +1063,65 @@ def fit_matrix_spectrum(omega, Phi, *, order=None, lam=None, basis=None,
         nmax = int(np.sum(bal[1] > 1e3 * np.finfo(float).eps * len(bal[1])))
         return pr_, Hraw, G_full, bal, nmax, notes
 
+    @staticmethod
     def truncate(G_full, bal, n):
         abcd, sv, Lc, Lo, U, Vt = bal
         return G_full if n >= len(sv) else _project(abcd, Lc, Lo, U, sv, Vt, n)
 
-    def score(G, Pref):
-        return _score(matrix_filter_spectrum(G, w), Pref, tol_db, tol_coherence)
+    def score(self, G, Pref):
+        """The one measure: <= 1 within tol_db and tol_coherence."""
+        return _score(matrix_filter_spectrum(G, self.w), Pref,
+                      self.opts["tol_db"], self.opts["tol_coherence"])
 
-    def attempt(b0, order):
+    def attempt(self, b0, order):
         """Stages 3-6 from basis b0: (score, order, fields, notes)."""
+        tol_db, tol_coh = self.opts["tol_db"], self.opts["tol_coherence"]
         notes = []
-        pr, H_raw, G_full, bal, nmax, snotes = stage(b0)
+        pr, H_raw, G_full, bal, nmax, snotes = self.stage(b0)
         notes += snotes
         if order is None:
-            Pf = matrix_filter_spectrum(G_full, w)
+            Pf = matrix_filter_spectrum(G_full, self.w)
             for n in range(1, nmax + 1):
-                if score(truncate(G_full, bal, n), Pf) <= 1.0:
+                if self.score(self.truncate(G_full, bal, n), Pf) <= 1.0:
                     break
             order = n
             notes.append(f"order {order}: the smallest truncation within "
-                         f"tol_db={tol_db} dB and tol_coherence={tol_coherence}"
+                         f"tol_db={tol_db} dB and tol_coherence={tol_coh}"
                          " of the full-order fit")
         if order > nmax:
             notes.append(f"order {order} lowered to {nmax}, the numerical "
                          "rank of the factor")
             order = nmax
-        G_hat = truncate(G_full, bal, order)
-        e_best = e_first = score(G_hat, Pt)
+        G_hat = self.truncate(G_full, bal, order)
+        e_best = e_first = self.score(G_hat, self.Pt)
         basis = b0
         # 6. GOBF steps: the reduced model's poles join the basis, twice (a
         # repeated pole absorbs its own error to first order), with the
         # previous step's.  As in iterative pole relocation, the next step
         # uses the latest poles even when a step did not improve; the best
         # is kept.
-        if own_basis and method == "lstsq" and order < p * len(b0):
+        if (self.own_basis and self.opts["method"] == "lstsq"
+                and order < self.p * len(b0)):
             prev, G_cur = np.zeros(0, dtype=complex), G_hat
             stale = 0
-            for step in range(relocate):
+            for step in range(self.opts["relocate"]):
                 if stale >= 2:   # two steps without gain: the rest rarely help
                     break
-                pz = poles_to_discrete(np.linalg.eigvals(G_cur.A), lam)
+                pz = poles_to_discrete(np.linalg.eigvals(G_cur.A), self.lam)
                 if not np.all(np.abs(pz) < 1):
                     break
                 b2 = takenaka_malmquist(np.r_[b0.poles, prev, pz, pz])
-                if w.size < len(b2) + 1:
+                if self.w.size < len(b2) + 1:
                     break
                 try:
-                    pr2, H2, G2, bal2, nmax2, notes2 = stage(b2)
+                    pr2, H2, G2, bal2, nmax2, notes2 = self.stage(b2)
                 except (ValueError, np.linalg.LinAlgError):
                     break
                 if nmax2 < order:
                     break
-                G_cur = truncate(G2, bal2, order)
+                G_cur = self.truncate(G2, bal2, order)
                 prev = pz
-                e2 = score(G_cur, Pt)
+                e2 = self.score(G_cur, self.Pt)
                 if e2 < e_best * (1 - 1e-3):
                     notes = [x for x in notes if "relocated" not in x] + notes2
                     notes.append(f"basis relocated {step + 1} time(s) with "
@@ -1061,118 +1136,112 @@ def fit_matrix_spectrum(omega, Phi, *, order=None, lam=None, basis=None,
                     break
         return e_best, order, (basis, pr, H_raw, G_hat, bal), notes
 
-    # the default basis at two densities (4 and 8 real poles per decade):
-    # the one whose reduced model scores best against the data is kept
-    starts = ([basis] if not own_basis else
-              [_matrix_basis(w, lam, dt_, per_decade=k) for k in (4, 8)])
+    def best(self, order):
+        """The best attempt over the starting bases (built once per order;
+        None below order 1)."""
+        if order is not None and order < 1:
+            return None
+        if order not in self._best:
+            best = None
+            for b0 in self.starts:
+                try:
+                    res = self.attempt(b0, order)
+                except (ValueError, np.linalg.LinAlgError):
+                    if b0 is self.starts[-1] and best is None:
+                        raise
+                    continue
+                if best is None or res[0] < best[0]:
+                    best = res
+                if best[0] < 1e-9:
+                    break
+            self._best[order] = best
+            if order is None:
+                self._best[best[1]] = best
+        return self._best[order]
 
-    def best_attempt(order):
-        best = None
-        for b0 in starts:
-            try:
-                res = attempt(b0, order)
-            except (ValueError, np.linalg.LinAlgError):
-                if b0 is starts[-1] and best is None:
-                    raise
-                continue
-            if best is None or res[0] < best[0]:
-                best = res
-            if best[0] < 1e-9:
-                break
-        return best
 
-    # 7. priors and scaling back
-    has_prior = any(W is not None for W in Ws)
-    if has_prior:
-        Wd = ct.append(*[ct.ss([], [], [], 1.0) if W is None else W
-                         for W in Ws])
-    R = int(r_auto.sum())
-    if not R:
-        best = best_attempt(order)
-        G_hat = best[2][3]
-        G_ss = Wd * G_hat if has_prior else G_hat
+def _with_relative_degree(search, order, ch):
+    """Stage 7 with a detected relative degree R: the McMillan degree n is
+    kept, as in SISO, by either the rows ``W_i G_hat_i`` refitted on the
+    states of the order-n model or the priors cascaded with an order-(n -
+    R) model, whichever is closer to the data; with ``order=None`` the
+    smallest n within the tolerances.  Returns (G, best attempt, note)."""
+    R = int(ch["r_auto"].sum())
+    if order is None:
+        first = search.best(None)
+        targets = list(range(first[1], first[1] + R + 1))
     else:
-        # a detected relative degree keeps the McMillan degree n, as in
-        # SISO: either the rows W_i G_hat_i refitted on the states of the
-        # order-n model, or the priors cascaded with an order-(n - R)
-        # model; the one closer to the data is kept
-        cache = {}
+        # the degree asked; R more only if it is not within tolerance
+        targets = [order, order + R]
+    tried, chosen = [], None
+    for n in targets:
+        top = _degree_candidates(search, n, ch, tried)
+        if top is not None:
+            if chosen is None or top[0] < chosen[0]:
+                chosen = top
+            if chosen[0] <= 1.0:
+                break
+    if order is None and chosen is not None and chosen[0] <= 1.0:
+        # the automatic order counts truncations of the full-order fit; a
+        # smaller degree can meet the tolerances once relocated (an exact
+        # factor does): fewer states while one stays within them
+        n = chosen[1] - 1
+        while n >= 1:
+            top = _degree_candidates(search, n, ch, tried)
+            if top is None or top[0] > 1.0:
+                break
+            chosen, n = top, n - 1
+    if chosen is None:   # neither at this degree: cascade, more states
+        res = search.best(targets[0])
+        Gc = ch["Wd"] * res[2][3]
+        return (Gc, res, f"relative degree ({'; '.join(tried)}): the priors "
+                f"are cascaded, adding {R} states")
+    return (chosen[3], chosen[4],
+            f"relative degree {ch['r_auto'].tolist()} at McMillan degree "
+            f"{chosen[1]}: {chosen[2]} kept ({'; '.join(tried)}; score "
+            "units, <= 1 within tol_db and tol_coherence)")
 
-        def att(m):
-            if m not in cache:
-                cache[m] = best_attempt(m) if m >= 1 else None
-            return cache[m]
 
-        if order is None:
-            first = best_attempt(None)
-            cache[first[1]] = first
-            targets = list(range(first[1], first[1] + R + 1))
-        else:
-            # the degree asked; R more only if it is not within tolerance
-            targets = [order, order + R]
-        tried, chosen = [], None
+def _degree_candidates(search, n, ch, tried):
+    """The better of the rows and the cascade at McMillan degree n:
+    ``(score, n, how, G, attempt)`` or None; `tried` gets what each
+    scored."""
+    R = int(ch["r_auto"].sum())
+    cands = []
+    res = search.best(n)
+    if res is not None:
+        Gh = res[2][3]
+        A, B, C, D = (np.atleast_2d(np.asarray(m, dtype=float))
+                      for m in (Gh.A, Gh.B, Gh.C, Gh.D))
+        Gr = ct.ss(*_rows_with_prior(A, B, C, D, ch["Ws"], ch["r_auto"],
+                                     search.w))
+        ok = (np.all(np.linalg.eigvals(Gr.A).real < 0)
+              and np.all(_transmission_zeros(Gr).real < 0))
+        e = search.score(Gr, ch["Pk"]) if ok else np.inf
+        tried.append(f"rows at {n} states: " + (
+            f"{e:.3g}" if ok else "not minimum phase"))
+        cands.append((e, n, "rows", Gr, res))
+    res = search.best(n - R)
+    if res is not None:
+        Gc = ch["Wd"] * res[2][3]
+        e = search.score(Gc, ch["Pk"])
+        tried.append(f"cascade of the order-{n - R} model: {e:.3g}")
+        cands.append((e, n, "cascade", Gc, res))
+    cands = [c for c in cands if np.isfinite(c[0])]
+    return min(cands, key=lambda c: c[0]) if cands else None
 
-        def candidates(n):
-            cands = []
-            res = att(n)
-            if res is not None:
-                Gh = res[2][3]
-                A, B, C, D = (np.atleast_2d(np.asarray(m, dtype=float))
-                              for m in (Gh.A, Gh.B, Gh.C, Gh.D))
-                Gr = ct.ss(*_rows_with_prior(A, B, C, D, Ws, r_auto, w))
-                ok = (np.all(np.linalg.eigvals(Gr.A).real < 0)
-                      and np.all(_transmission_zeros(Gr).real < 0))
-                e = score(Gr, Pk) if ok else np.inf
-                tried.append(f"rows at {n} states: " + (
-                    f"{e:.3g}" if ok else "not minimum phase"))
-                cands.append((e, n, "rows", Gr, res))
-            res = att(n - R)
-            if res is not None:
-                Gc = Wd * res[2][3]
-                e = score(Gc, Pk)
-                tried.append(f"cascade of the order-{n - R} model: {e:.3g}")
-                cands.append((e, n, "cascade", Gc, res))
-            cands = [c for c in cands if np.isfinite(c[0])]
-            return min(cands, key=lambda c: c[0]) if cands else None
 
-        for n in targets:
-            top = candidates(n)
-            if top is not None:
-                if chosen is None or top[0] < chosen[0]:
-                    chosen = top
-                if chosen[0] <= 1.0:
-                    break
-        if order is None and chosen is not None and chosen[0] <= 1.0:
-            # the automatic order counts truncations of the full-order fit;
-            # a smaller degree can meet the tolerances once relocated (an
-            # exact factor does): fewer states while one stays within them
-            n = chosen[1] - 1
-            while n >= 1:
-                top = candidates(n)
-                if top is None or top[0] > 1.0:
-                    break
-                chosen, n = top, n - 1
-        if chosen is None:   # neither at this degree: cascade, more states
-            res = att(targets[0])
-            Gc = Wd * res[2][3]
-            chosen = (score(Gc, Pk), targets[0] + R, "cascade", Gc, res)
-            notes.append(f"relative degree ({'; '.join(tried)}): the "
-                         f"priors are cascaded, adding {R} states")
-        else:
-            notes.append(
-                f"relative degree {r_auto.tolist()} at McMillan degree "
-                f"{chosen[1]}: {chosen[2]} kept ({'; '.join(tried)}; score "
-                "units, <= 1 within tol_db and tol_coherence)")
-        _, _, _, G_ss, best = chosen
+def _matrix_fit(G_rot, best, search, ch, P, notes, opts, *, cycles,
+                onesided):
+    """The filter in the data's units (``G = K V G_rot``), checked stable and
+    minimum phase, as a :class:`MatrixSpectrumFit` with its final note."""
     _, order, (basis, pr, H_raw, G_hat, bal), anotes = best
-    notes += anotes
-    names = {key: val for key, val in labels.items() if val is not None}
-    if sysname is not None:
-        names["name"] = sysname
-    G_rot = G_ss
+    notes = notes + anotes
+    names = opts["names"]
+    k, rot, Ws = ch["k"], ch["rot"], ch["Ws"]
     T = k[:, None] * rot
-    G_ss = ct.ss(G_ss.A, G_ss.B, T @ np.asarray(G_ss.C),
-                 T @ np.asarray(G_ss.D), **names)
+    G_ss = ct.ss(G_rot.A, G_rot.B, T @ np.asarray(G_rot.C),
+                 T @ np.asarray(G_rot.D), **names)
     poles = np.linalg.eigvals(G_ss.A)
     zeros = _transmission_zeros(G_ss)
     if np.any(poles.real >= 0) or np.any(zeros.real >= 0):
@@ -1181,13 +1250,15 @@ def fit_matrix_spectrum(omega, Phi, *, order=None, lam=None, basis=None,
             f"phase (max Re pole {poles.real.max():.3g}, max Re zero "
             f"{zeros.real.max(initial=-np.inf):.3g})")
     fit = MatrixSpectrumFit(
-        G=_normalized_tf(G_rot, rot, k, lam, names), G_ss=G_ss,
-        order=G_ss.nstates, lam=lam,
-        basis=basis, omega=w, S=P, theta=theta, coefficients=pr.coefficients,
+        G=_normalized_tf(G_rot, rot, k, search.lam, names), G_ss=G_ss,
+        order=G_ss.nstates, lam=search.lam,
+        basis=basis, omega=search.w, S=P, theta=search.theta,
+        coefficients=pr.coefficients,
         H=pr.H, H_raw=H_raw, H_reduced=pr.H, positivity=pr, ssv=bal[1],
         prior=None if all(W is None for W in Ws) else Ws,
-        relative_degree=r_auto, scale=k, rotation=rot, notes=notes,
-        cycles=bool(cycles), onesided=bool(onesided), method=method, weighting=weighting,
+        relative_degree=ch["r_auto"], scale=k, rotation=rot, notes=notes,
+        cycles=bool(cycles), onesided=bool(onesided),
+        method=opts["method"], weighting=opts["weighting"],
         reduction="stochastic", refined=None, extrapolation="free",
         floor=None)
     err = fit.error_db()
