@@ -16,7 +16,7 @@ from dataclasses import replace
 import numpy as np
 
 from .likelihood import (Whittle, bic, bin_correlation, goodness_of_fit,
-                         spectral_lines, whittle_deviance)
+                         spectral_lines, whittle_deviance, whittle_level)
 from .objective import FilterResiduals
 from .polish import levenberg_marquardt
 from .objective import _pack, _unpack
@@ -82,7 +82,7 @@ class LikelihoodSearch:
         self.width, self.width_note = noisy_widths(
             self.w, np.ones(self.w.size, dtype=bool), self.features)
         self.tried, self.lines, self.missed = {}, [], None
-        self.p_value, self.full_rms = None, None
+        self.p_value = None
         self._problem()
 
     def _problem(self):
@@ -108,10 +108,6 @@ class LikelihoodSearch:
         return whittle_deviance(np.log(self.s),
                                 self._data(self.scorer.model(roots)),
                                 self.dof)
-
-    def tol_error(self, cand):
-        """The BIC (what the automatic order minimizes)."""
-        return self.criterion(cand)
 
     def max_order(self):
         """Largest order: the factor's rank plus the relative degree, at
@@ -164,8 +160,7 @@ class LikelihoodSearch:
         y, lo, hi = prob.start(x, shape)
         # the likelihood's gain first (a shift of the log spectrum)
         v = prob.log_spectrum(y, shape)[0]
-        u = np.exp(prob.loss.log_samples - v)
-        y[-1] += 0.5 * np.log(np.sum(self.dof * u) / np.sum(self.dof))
+        y[-1] += 0.5 * whittle_level(prob.loss.log_samples - v, self.dof)
         res = levenberg_marquardt(lambda q: prob(q, shape), y, lo, hi,
                                   max_iter=steps, rel_gain=1e-4)
         z, p, k = _unpack(prob.to_x(res.y, shape), shape)

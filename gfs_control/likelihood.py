@@ -35,7 +35,8 @@ import numpy as np
 from scipy.special import digamma, polygamma
 from scipy.stats import chi2
 
-__all__ = ["Whittle", "whittle_deviance", "bin_correlation", "bic",
+__all__ = ["Whittle", "whittle_deviance", "whittle_level", "bin_correlation",
+           "bic",
            "goodness_of_fit", "spectral_lines", "dof_from_noise",
            "log_spectrum_sd"]
 
@@ -112,6 +113,23 @@ def _power_correlations(window, nperseg):
     w2 = w * w
     rho = np.fft.fft(w2) / w2.sum()
     return np.abs(rho[1:rho.size // 2]) ** 2
+
+
+def whittle_level(log_ratio, dof):
+    """``ln c`` of the level ``c`` that maximizes the likelihood of the
+    model ``c E_k``, from ``log_ratio = ln(P_k / E_k)``:
+    ``c = sum nu_k u_k / sum nu_k`` with ``u_k = P_k / E_k`` (a gain shifts
+    every log value alike).
+
+    Examples
+    --------
+    >>> from gfs_control.likelihood import whittle_level
+    >>> round(whittle_level(np.log([2.0, 4.0]), 1.0), 6)
+    1.098612
+    """
+    d = np.asarray(log_ratio, dtype=float)
+    nu = _dof(dof, d.size)
+    return float(np.log(np.sum(nu * np.exp(d)) / np.sum(nu)))
 
 
 def bin_correlation(window="hann", nperseg=1024):

@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .likelihood import whittle_deviance
+from .likelihood import whittle_deviance, whittle_level
 
 __all__ = ["Roots", "Score", "Scorer", "log_spectrum", "log_weights"]
 
@@ -267,9 +267,8 @@ class Scorer:
         e = self(roots).error_db[self.ok]
         if not np.all(np.isfinite(e)):
             return roots
-        if self.dof is not None:   # the likelihood's gain: mean u = 1
-            u = np.exp(-e / _DB)
-            shift = -_DB * np.log(np.sum(self.dof * u) / np.sum(self.dof))
+        if self.dof is not None:   # the likelihood's gain
+            shift = -_DB * whittle_level(-e / _DB, self.dof)
         else:
             shift = (float(np.average(e, weights=self.weights)) if self.noisy
                      else 0.5 * float(e.max() + e.min()))
