@@ -43,22 +43,19 @@ from .likelihood import *  # noqa: F401,F403
 from .evidence import *  # noqa: F401,F403
 from .fitting import *  # noqa: F401,F403
 from .records import *  # noqa: F401,F403
-from .mv_coefficients import *  # noqa: F401,F403
-from .mv_positivity import *  # noqa: F401,F403
 from . import (bilinear, basis, response, coefficients, summand, reduction,
                positivity, factor, placement, prior, leakage, objective,
                vectfit, polish, refine, samples, score, stages, band,
                selection, likelihood, evidence, fitting, records,
-               mv_coefficients, mv_positivity, multivariable)
-from .multivariable import (coherence_of, imag_regressor,  # noqa: F401
-                            matrix_filter_spectrum)
+               multivariable)
+from .multivariable import coherence_of, matrix_filter_spectrum  # noqa: F401
 
 #: The modules whose public names this namespace holds, in pipeline order.
 MODULES = (bilinear, basis, response, coefficients, summand, reduction,
            positivity, factor, placement, prior, leakage, objective, vectfit,
            polish, refine, samples, score, stages, band, selection, likelihood,
-           evidence, fitting, records, mv_coefficients, mv_positivity)
+           evidence, fitting, records)
 
 __all__ = list(dict.fromkeys(
     [n for m in MODULES for n in m.__all__ if n not in _FACE]
-    + ["matrix_filter_spectrum", "coherence_of", "imag_regressor"]))
+    + ["matrix_filter_spectrum", "coherence_of"]))

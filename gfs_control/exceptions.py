@@ -39,6 +39,25 @@ class NotPositiveRealError(ValueError):
         self.theta = theta
         self.omega = omega
 
+    @classmethod
+    def at_minimum(cls, minimum, template, *, omega=None):
+        """The error at a spectrum's minimum.
+
+        `template` is formatted with the minimum's ``value`` and ``theta``
+        (and `omega`); the attributes are set from them.
+
+        Examples
+        --------
+        >>> m = gfs.algorithm.SpectrumMinimum(-0.5, 3.0, [])
+        >>> err = gfs.NotPositiveRealError.at_minimum(
+        ...     m, "spectrum reaches {value:.3g} at theta={theta:.3g}")
+        >>> str(err), err.min_value
+        ('spectrum reaches -0.5 at theta=3', -0.5)
+        """
+        return cls(template.format(value=minimum.value, theta=minimum.theta,
+                                   omega=omega),
+                   min_value=minimum.value, theta=minimum.theta, omega=omega)
+
 
 class FitWarning(UserWarning):
     """A fit missed what it promised (for example ``tol_db`` with

@@ -25,20 +25,17 @@ from .response import as_statespace
 
 from .exceptions import NotPositiveRealError
 from .positivity import spectrum_minimum
-from .mv_positivity import matrix_spectrum_minimum
 
 __all__ = ["spectral_factor"]
 
 
 def _not_pr_error(H, m=None):
     if m is None:
-        m = (spectrum_minimum(H) if H.ninputs == 1 and H.noutputs == 1
-             else matrix_spectrum_minimum(H))
-    return NotPositiveRealError(
-        f"the spectral summand is not strictly positive real: its spectrum "
-        f"reaches {m.value:.4g} at theta={m.theta:.6g} rad, so Riccati "
-        f"equation (30) has no stabilizing solution",
-        min_value=m.value, theta=m.theta)
+        m = spectrum_minimum(H)
+    return NotPositiveRealError.at_minimum(
+        m, "the spectral summand is not strictly positive real: its spectrum "
+        "reaches {value:.4g} at theta={theta:.6g} rad, so Riccati equation "
+        "(30) has no stabilizing solution")
 
 
 def _dual_dare(A, F, C, E):
@@ -62,7 +59,7 @@ def spectral_factor(H, *, check=True):
         square p x p (:func:`spectral_summand` with matrix coefficients).
     check : bool
         Test strict positive realness on the whole circle first (exact, see
-        :func:`spectrum_minimum`, :func:`matrix_spectrum_minimum`), and the
+        :func:`spectrum_minimum`), and the
         factor's stability and minimum phase after.
 
     Returns
@@ -89,22 +86,16 @@ def spectral_factor(H, *, check=True):
     >>> C = np.array([np.eye(2), [[0.25, 0.1], [0.0, 0.25]]])
     >>> H = gfs.algorithm.spectral_summand(gfs.fir(1), C)
     >>> Gd = gfs.algorithm.spectral_factor(H)
-    >>> F = gfs.algorithm.matrix_response(Gd, np.exp(1j * th))
+    >>> F = gfs.algorithm.ss_response(Gd, np.exp(1j * th))
     >>> np.allclose(F @ F.conj().transpose(0, 2, 1),
-    ...             gfs.algorithm.matrix_summand_spectrum(H, th))
+    ...             gfs.algorithm.summand_spectrum(H, th))
     True
     """
     H = as_statespace(H, "H")
     if H.ninputs != 1 or H.noutputs != 1:
         return _matrix_factor(H, check)
-    A, F, C, D = (np.atleast_2d(np.asarray(m, dtype=float))
-                  for m in (H.A, H.B, H.C, H.D))
-    E = 2.0 * D
+    A, F, C, E = _summand_parts(H, check)
     n = A.shape[0]
-    if check:
-        m = spectrum_minimum(H)
-        if not m.value > 0:
-            raise _not_pr_error(H, m)
     if n == 0:
         return ct.ss([], [], [], np.sqrt(E), dt=H.dt)
     X = _dual_dare(A, F, C, E)
@@ -123,20 +114,26 @@ def spectral_factor(H, *, check=True):
     return Gd
 
 
+def _summand_parts(H, check):
+    """``(A, F, C, E)`` of a summand ``(A, F, C, E/2)``, ``E = D + D^T``
+    (``2 D`` for p = 1); if `check`, after the exact positive-real test."""
+    A, F, C, D = (np.atleast_2d(np.asarray(m, dtype=float))
+                  for m in (H.A, H.B, H.C, H.D))
+    if check:
+        m = spectrum_minimum(H)
+        if not m.value > 0:
+            raise _not_pr_error(H, m)
+    return A, F, C, D + D.T
+
+
 def _matrix_factor(H, check):
     """(30)-(32) for a square p x p summand, matrix ``R = E = D + D^T``."""
     if H.ninputs != H.noutputs or not ct.isdtime(H, strict=True):
         raise ValueError(
             f"H must be a square discrete-time summand, got {H.noutputs} "
             f"outputs, {H.ninputs} inputs and dt={H.dt}")
-    A, F, C, D = (np.atleast_2d(np.asarray(m, dtype=float))
-                  for m in (H.A, H.B, H.C, H.D))
-    E = D + D.T
+    A, F, C, E = _summand_parts(H, check)
     n = A.shape[0]
-    if check:
-        m = matrix_spectrum_minimum(H)
-        if not m.value > 0:
-            raise _not_pr_error(H, m)
     if n == 0:
         X = np.zeros((0, 0))
     else:

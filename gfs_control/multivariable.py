@@ -23,9 +23,9 @@ independent white noises, its outputs have the auto- and cross-spectra
    weighted by ``1/sqrt(S_ii S_jj)`` (relative error of the autos, absolute
    error of the coherency).
 4. The exact p x p positive-real test on the whole circle
-   (:func:`matrix_spectrum_minimum`) and, where it fails, least squares
+   (:func:`spectrum_minimum`) and, where it fails, least squares
    under ``Phi_hat >= Phi/10`` by cutting planes, or a lift
-   (:func:`enforce_matrix_positive_real`).
+   (:func:`enforce_positive_real`).
 5. The Riccati factor (30)-(32) with matrix ``R = D + D^T``
    (:func:`spectral_factor`), mapped to continuous time, then balanced
    stochastic truncation (:func:`stochastic_truncation`), which keeps
@@ -58,18 +58,13 @@ from .prior import check_prior, decay_prior, relative_degree
 from .reduction import _ct_balance, _project, _stochastic_balance
 from .result import PLOTTERS, SpectrumFit
 from .summand import spectral_summand
-from .mv_coefficients import *  # noqa: F401,F403
-from .mv_coefficients import MatrixLstsq
-from .mv_positivity import *  # noqa: F401,F403
-from .mv_positivity import (MatrixPositiveRealFit,
-                            enforce_matrix_positive_real,
-                            is_matrix_positive_real, matrix_response,
-                            matrix_spectrum_minimum, matrix_summand_spectrum)
-from . import mv_coefficients as _mvc, mv_positivity as _mvp
+from .coefficients import MatrixLstsq
+from .positivity import (PositiveRealFit, enforce_positive_real,
+                         is_positive_real, spectrum_minimum)
+from .response import ss_response, summand_spectrum
 
-# one import line in __init__ exports the p x p stages and the half car too
 __all__ = ["MatrixSpectrumFit", "fit_matrix_spectrum", "matrix_filter_spectrum",
-           "coherence_of"] + _mvc.__all__ + _mvp.__all__
+           "coherence_of"]
 
 _FLOOR = 0.1   # positivity floor: Phi_hat >= Phi / 10 (SISO: -10 dB)
 _POSITIVITY = ("auto", "constrained", "lift", "raise")
@@ -92,7 +87,7 @@ def matrix_filter_spectrum(G, omega):
     """
     w = np.asarray(omega, dtype=float).ravel()
     pts = np.exp(1j * w) if ct.isdtime(G, strict=True) else 1j * w
-    F = matrix_response(G, pts)
+    F = ss_response(G, pts, squeeze=False)
     return F @ np.conj(np.swapaxes(F, 1, 2))
 
 
@@ -155,7 +150,7 @@ class MatrixSpectrumFit(SpectrumFit):
         Coefficient matrices of the factored summand `H`.
     H : control.StateSpace
         p x p discrete summand, strictly positive real.
-    positivity : MatrixPositiveRealFit
+    positivity : PositiveRealFit
         Whether and how `H` was made strictly positive real.
     ssv : ndarray
         Stochastic singular values of the full-order factor.
@@ -256,11 +251,11 @@ class MatrixSpectrumFit(SpectrumFit):
         True
         """
         w = self.omega if omega is None else np.asarray(omega, dtype=float)
-        Ph = matrix_summand_spectrum(self.H, omega_to_theta(w, self.lam))
+        Ph = summand_spectrum(self.H, omega_to_theta(w, self.lam))
         v = np.ones((w.size, Ph.shape[1]), dtype=complex)
         for i, W in enumerate(self.prior or []):
             if W is not None:
-                v[:, i] *= matrix_response(W, 1j * w)[:, 0, 0]
+                v[:, i] *= ss_response(W, 1j * w)
         T = self.scale[:, None] * getattr(self, "rotation",
                                           np.eye(Ph.shape[1]))
         X = v[:, :, None] * Ph * np.conj(v[:, None, :])
@@ -626,13 +621,13 @@ def _rows_with_prior(A, B, C, D, Ws, r, w):
     if not np.any(r) or n == 0:
         return A, B, C, D
     pts = 1j * w
-    X = matrix_response(ct.ss(A, B, np.eye(n), np.zeros((n, B.shape[1]))),
-                        pts)                              # (N, n, p)
-    Gv = matrix_response(ct.ss(A, B, C, D), pts)           # (N, p, p)
+    X = ss_response(ct.ss(A, B, np.eye(n), np.zeros((n, B.shape[1]))),
+                    pts, squeeze=False)                   # (N, n, p)
+    Gv = ss_response(ct.ss(A, B, C, D), pts, squeeze=False)   # (N, p, p)
     for i, ri in enumerate(r):
         if not ri:
             continue
-        T = Gv[:, i, :] * matrix_response(Ws[i], pts)[:, 0, :]   # (N, p)
+        T = Gv[:, i, :] * ss_response(Ws[i], pts, squeeze=False)[:, 0, :]
         scale = 1.0 / np.maximum(np.linalg.norm(T, axis=1), 1e-300)
         Xs = X * scale[:, None, None]
         Ts = T * scale[:, None]
@@ -932,7 +927,7 @@ def _scaled_channels(P, w, prior, lam):
     wv = np.ones((w.size, p), dtype=complex)
     for i, W in enumerate(Ws):
         if W is not None:
-            wv[:, i] = matrix_response(W, 1j * w)[:, 0, 0]
+            wv[:, i] = ss_response(W, 1j * w)
     Pt = Pk / (wv[:, :, None] * np.conj(wv[:, None, :]))
     autos = np.real(np.diagonal(Pt, axis1=1, axis2=2))
     live = autos > 0
@@ -1026,21 +1021,22 @@ class _MatrixSearch:
         prob = MatrixLstsq(b, self.th_ls, self.P_ls, self.wt)
         c0 = prob.solve()
         Hc = spectral_summand(b, c0)
-        if is_matrix_positive_real(Hc, floor=self.margin):
-            return MatrixPositiveRealFit(c0, Hc, None, 0, "none"), Hc
-        m = matrix_spectrum_minimum(Hc)
+        if is_positive_real(Hc, floor=self.margin):
+            return PositiveRealFit(c0, Hc, None, 0, "none"), Hc
+        m = spectrum_minimum(Hc)
         where = float(theta_to_omega(m.theta, self.lam))
         positivity = self.opts["positivity"]
         if positivity == "raise":
-            raise NotPositiveRealError(
-                f"the p x p spectral summand is not strictly positive real: "
-                f"the smallest eigenvalue of its spectrum reaches {m.value:.4g}"
-                f" at theta={m.theta:.6g} rad (omega={where:.6g}); use "
+            raise NotPositiveRealError.at_minimum(
+                m, "the p x p spectral summand is not strictly positive real:"
+                " the smallest eigenvalue of its spectrum reaches {value:.4g} "
+                "at theta={theta:.6g} rad (omega={omega:.6g}); use "
                 "positivity='constrained' or 'lift' to enforce it",
-                min_value=m.value, theta=m.theta, omega=where)
-        fix = enforce_matrix_positive_real(prob, self.floor, scheme=positivity,
-                                           coefficients=c0,
-                                           margin=self.margin)
+                omega=where)
+        fix = enforce_positive_real(b, self.th_ls, self.P_ls, self.floor,
+                                    weights=self.wt, problem=prob,
+                                    scheme=positivity, coefficients=c0,
+                                    margin=self.margin)
         how = (f"{fix.scheme!r} in {fix.rounds} round(s)" if fix.scheme !=
                "lift" else f"'lift' (Phi_hat + {fix.lift:.3g} I)")
         notes.append(

@@ -1,14 +1,16 @@
 """Strict positive realness of a discrete spectral summand on the whole circle.
 
 A summand H is strictly positive real when ``S(theta) = 2 Re H(e^{j theta})``
-is positive for every theta; only then does Riccati (30) have a stabilizing
-solution.  Sampling cannot prove it.  Here the points where S equals a level
+is positive for every theta (for a p x p summand: when every eigenvalue of
+``Phi(theta) = H(e^{j theta}) + H(e^{j theta})^H`` is; the scalar case is
+p = 1, and ``S`` below stands for the smallest eigenvalue); only then does
+Riccati (30) have a stabilizing solution.  Sampling cannot prove it.  Here the points where S equals a level
 ``g`` are computed exactly as the unit-circle eigenvalues of the pencil of
 ``Phi(z) = H(z) + H(1/z)^T - g`` (in variables ``x, w, u``)::
 
     [A 0 B ]       [I 0   0  ]
     [0 I 0 ]  - z  [0 A^T C^T]
-    [C B^T R]      [0 0   0  ],   R = 2 D - g,
+    [C B^T R]      [0 0   0  ],   R = D + D^T - g I,
 
 and the global minimum of S follows by the level-set iteration of Boyd,
 Balakrishnan, Bruinsma and Steinbuch (as used for the H-infinity norm): take
@@ -25,7 +27,15 @@ standard 2n x 2n symplectic eigenproblem of ``N_r^{-1} L_r`` with
 ``L_r = [[F, -G], [0, I]]``, ``N_r = [[I, 0], [-Q, F^T]]``,
 ``G = B B^T / R``, ``Q = C^T C / R``.  A dip of S below the level on a grid
 already decides a test (or starts the minimum) without any eigenproblem;
-only proving positivity, or that no lower point exists, needs one.
+only proving positivity, or that no lower point exists, needs one.  The
+reductions are those of p = 1; a p x p summand takes the full pencil.
+
+Enforcement (:func:`enforce_positive_real`) is least squares subject to
+``S_hat >= floor`` on a set of angles, exchanged until the exact test
+passes.  For p x p samples the constraint is ``v^H Phi_hat(theta) v >=
+v^H F(theta) v`` for a floor matrix F, one cut per angle along the direction
+where ``Phi_hat`` falls furthest below F (Kelley's cutting planes for the
+semi-infinite matrix inequality); p = 1 is the scalar constraint.
 """
 
 import hashlib
@@ -36,11 +46,12 @@ import numpy as np
 import scipy.linalg as sla
 import control as ct
 
-from .coefficients import (lstsq_coefficients, regressor, _triangular_lstsq,
+from .coefficients import (MatrixLstsq, lstsq_coefficients, regressor,
+                           spectrum_from_coefficients, _triangular_lstsq,
                            _lsi)
 from .exceptions import NotPositiveRealError
 from .summand import spectral_summand
-from .response import evaluator, _siso
+from .response import evaluator, _check_system
 
 __all__ = ["SpectrumMinimum", "level_crossings", "spectrum_minimum",
            "is_positive_real", "lift_summand", "PositiveRealFit",
@@ -55,6 +66,9 @@ _CIRCLE_TOL = 1e-6
 # no larger than this factor times the pencil; otherwise the full pencil
 _RCOND_MIN = 1e-6
 _GROWTH_MAX = 1e6
+
+#: Bound on the cutting planes of one p x p enforcement (then: lift).
+_MAX_CUTS = 800
 
 # level_crossings of recently seen (summand, level) pairs, behind a lock:
 # fits may run in threads (fit_spectra with a thread pool)
@@ -116,8 +130,18 @@ class SpectrumMinimum:
                 f"theta={self.theta:.6g}, crossings={len(self.crossings)})")
 
 
+def _summand(H):
+    """`H` checked: a discrete-time StateSpace, SISO or square."""
+    H = _check_system(H, "H", time="discrete", siso=False)
+    if H.ninputs != H.noutputs:
+        raise ValueError(
+            f"H must be a square summand, got {H.noutputs} outputs and "
+            f"{H.ninputs} inputs")
+    return H
+
+
 def _abcd(H):
-    H = _siso(H, "H", "discrete")
+    H = _summand(H)
     return tuple(np.atleast_2d(np.asarray(m, dtype=float))
                  for m in (H.A, H.B, H.C, H.D))
 
@@ -131,7 +155,8 @@ def _fir_cosines(A, B, C, D):
     ``h_k = C A^{k-1} B``, so ``a_0 = 2 D`` and ``a_k = 2 h_k``.
     """
     n = A.shape[0]
-    if not (np.all(np.triu(A) == 0) or np.all(np.tril(A) == 0)):
+    if D.shape != (1, 1) or not (np.all(np.triu(A) == 0)
+                                 or np.all(np.tril(A) == 0)):
         return None
     a = np.empty(n + 1)
     a[0] = 2.0 * D[0, 0]
@@ -144,13 +169,19 @@ def _fir_cosines(A, B, C, D):
 
 def _spectrum_function(H):
     """``theta -> S(theta)`` for arrays of angles: a Chebyshev sum (Clenshaw)
-    for an FIR summand, the Schur-form evaluator otherwise."""
+    for an FIR summand, the Schur-form evaluator otherwise; for a p x p
+    summand the smallest eigenvalue of ``Phi(theta)``."""
     A, B, C, D = _abcd(H)
     a = _fir_cosines(A, B, C, D) if A.shape[0] else None
     if a is not None:
         return lambda t: np.polynomial.chebyshev.chebval(
             np.cos(np.atleast_1d(np.asarray(t, dtype=float))), a)
     ev = evaluator(H)
+    if D.shape[0] > 1:
+        def smallest(t):
+            F = ev(np.exp(1j * np.atleast_1d(np.asarray(t, dtype=float))))
+            return np.linalg.eigvalsh(F + np.conj(np.swapaxes(F, 1, 2)))[:, 0]
+        return smallest
     return lambda t: 2.0 * ev(
         np.exp(1j * np.atleast_1d(np.asarray(t, dtype=float)))).real
 
@@ -237,12 +268,14 @@ def level_crossings(H, level=0.0):
     series of degree n for an FIR summand (``A`` strictly triangular), else
     the standard 2n x 2n symplectic eigenproblem when ``R = 2 D - level``
     and ``A - B C / R`` are well conditioned, else the (2n+1)-square pencil
-    itself.  Results for the last few summands and levels are reused.
+    itself.  For a p x p summand, the angles where an eigenvalue of
+    ``Phi(theta)`` equals `level` (the full pencil, ``R = D + D^T - level
+    I``).  Results for the last few summands and levels are reused.
 
     Parameters
     ----------
     H : control.StateSpace
-        Discrete-time SISO summand.
+        Discrete-time summand, SISO or square.
     level : float
 
     Returns
@@ -255,6 +288,13 @@ def level_crossings(H, level=0.0):
     >>> H = gfs.algorithm.spectral_summand(gfs.fir(1), [0.0, 0.5])   # S = cos(theta)
     >>> gfs.algorithm.level_crossings(H, 0.0)
     array([1.5707963...])
+
+    Eigenvalues ``1 + cos(theta)/2 +- 1/2`` of a 2 x 2 summand; the smaller
+    one is 0.6 where ``cos(theta) = 0.2``:
+
+    >>> C = np.array([np.eye(2), [[0.25, 0.5], [0.0, 0.25]]])
+    >>> gfs.algorithm.level_crossings(gfs.algorithm.spectral_summand(gfs.fir(1), C), 0.6)
+    array([1.3694...])
     """
     A, B, C, D = _abcd(H)
     n = A.shape[0]
@@ -270,7 +310,8 @@ def level_crossings(H, level=0.0):
         a[0] -= level
         theta = _chebyshev_crossings(a)
     else:
-        theta = _pencil_crossings(A, B, C, D, level)
+        theta = _pencil_crossings(A, B, C, D, level,
+                                  reduce=D.shape == (1, 1))
     with _cache_lock:
         _cache[key] = theta
         while len(_cache) > _CACHE_SIZE:
@@ -281,20 +322,21 @@ def level_crossings(H, level=0.0):
 def _pencil_crossings(A, B, C, D, level, *, reduce=True):
     """:func:`level_crossings` from the 2n x 2n reduction (`reduce` and
     well conditioned) or the full (2n+1)-square pencil."""
-    n = A.shape[0]
-    R = 2.0 * D - level
+    n, p = A.shape[0], D.shape[0]
+    R = D + D.T - level * np.eye(p)
     M = _symplectic(A, B, C, R) if reduce else None
     if M is not None:
         return _unit_circle_angles(sla.eigvals(M, check_finite=False))
     Z, I = np.zeros((n, n)), np.eye(n)
-    zc, z1 = np.zeros((n, 1)), np.zeros((1, n))
+    zc, z1 = np.zeros((n, p)), np.zeros((p, n))
     Mm = np.block([[A, Z, B], [Z, I, zc], [C, B.T, R]])
-    Nm = np.block([[I, Z, zc], [Z, A.T, C.T], [z1, z1, np.zeros((1, 1))]])
+    Nm = np.block([[I, Z, zc], [Z, A.T, C.T], [z1, z1, np.zeros((p, p))]])
     return _unit_circle_angles(sla.eigvals(Mm, Nm, check_finite=False))
 
 
 def spectrum_minimum(H, *, rtol=1e-10, maxiter=60):
-    """Global minimum of ``S(theta) = 2 Re H(e^{j theta})`` on the circle.
+    """Global minimum of ``S(theta) = 2 Re H(e^{j theta})`` on the circle
+    (of the smallest eigenvalue of ``Phi(theta)`` for a p x p summand).
 
     Exact up to rounding (level-set iteration on the crossings of
     :func:`level_crossings`, with a local polish), not a sampled estimate.
@@ -306,7 +348,7 @@ def spectrum_minimum(H, *, rtol=1e-10, maxiter=60):
     Parameters
     ----------
     H : control.StateSpace
-        Discrete-time SISO summand.
+        Discrete-time summand, SISO or square.
     rtol : float
         Stop when an iteration lowers the minimum by less than
         ``rtol * max|S|``.
@@ -324,8 +366,12 @@ def spectrum_minimum(H, *, rtol=1e-10, maxiter=60):
     >>> value, theta = gfs.algorithm.spectrum_minimum(H)
     >>> round(value, 12), round(theta, 8)
     (0.5, 3.14159265)
+    >>> C = np.array([np.eye(2), [[0.0, 0.5], [0.0, 0.0]]])  # eig 1 +- 0.5
+    >>> m = gfs.algorithm.spectrum_minimum(gfs.algorithm.spectral_summand(gfs.fir(1), C))
+    >>> round(m.value, 10)
+    0.5
     """
-    H = _siso(H, "H", "discrete")
+    H = _summand(H)
     A = np.atleast_2d(np.asarray(H.A, dtype=float))
     n = A.shape[0]
     spec = _spectrum_function(H)
@@ -384,7 +430,8 @@ def _grid(A):
 
 
 def is_positive_real(H, *, floor=0.0):
-    """True if ``2 Re H(e^{j theta}) > floor`` for every theta (exact test).
+    """True if ``2 Re H(e^{j theta}) > floor`` for every theta (exact test);
+    for a p x p summand, if ``Phi(theta) > floor I``.
 
     One eigenproblem (:func:`level_crossings` at the level `floor`): no
     crossing on the circle and one value above `floor` prove it by
@@ -397,8 +444,12 @@ def is_positive_real(H, *, floor=0.0):
     True
     >>> gfs.algorithm.is_positive_real(gfs.algorithm.spectral_summand(gfs.fir(1), [1.0, 0.75]))
     False
+    >>> C = np.array([np.eye(2), [[0.0, 0.5], [0.0, 0.0]]])  # eig 1 +- 0.5
+    >>> H2 = gfs.algorithm.spectral_summand(gfs.fir(1), C)
+    >>> gfs.algorithm.is_positive_real(H2), gfs.algorithm.is_positive_real(H2, floor=0.6)
+    (True, False)
     """
-    H = _siso(H, "H", "discrete")
+    H = _summand(H)
     A = np.atleast_2d(np.asarray(H.A, dtype=float))
     # the eigenproblem proves it; values at the ends, at the angles of the
     # poles and on a grid can only disprove it, and catch a pencil whose
@@ -412,7 +463,8 @@ def lift_summand(H, min_value):
     """Raise the constant term of a summand so its spectrum's minimum is `min_value`.
 
     The baseline positivity fix: ``c_0`` grows by ``min_value - min S``, so
-    ``S`` shifts up by the same amount everywhere.  Cheap and always works,
+    ``S`` shifts up by the same amount everywhere (``C_0`` by that times
+    ``I`` for a p x p summand).  Cheap and always works,
     but it swamps a spectrum's small values (a road spectrum's high-frequency
     end).
 
@@ -433,11 +485,15 @@ def lift_summand(H, min_value):
     >>> round(gfs.algorithm.spectrum_minimum(gfs.algorithm.lift_summand(H, 0.1)).value, 12)
     0.1
     """
-    H = _siso(H, "H", "discrete")
+    H = _summand(H)
     m = spectrum_minimum(H)
     shift = float(min_value) - m.value
-    return ct.ss(H.A, H.B, H.C, np.asarray(H.D, dtype=float) + shift / 2.0,
-                 dt=H.dt)
+    D = np.asarray(H.D, dtype=float)
+    if D.size > 1:
+        D = D + (shift / 2.0) * np.eye(D.shape[0])
+    else:
+        D = D + shift / 2.0
+    return ct.ss(H.A, H.B, H.C, D, dt=H.dt)
 
 
 class PositiveRealFit:
@@ -445,7 +501,7 @@ class PositiveRealFit:
 
     Attributes
     ----------
-    coefficients : ndarray
+    coefficients : ndarray, shape (M + 1,) or (M + 1, p, p)
         Coefficients of a strictly positive-real summand.
     H : control.StateSpace
         That summand.
@@ -455,6 +511,8 @@ class PositiveRealFit:
         Constraint-exchange rounds used (0 if the input was already PR).
     scheme : str
         ``'none'``, ``'constrained'`` or ``'lift'``.
+    lift : float
+        How much ``'lift'`` raised ``c_0`` (``C_0 += lift I``); else 0.
 
     Examples
     --------
@@ -465,9 +523,9 @@ class PositiveRealFit:
     (True, True)
     """
 
-    def __init__(self, coefficients, H, minimum, rounds, scheme):
+    def __init__(self, coefficients, H, minimum, rounds, scheme, lift=0.0):
         self.coefficients, self.H, self._minimum = coefficients, H, minimum
-        self.rounds, self.scheme = rounds, scheme
+        self.rounds, self.scheme, self.lift = rounds, scheme, lift
 
     @property
     def minimum(self):
@@ -490,16 +548,19 @@ class PositiveRealFit:
 
 def enforce_positive_real(basis, theta, S, floor, *, weights=None,
                           scheme="constrained", coefficients=None,
-                          theta_c=None, margin=0.0, max_rounds=12):
+                          theta_c=None, margin=0.0, max_rounds=12,
+                          problem=None):
     """Coefficients of a strictly positive-real summand close to the data.
 
     Parameters
     ----------
     basis : OrthonormalBasis
     theta, S, weights
-        The least-squares problem (26), as in :func:`lstsq_coefficients`.
+        The least-squares problem (26), as in :func:`lstsq_coefficients`;
+        `S` of shape (N, p, p) for a p x p spectrum.
     floor : callable
-        ``floor(theta) > 0``: the lowest admissible estimated spectrum.
+        ``floor(theta) > 0``: the lowest admissible estimated spectrum;
+        for p x p samples, positive semidefinite matrices (L, p, p).
     scheme : {'constrained', 'lift'}
         ``'constrained'``: least squares subject to ``S_hat >= floor`` on a
         set of angles, enlarged by the points where the exact test of
@@ -519,6 +580,9 @@ def enforce_positive_real(basis, theta, S, floor, *, weights=None,
         conditioned.
     max_rounds : int
         Bound on exchange rounds.
+    problem : MatrixLstsq, optional
+        The factored p x p problem, if already built from `theta`, `S` and
+        `weights`.
 
     Returns
     -------
@@ -528,6 +592,8 @@ def enforce_positive_real(basis, theta, S, floor, *, weights=None,
     ------
     NotPositiveRealError
         If no strictly positive-real summand is found within `max_rounds`.
+        A p x p enforcement falls back to the lift instead: along a
+        direction a cut can be refused where the scalar one cannot.
 
     Examples
     --------
@@ -537,7 +603,23 @@ def enforce_positive_real(basis, theta, S, floor, *, weights=None,
     ...                                 lambda t: 0.5 * np.exp(-3 * t))
     >>> res.minimum.value > 0, res.scheme
     (True, 'constrained')
+
+    A 2 x 2 spectrum, one entry falling to 1e-4:
+
+    >>> Phi = np.zeros((60, 2, 2))
+    >>> Phi[:, 0, 0], Phi[:, 1, 1] = S, 1.0
+    >>> floor2 = lambda t: 0.1 * np.stack([np.diag([np.exp(-3 * x), 1.0])
+    ...                                    for x in np.atleast_1d(t)])
+    >>> res = gfs.algorithm.enforce_positive_real(gfs.fir(6), th, Phi, floor2)
+    >>> res.minimum.value > 0, res.scheme
+    (True, 'constrained')
     """
+    if problem is not None or np.ndim(S) == 3:
+        if problem is None:
+            problem = MatrixLstsq(basis, theta, S, weights)
+        return _enforce_matrix(problem, floor, scheme=scheme,
+                               coefficients=coefficients, margin=margin,
+                               theta_c=theta_c, max_rounds=max_rounds)
     if coefficients is None:
         coefficients = lstsq_coefficients(basis, theta, S, weights)
     c = np.asarray(coefficients, dtype=float)
@@ -547,9 +629,10 @@ def enforce_positive_real(basis, theta, S, floor, *, weights=None,
     if scheme == "lift":
         grid = np.linspace(0.0, np.pi, 1025)
         H = lift_summand(H, max(float(np.min(floor(grid))), 2 * margin))
+        c0 = c[0]
         c = c.copy()
         c[0] = 2.0 * float(np.asarray(H.D).item())
-        return PositiveRealFit(c, H, None, 1, "lift")
+        return PositiveRealFit(c, H, None, 1, "lift", lift=float(c[0] - c0))
     if scheme != "constrained":
         raise ValueError(
             f"scheme must be 'constrained' or 'lift', got {scheme=!r}")
@@ -570,9 +653,108 @@ def enforce_positive_real(basis, theta, S, floor, *, weights=None,
         pts = np.unique(np.r_[0.0, cross, np.pi])
         mids = (pts[:-1] + pts[1:]) / 2.0
         tc = np.union1d(tc, np.r_[cross, mids])
+    raise NotPositiveRealError.at_minimum(
+        spectrum_minimum(H),
+        f"no strictly positive-real summand found by {scheme=!r} in "
+        f"{max_rounds} rounds (spectrum minimum {{value:.4g}} at "
+        "theta={theta:.6g}); try positivity='lift' or a different basis")
+
+
+def _worst_directions(Phi_hat, F):
+    """Smallest generalized eigenvalue of ``(Phi_hat, F)`` and its vector."""
+    P = (Phi_hat + np.conj(np.swapaxes(Phi_hat, 1, 2))) / 2
+    Fh = (F + np.conj(np.swapaxes(F, 1, 2))) / 2
+    try:
+        # all angles at once: F = L L^H, eig of L^-1 P L^-H, v = L^-H u
+        L = np.linalg.cholesky(Fh)
+        Li = np.linalg.inv(L)
+        LiH = np.conj(np.swapaxes(Li, 1, 2))
+        w, U = np.linalg.eigh(Li @ P @ LiH)
+        V = (LiH @ U[:, :, :1])[:, :, 0]
+        return w[:, 0], V / np.linalg.norm(V, axis=1, keepdims=True)
+    except np.linalg.LinAlgError:  # F singular somewhere: one at a time
+        pass
+    mus, vs = [], []
+    for P, Fm in zip(Phi_hat, F):
+        P = (P + P.conj().T) / 2
+        Fm = (Fm + Fm.conj().T) / 2
+        try:
+            w, V = sla.eigh(P, Fm)
+        except np.linalg.LinAlgError:  # F singular here: plain eigenvalues
+            w, V = np.linalg.eigh(P)
+        mus.append(w[0])
+        vs.append(V[:, 0] / np.linalg.norm(V[:, 0]))
+    return np.array(mus), np.array(vs)
+
+
+def _enforce_matrix(problem, floor, *, scheme, coefficients, margin,
+                    theta_c, max_rounds):
+    """:func:`enforce_positive_real` for p x p samples (`problem` a
+    :class:`MatrixLstsq`): cutting planes along the worst directions, then
+    the lift of the unconstrained solution if they fail."""
+    basis = problem.basis
+    c = problem.solve() if coefficients is None else np.asarray(coefficients)
+    c_ls = c
+    H = spectral_summand(basis, c)
+    if is_positive_real(H, floor=margin):
+        return PositiveRealFit(c, H, None, 0, "none")
+    if scheme not in ("constrained", "lift"):
+        raise ValueError(
+            f"scheme must be 'constrained' or 'lift', got {scheme=!r}")
+    if scheme == "constrained":
+        if theta_c is None:
+            theta_c = np.union1d(np.linspace(0.0, np.pi, 4 * len(basis) + 65),
+                                 problem.theta)
+        grid = np.asarray(theta_c, dtype=float)
+        Fg = floor(grid)
+        mu, V = _worst_directions(
+            spectrum_from_coefficients(basis, c, grid), Fg)
+        bad = mu < 1.0
+        tc, vc = grid[bad], V[bad]
+        if tc.size == 0:
+            # the grid misses the dip the exact test found: cut there
+            t0 = np.array([spectrum_minimum(H).theta])
+            mu0, v0 = _worst_directions(
+                spectrum_from_coefficients(basis, c, t0), floor(t0))
+            tc, vc = t0, v0
+        for rounds in range(1, max_rounds + 1):
+            G = problem.constraint_rows(tc, vc)
+            h = np.einsum("li,lij,lj->l", np.conj(vc), floor(tc), vc).real
+            c_new = problem.solve_constrained(G, h)
+            if c_new is None:
+                break
+            c = c_new
+            H = spectral_summand(basis, c)
+            cross = level_crossings(H, margin)
+            if cross.size == 0 and is_positive_real(H, floor=margin):
+                return PositiveRealFit(c, H, None, rounds, "constrained")
+            pts = np.unique(np.r_[0.0, cross, np.pi])
+            new = np.union1d(grid, np.r_[cross, (pts[:-1] + pts[1:]) / 2])
+            mu, V = _worst_directions(
+                spectrum_from_coefficients(basis, c, new), floor(new))
+            keep = []
+            for i in np.flatnonzero(mu < 1.0 - 1e-6):
+                # a cut already there along (nearly) this direction adds nothing
+                same = np.flatnonzero(tc == new[i])
+                if not np.any(np.abs(np.conj(vc[same]) @ V[i]) > 0.999):
+                    keep.append(i)
+            if not keep or tc.size + len(keep) > _MAX_CUTS:
+                break
+            tc, vc = np.r_[tc, new[keep]], np.vstack([vc, V[keep]])
+    # lift of the unconstrained solution: always strictly positive real
+    c = c_ls
+    H = spectral_summand(basis, c)
+    grid = np.linspace(0.0, np.pi, 1025)
+    Fg = floor(grid)
+    target = max(float(np.min(np.linalg.eigvalsh(
+        (Fg + np.conj(np.swapaxes(Fg, 1, 2))) / 2)[:, 0])), 2.0 * margin)
     m = spectrum_minimum(H)
-    raise NotPositiveRealError(
-        f"no strictly positive-real summand found by scheme={scheme!r} in "
-        f"{max_rounds} rounds (spectrum minimum {m.value:.4g} at "
-        f"theta={m.theta:.6g}); try positivity='lift' or a different basis",
-        min_value=m.value, theta=m.theta)
+    delta = max(target - m.value, 0.0)
+    c = np.array(c, dtype=float)
+    c[0] = c[0] + delta * np.eye(c.shape[1])
+    H = spectral_summand(basis, c)
+    if not is_positive_real(H, floor=0.0):  # cannot happen: a check
+        raise NotPositiveRealError.at_minimum(
+            spectrum_minimum(H),
+            "lift failed: minimum eigenvalue {value:.4g} at theta={theta:.6g}")
+    return PositiveRealFit(c, H, None, 0, "lift", lift=delta)

@@ -1,10 +1,11 @@
-"""Frequency responses of SISO state-space models at many points.
+"""Frequency responses of state-space models at many points.
 
 One implementation, used everywhere a transfer function is evaluated: a
 complex Schur form ``A = Z T Z^H`` once, then back substitution for all points
-together, ``O(n^2 N)`` for N points.  The spectrum of a spectral summand,
-``S(theta) = H(e^{j theta}) + H(e^{-j theta}) = 2 Re H(e^{j theta})`` (24),
-and the spectrum of a continuous filter, ``|G(j omega)|^2`` (8), are built on it.
+(and all inputs of a MIMO system) together, ``O(n^2 N)`` for N points.  The
+spectrum of a spectral summand, ``S(theta) = H(e^{j theta}) + H(e^{-j theta})
+= 2 Re H(e^{j theta})`` (24), or ``H + H^H`` for a p x p summand, and the
+spectrum of a continuous filter, ``|G(j omega)|^2`` (8), are built on it.
 """
 
 import numpy as np
@@ -15,29 +16,39 @@ __all__ = ["ss_response", "evaluator", "as_statespace", "summand_spectrum",
            "filter_spectrum", "band_power"]
 
 
-def ss_response(sys, points):
-    """Values of a SISO state-space system at complex points.
+def ss_response(sys, points, *, squeeze=True):
+    """Values of a state-space system at complex points.
 
     Parameters
     ----------
     sys : control.StateSpace or control.TransferFunction
-        Single-input, single-output system.
     points : array_like of complex
         Values of s (continuous time) or z (discrete time).
+    squeeze : bool
+        A SISO system's values have the shape of `points` unless `squeeze`
+        is False; a MIMO system's always have shape
+        ``points.shape + (noutputs, ninputs)``.
 
     Returns
     -------
     values : ndarray of complex
-        ``D + C (p I - A)^{-1} B`` at each point, same shape as `points`.
+        ``D + C (p I - A)^{-1} B`` at each point.
 
     Examples
     --------
     >>> G = ct.tf([1], [1, 1])
     >>> gfs.algorithm.ss_response(G, [1j])
     array([0.5-0.5j])
+    >>> G2 = ct.ss(-1.0, [[1.0, 2.0]], [[1.0], [0.0]], np.zeros((2, 2)))
+    >>> gfs.algorithm.ss_response(G2, [0j]).real
+    array([[[1., 2.],
+            [0., 0.]]])
     """
     pts = np.asarray(points, dtype=complex)
-    return evaluator(sys)(pts.ravel()).reshape(pts.shape)
+    v = evaluator(sys)(pts.ravel())
+    if v.ndim == 1 and not squeeze:
+        v = v[:, None, None]
+    return v.reshape(pts.shape + v.shape[1:])
 
 
 def as_statespace(sys, name="sys"):
@@ -182,7 +193,8 @@ def evaluator(sys):
     """A function ``p -> sys(p)`` for 1-D arrays of points, Schur form cached.
 
     Use it where one system is evaluated many times (minimization, level
-    sets); :func:`ss_response` is ``evaluator(sys)(points)``.
+    sets); :func:`ss_response` is ``evaluator(sys)(points)``.  A SISO
+    system gives values of shape (N,), a MIMO one (N, noutputs, ninputs).
 
     Examples
     --------
@@ -190,7 +202,9 @@ def evaluator(sys):
     >>> f(np.array([0j, 1j]))
     array([1. +0.j , 0.5-0.5j])
     """
-    sys = _siso(sys, "sys")
+    sys = _check_system(sys, "sys", siso=False)
+    if sys.ninputs != 1 or sys.noutputs != 1:
+        return _mimo_evaluator(sys)
     D = complex(np.asarray(sys.D).item())
     n = sys.nstates
     if n == 0:
@@ -212,31 +226,74 @@ def evaluator(sys):
     return f
 
 
+def _mimo_evaluator(sys):
+    """:func:`evaluator` of a MIMO system: the back substitution for all
+    points and input columns together, values (N, ny, nu)."""
+    A, B, C, D = (np.atleast_2d(np.asarray(m, dtype=float))
+                  for m in (sys.A, sys.B, sys.C, sys.D))
+    n = sys.nstates
+    Dc = D.reshape(sys.noutputs, sys.ninputs).astype(complex)
+    if n == 0:
+        return lambda pts: np.broadcast_to(
+            Dc, (np.size(pts),) + Dc.shape).copy()
+    T, Z = sla.schur(A, output="complex")
+    Bz = Z.conj().T @ B
+    Cz = C @ Z
+    diag = np.diag(T).copy()
+
+    def f(pts):
+        pts = np.asarray(pts, dtype=complex).ravel()
+        x = np.empty((n, B.shape[1], pts.size), dtype=complex)
+        x[n - 1] = Bz[n - 1][:, None] / (pts - diag[n - 1])
+        for i in range(n - 2, -1, -1):
+            acc = np.tensordot(T[i, i + 1:], x[i + 1:], axes=(0, 0))
+            x[i] = (Bz[i][:, None] + acc) / (pts - diag[i])
+        out = np.tensordot(Cz, x, axes=(1, 0))       # (ny, nu, N)
+        return np.moveaxis(out, 2, 0) + Dc
+
+    return f
+
+
 def summand_spectrum(H, theta):
     """Spectrum of a discrete spectral summand on the circle, eq. (24).
 
-    ``S(theta) = H(e^{j theta}) + H(e^{-j theta}) = 2 Re H(e^{j theta})``.
+    ``S(theta) = H(e^{j theta}) + H(e^{-j theta}) = 2 Re H(e^{j theta})``;
+    for a p x p summand ``Phi(theta) = H(e^{j theta}) + H(e^{j theta})^H``.
 
     Parameters
     ----------
     H : control.StateSpace
-        Discrete-time SISO spectral summand.
+        Discrete-time spectral summand, SISO or square.
     theta : array_like
         Angles in rad.
 
     Returns
     -------
-    ndarray of float
+    ndarray
+        Real values of the shape of `theta` (SISO), or Hermitian matrices of
+        shape ``theta.shape + (p, p)``.
 
     Examples
     --------
     >>> H = ct.ss([], [], [], 0.5, dt=True)   # H = 1/2, S = 1
     >>> gfs.algorithm.summand_spectrum(H, [0.0, 1.0])
     array([1., 1.])
+    >>> C = np.array([np.eye(2), [[0.0, 0.5], [0.0, 0.0]]])
+    >>> H2 = gfs.algorithm.spectral_summand(gfs.fir(1), C)
+    >>> np.allclose(gfs.algorithm.summand_spectrum(H2, [np.pi / 2])[0],
+    ...             [[1, -0.5j], [0.5j, 1]])
+    True
     """
-    H = _siso(H, "H")
+    H = _check_system(H, "H", siso=False)
     z = np.exp(1j * np.asarray(theta, dtype=float))
-    return 2.0 * ss_response(H, z).real
+    F = ss_response(H, z)
+    if F.ndim == z.ndim:
+        return 2.0 * F.real
+    if H.ninputs != H.noutputs:
+        raise ValueError(
+            f"H must be a square summand, got {H.noutputs} outputs and "
+            f"{H.ninputs} inputs")
+    return F + np.conj(np.swapaxes(F, -1, -2))
 
 
 def filter_spectrum(G, omega):

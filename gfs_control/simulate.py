@@ -306,9 +306,7 @@ class RoadProfile:
         n = np.asarray(n, dtype=float)
         z = np.exp(2j * np.pi * n * self.spacing)
         if self.sysd.noutputs > 1:     # (N, p, p): sum of H_i H_i^H
-            from .mv_positivity import matrix_response
-
-            F = matrix_response(self.sysd, z.ravel())
+            F = ss_response(self.sysd, z.ravel(), squeeze=False)
             out = F @ np.conj(np.swapaxes(F, 1, 2))
             return self.spacing / white_noise_intensity(self.psd) * out
         out = np.zeros(n.shape)

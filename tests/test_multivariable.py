@@ -81,8 +81,8 @@ def test_factor_is_g0_up_to_a_constant_unitary_right_factor():
     G0 = _first_order()
     fit = gfs.fit_matrix_spectrum(W, gfs.algorithm.matrix_filter_spectrum(G0, W), order=4)
     s = np.array([0.3j, 2j, 1.0 + 0.5j])
-    V = np.linalg.solve(gfs.algorithm.matrix_response(fit.G_ss, s),
-                        gfs.algorithm.matrix_response(G0, s))   # G^{-1} G0
+    V = np.linalg.solve(gfs.algorithm.ss_response(fit.G_ss, s),
+                        gfs.algorithm.ss_response(G0, s))   # G^{-1} G0
     for Vk in V:
         assert np.allclose(Vk, V[0], atol=1e-6)
         assert np.allclose(Vk @ Vk.conj().T, np.eye(2), atol=1e-6)
@@ -112,7 +112,7 @@ def test_complex_cross_spectrum_convention():
     assert np.allclose(Ph[:, 0, 1], Phi[:, 0, 1], atol=1e-6)
     assert not np.allclose(Ph[:, 0, 1], np.conj(Phi[:, 0, 1]), atol=1e-2)
     # scipy's csd(x_j, x_i) is Phi_ij: checked on the white-noise response
-    F = gfs.algorithm.matrix_response(G0, [1j])[0]
+    F = gfs.algorithm.ss_response(G0, [1j])[0]
     assert np.isclose((F @ F.conj().T)[0, 1], F[0, 0] * np.conj(F[1, 0]))
 
 
@@ -162,12 +162,12 @@ def test_exact_pencil_finds_a_narrow_dip():
         c = rng.normal(size=(5, 2, 2)) * 0.3
         c[0] = 2 * np.eye(2)
         H = gfs.algorithm.spectral_summand(gfs.fir(4), c)
-        m = gfs.algorithm.matrix_spectrum_minimum(H)
+        m = gfs.algorithm.spectrum_minimum(H)
         th = np.linspace(0, np.pi, 20001)
-        ev = np.linalg.eigvalsh(gfs.algorithm.matrix_summand_spectrum(H, th))[:, 0]
+        ev = np.linalg.eigvalsh(gfs.algorithm.summand_spectrum(H, th))[:, 0]
         assert m.value <= ev.min() + 1e-9
         assert abs(m.value - ev.min()) < 1e-6
-        assert gfs.algorithm.is_matrix_positive_real(H) == (ev.min() > 0)
+        assert gfs.algorithm.is_positive_real(H) == (ev.min() > 0)
 
 
 def test_riccati_factor_of_a_matrix_summand():
@@ -177,9 +177,9 @@ def test_riccati_factor_of_a_matrix_summand():
     H = gfs.algorithm.spectral_summand(gfs.fir(3), c)
     Gd = gfs.algorithm.spectral_factor(H)
     th = np.linspace(0, np.pi, 50)
-    F = gfs.algorithm.matrix_response(Gd, np.exp(1j * th))
+    F = gfs.algorithm.ss_response(Gd, np.exp(1j * th))
     assert np.allclose(F @ np.conj(np.swapaxes(F, 1, 2)),
-                       gfs.algorithm.matrix_summand_spectrum(H, th), atol=1e-10)
+                       gfs.algorithm.summand_spectrum(H, th), atol=1e-10)
     D = np.asarray(Gd.D)
     zeros = np.linalg.eigvals(Gd.A - Gd.B @ np.linalg.solve(D, Gd.C))
     assert np.all(np.abs(zeros) < 1) and np.all(np.abs(Gd.poles()) < 1)

@@ -198,7 +198,7 @@ def _synth_matrix(G, fs, n, rng):
     M = 1 << int(np.ceil(np.log2(8 * n)))
     k = np.arange(M)
     f = np.where(k < M // 2, k, k - M) * fs / M
-    A = gfs.algorithm.matrix_response(G, 2j * np.pi * f) * np.sqrt(2 * fs / M)
+    A = gfs.algorithm.ss_response(G, 2j * np.pi * f, squeeze=False) * np.sqrt(2 * fs / M)
     A[[0, M // 2]] = 0.0
     p = A.shape[2]
     Z = (rng.standard_normal((M, p)) + 1j * rng.standard_normal((M, p))) / np.sqrt(2)
