@@ -40,7 +40,7 @@ import warnings
 import numpy as np
 
 import gfs_control as gfs
-from gfs_control.road import iso8608_psd
+from gfs_control.families.road import iso8608_psd
 
 from cases import welch_road_case
 
@@ -66,7 +66,7 @@ def survey(n_spectra=40):
 
 def kaimal_batch(n_spectra=200):
     """``(omega, S_rows, labels)``: `n_spectra` Kaimal spectra of IEC
-    61400-1 (:func:`gfs_control.wind.kaimal`) on one grid, N = 256 over
+    61400-1 (:func:`gfs_control.families.wind.kaimal`) on one grid, N = 256 over
     0.01-10 rad/s: hub wind speeds 5-25 m/s and integral scales 100-400 m in
     turn (issue 22's batch)."""
     omega = np.logspace(-2, 1, 256)

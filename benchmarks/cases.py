@@ -16,7 +16,7 @@ import control as ct
 
 import gfs_control as gfs
 
-from gfs_control.road import (dodds_robson, fft_profile, iso8608_psd,
+from gfs_control.families.road import (dodds_robson, fft_profile, iso8608_psd,
                               road_example, split_power_law)
 
 __all__ = [

@@ -7,7 +7,7 @@ compiled already, so their sum is close to a floor for any implementation
 of the same stages with the same iteration counts.  Only close: the timed
 calls include their Python wrappers (argument checks, workspace queries),
 which compiled code would not pay.  The refinement's Cholesky solves
-(LAPACK ``dposv`` called directly, ``gfs_control.polish._posv``, one per
+(LAPACK ``dposv`` called directly, ``gfs_control.pipeline.polish._posv``, one per
 Levenberg-Marquardt trial step) are printed separately.  SB10YD's median time over 5 calls at the same order is the
 reference.
 
@@ -30,9 +30,9 @@ import numpy as np
 import scipy.linalg as sla
 
 import gfs_control as gfs
-import gfs_control._riccati as riccati
-import gfs_control.coefficients as coefficients
-import gfs_control.polish as polish
+import gfs_control.pipeline._riccati as riccati
+import gfs_control.pipeline.coefficients as coefficients
+import gfs_control.pipeline.polish as polish
 
 from cases import make_cases
 from methods import sb10yd_fit

@@ -11,12 +11,12 @@ Cases:
   both tracks, 63 log-spaced samples over 0.01-10 cycles/m, isotropic
   coherence (track 1.5 m, waviness 2.2; Kamash & Robson) and a rational
   coherence ``(1 + (n/0.2)^2)^-1``;
-- 3-point wind: :func:`gfs_control.wind.davenport_csd` for points 0, 10
+- 3-point wind: :func:`gfs_control.families.wind.davenport_csd` for points 0, 10
   and 25 m apart across a 10 m/s wind (Davenport decay 7), with the Kaimal
-  auto-spectrum of IEC 61400-1 (:func:`gfs_control.wind.kaimal`,
-  parameters from :func:`gfs_control.wind.kaimal_parameters`: hub height
+  auto-spectrum of IEC 61400-1 (:func:`gfs_control.families.wind.kaimal`,
+  parameters from :func:`gfs_control.families.wind.kaimal_parameters`: hub height
   90 m, I_ref = 0.14, longitudinal component) or the von Karman
-  longitudinal spectrum (:func:`gfs_control.wind.von_karman`, sigma 1.8
+  longitudinal spectrum (:func:`gfs_control.families.wind.von_karman`, sigma 1.8
   m/s, L 340 m), 120 log-spaced samples over 0.005-2 Hz, per rad/s.
 
 Every case is fitted by ``gfs.fit_spectrum`` (which dispatches the density

@@ -48,8 +48,8 @@ road, wind, waves
 
 from ._face import FACE as _FACE
 from .exceptions import FitWarning, NotPositiveRealError
-from .basis import fir, kautz, laguerre, takenaka_malmquist
-from .response import filter_spectrum
+from .pipeline.basis import fir, kautz, laguerre, takenaka_malmquist
+from .pipeline.response import filter_spectrum
 from .result import SpectrumFit
 from .fitting import fit_spectrum, paper_recipe, shaping_filter
 from .batch import fit_spectra
@@ -57,9 +57,16 @@ from .records import fit_signal, welch_estimate
 from .plotting import bode_filter, plot_fit, plot_hsv
 from .filter_io import FilterInfo, load_filter, read_spectrum, save_filter
 from .simulate import RoadProfile, discretize_noise, simulate_profile
-from .quartercar import RideStudy, ride_study
+from .vehicles.quartercar import RideStudy, ride_study
 from .multivariable import MatrixSpectrumFit, fit_matrix_spectrum
-from . import algorithm, vehicles, road, wind, waves  # noqa: F401
+from . import algorithm, vehicles  # noqa: F401
+from .families import road, wind, waves  # noqa: F401
+
+# gfs_control.road, .wind and .waves keep their import paths
+import sys as _sys
+for _m in (road, wind, waves):
+    _sys.modules.setdefault(f"{__name__}.{_m.__name__.rsplit('.', 1)[1]}", _m)
+del _sys, _m
 
 __version__ = "0.1.0"
 

@@ -1,7 +1,12 @@
 """The building blocks of a fit, one namespace away: ``gfs.algorithm``.
 
+The steps of Algorithm 3 live in the :mod:`gfs_control.pipeline` wing; the
+decisions around them (the order search, the likelihood search), the fit
+and the Welch estimate stand beside the result at the top.  This namespace
+holds the public names of both.
+
 Every step of Algorithm 3 and of the decisions around it, by module, in the
-order a fit runs them: the bilinear map (:mod:`~gfs_control.bilinear`),
+order a fit runs them: the bilinear map (:mod:`~gfs_control.pipeline.bilinear`),
 orthonormal bases, frequency responses, coefficient estimators, the spectral
 summand, reductions, the positive-real test and its enforcement, the
 Riccati factor, basis placement, priors, window leakage, the refinement's
@@ -19,35 +24,35 @@ Examples
 """
 
 from ._face import FACE as _FACE
-from .bilinear import *  # noqa: F401,F403
-from .basis import *  # noqa: F401,F403
-from .response import *  # noqa: F401,F403
-from .coefficients import *  # noqa: F401,F403
-from .summand import *  # noqa: F401,F403
-from .reduction import *  # noqa: F401,F403
-from .positivity import *  # noqa: F401,F403
-from .factor import *  # noqa: F401,F403
-from .placement import *  # noqa: F401,F403
-from .prior import *  # noqa: F401,F403
-from .leakage import *  # noqa: F401,F403
-from .objective import *  # noqa: F401,F403
-from .vectfit import *  # noqa: F401,F403
-from .polish import *  # noqa: F401,F403
-from .refine import *  # noqa: F401,F403
-from .samples import *  # noqa: F401,F403
-from .score import *  # noqa: F401,F403
-from .stages import *  # noqa: F401,F403
-from .band import *  # noqa: F401,F403
+from .pipeline.bilinear import *  # noqa: F401,F403
+from .pipeline.basis import *  # noqa: F401,F403
+from .pipeline.response import *  # noqa: F401,F403
+from .pipeline.coefficients import *  # noqa: F401,F403
+from .pipeline.summand import *  # noqa: F401,F403
+from .pipeline.reduction import *  # noqa: F401,F403
+from .pipeline.positivity import *  # noqa: F401,F403
+from .pipeline.factor import *  # noqa: F401,F403
+from .pipeline.placement import *  # noqa: F401,F403
+from .pipeline.prior import *  # noqa: F401,F403
+from .pipeline.leakage import *  # noqa: F401,F403
+from .pipeline.objective import *  # noqa: F401,F403
+from .pipeline.vectfit import *  # noqa: F401,F403
+from .pipeline.polish import *  # noqa: F401,F403
+from .pipeline.refine import *  # noqa: F401,F403
+from .pipeline.samples import *  # noqa: F401,F403
+from .pipeline.score import *  # noqa: F401,F403
+from .pipeline.stages import *  # noqa: F401,F403
+from .pipeline.band import *  # noqa: F401,F403
 from .selection import *  # noqa: F401,F403
-from .likelihood import *  # noqa: F401,F403
+from .pipeline.likelihood import *  # noqa: F401,F403
 from .evidence import *  # noqa: F401,F403
 from .fitting import *  # noqa: F401,F403
 from .records import *  # noqa: F401,F403
-from . import (bilinear, basis, response, coefficients, summand, reduction,
-               positivity, factor, placement, prior, leakage, objective,
-               vectfit, polish, refine, samples, score, stages, band,
-               selection, likelihood, evidence, fitting, records,
-               multivariable)
+from .pipeline import (bilinear, basis, response, coefficients, summand,
+                       reduction, positivity, factor, placement, prior,
+                       leakage, objective, vectfit, polish, refine, samples,
+                       score, stages, band, likelihood)
+from . import selection, evidence, fitting, records
 from .multivariable import coherence_of, matrix_filter_spectrum  # noqa: F401
 
 #: The modules whose public names this namespace holds, in pipeline order.

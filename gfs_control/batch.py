@@ -301,7 +301,7 @@ def _check_fit_kwargs(kwargs):
     times over in the results)."""
     import inspect
 
-    from .stages import check_options
+    from .pipeline.stages import check_options
 
     params = inspect.signature(fit_spectrum).parameters
     for key in kwargs:

@@ -25,13 +25,13 @@ import warnings
 
 import numpy as np
 
-from . import road
-from .bilinear import _check_lam
+from .families import road
+from .pipeline.bilinear import _check_lam
 from .exceptions import NotPositiveRealError
 from .filter_io import read_spectrum, save_filter
 from .fitting import _radians, fit_spectrum, paper_recipe
-from .samples import prepare_samples
-from .stages import check_lam, check_options
+from .pipeline.samples import prepare_samples
+from .pipeline.stages import check_lam, check_options
 
 __all__ = ["main"]
 

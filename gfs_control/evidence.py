@@ -15,15 +15,15 @@ from dataclasses import replace
 
 import numpy as np
 
-from .likelihood import (Whittle, bic, bin_correlation, goodness_of_fit,
+from .pipeline.likelihood import (Whittle, bic, bin_correlation, goodness_of_fit,
                          spectral_lines, whittle_deviance, whittle_level)
-from .objective import FilterResiduals
-from .polish import levenberg_marquardt
-from .objective import _pack, _unpack
-from .refine import _interlaced
-from .score import Roots
+from .pipeline.objective import FilterResiduals
+from .pipeline.polish import levenberg_marquardt
+from .pipeline.objective import _pack, _unpack
+from .pipeline.refine import _interlaced
+from .pipeline.score import Roots
 from .selection import Candidate
-from .stages import assemble, noisy_widths, resonance_finder
+from .pipeline.stages import assemble, noisy_widths, resonance_finder
 
 __all__ = ["LikelihoodSearch"]
 

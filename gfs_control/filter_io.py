@@ -29,7 +29,7 @@ import stat
 import numpy as np
 import control as ct
 
-from .response import _check_coefficients
+from .pipeline.response import _check_coefficients
 
 __all__ = ["save_filter", "load_filter", "FilterInfo", "read_spectrum"]
 

@@ -15,17 +15,17 @@ from dataclasses import replace
 import numpy as np
 
 from ._blas import single_blas_thread
-from .band import choose_extrapolation, flat_level_missed
-from .basis import fir
+from .pipeline.band import choose_extrapolation, flat_level_missed
+from .pipeline.basis import fir
 from .evidence import LikelihoodSearch
-from .likelihood import dof_from_noise
+from .pipeline.likelihood import dof_from_noise
 from .exceptions import FitWarning, NotPositiveRealError
-from .prior import prior_choices
+from .pipeline.prior import prior_choices
 from .result import SpectrumFit  # noqa: F401 (documented here)
-from .samples import apply_floor, default_lam, extend_below, prepare_samples
-from .score import Scorer
+from .pipeline.samples import apply_floor, default_lam, extend_below, prepare_samples
+from .pipeline.score import Scorer
 from .selection import OrderSearch, _leakage, finish
-from .stages import (
+from .pipeline.stages import (
     check_lam,
     check_options,
     choose_basis,
@@ -156,7 +156,7 @@ def fit_spectrum(omega, S, *, order=None, lam=None, basis=None, method="auto",
         spectrum.  A window name: an FFT-based estimate (Welch, periodogram)
         with that window on the DFT grid ``omega_k = k d``; its lowest 32
         bins are compared with the estimate's expectation, the filter's
-        spectrum seen through the window (:mod:`gfs_control.leakage`),
+        spectrum seen through the window (:mod:`gfs_control.pipeline.leakage`),
         which removes their leakage bias (+2.3 dB at the first bin of the
         benchmark's Welch road estimate).  'auto' (default): 'hann', the
         default window of ``scipy.signal.welch``, when the samples are
@@ -191,12 +191,12 @@ def fit_spectrum(omega, S, *, order=None, lam=None, basis=None, method="auto",
         held level, and that fit is returned if its in-band error is at
         most ``max(0.05 dB, 10 %)`` above the free one's; otherwise the free
         fit is returned with a :class:`FitWarning` giving the share of its
-        variance below the band (``gfs.band.choose_extrapolation``).  A
+        variance below the band (``gfs_control.pipeline.band.choose_extrapolation``).  A
         :class:`FitWarning` also says when more than half of
         :meth:`SpectrumFit.variance` lies outside the band where the filter
         extrapolates freely (:func:`band_check`), when 'flat' misses its
         3 dB, and when the variance over the band is more than 20 % off the
-        integral of the samples (``gfs.band.variance_check``);
+        integral of the samples (``gfs_control.pipeline.band.variance_check``);
         ``fit.notes`` gives the split below, in and above the band.
     floor : 'auto', None or float
         Samples below ``floor`` times the largest one are raised to that
@@ -219,7 +219,7 @@ def fit_spectrum(omega, S, *, order=None, lam=None, basis=None, method="auto",
         by maximum likelihood (the Whittle deviance, through the window at
         the lowest bins as `leakage` says), and ``order=None`` is the
         order, and relative degree, of the smallest BIC
-        (:mod:`gfs_control.likelihood`, :class:`LikelihoodSearch`); a
+        (:mod:`gfs_control.pipeline.likelihood`, :class:`LikelihoodSearch`); a
         spectral line is left out of the fit and named.  Default: on noisy
         samples (:func:`noise_level` above ``NOISY_DB``) ``nu`` is read off
         their scatter (:func:`dof_from_noise`) and the notes say so; on

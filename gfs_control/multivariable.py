@@ -9,7 +9,7 @@ independent white noises, its outputs have the auto- and cross-spectra
 1. ``theta = 2 arctan(omega / lam)`` (27); every channel scaled by a
    constant, and, for a channel falling like ``omega^(-2 r_i)`` at the top of
    the band, divided by ``W_i = (lam/(s + lam))^(r_i)``:
-   ``Phi_ij / (W_i conj(W_j))`` is fitted (:mod:`gfs_control.prior`).
+   ``Phi_ij / (W_i conj(W_j))`` is fitted (:mod:`gfs_control.pipeline.prior`).
    When ``Phi(inf)`` (extrapolated) is singular and no channel spans its
    null space (relative degrees mixed across a row), the channels are first
    rotated by its eigenvectors ``V``, constant and orthogonal, so that the
@@ -47,21 +47,21 @@ import numpy as np
 import control as ct
 from scipy.ndimage import median_filter
 
-from .basis import OrthonormalBasis, takenaka_malmquist
-from .bilinear import (omega_to_theta, theta_to_omega, d2c_bilinear,
+from .pipeline.basis import OrthonormalBasis, takenaka_malmquist
+from .pipeline.bilinear import (omega_to_theta, theta_to_omega, d2c_bilinear,
                        poles_to_discrete, _check_lam)
-from .coefficients import dft_grid_size, dft_weights, uniform_grid_samples
+from .pipeline.coefficients import dft_grid_size, dft_weights, uniform_grid_samples
 from .exceptions import NotPositiveRealError
-from .factor import spectral_factor
-from .placement import default_basis, find_resonances
-from .prior import check_prior, decay_prior, relative_degree
-from .reduction import _ct_balance, _project, _stochastic_balance
+from .pipeline.factor import spectral_factor
+from .pipeline.placement import default_basis, find_resonances
+from .pipeline.prior import check_prior, decay_prior, relative_degree
+from .pipeline.reduction import _ct_balance, _project, _stochastic_balance
 from .result import PLOTTERS, SpectrumFit
-from .summand import spectral_summand
-from .coefficients import MatrixLstsq
-from .positivity import (PositiveRealFit, enforce_positive_real,
+from .pipeline.summand import spectral_summand
+from .pipeline.coefficients import MatrixLstsq
+from .pipeline.positivity import (PositiveRealFit, enforce_positive_real,
                          is_positive_real, spectrum_minimum)
-from .response import ss_response, summand_spectrum
+from .pipeline.response import ss_response, summand_spectrum
 
 __all__ = ["MatrixSpectrumFit", "fit_matrix_spectrum", "matrix_filter_spectrum",
            "coherence_of"]

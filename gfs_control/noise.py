@@ -14,8 +14,8 @@ import numpy as np
 import scipy.linalg as sla
 import control as ct
 
-from .response import _check_system
-from .road import _positive
+from .pipeline.response import _check_system
+from .families.road import _positive
 
 __all__ = ["discretize_noise", "stationary_covariance"]
 
@@ -205,7 +205,7 @@ def discretize_noise(sys, dt, *, intensity=1.0, form=None):
 
 def _innovations(Ad, Qd, C, dt, sys):
     """The spectral factor of the sampled output spectrum (form='output')."""
-    from .factor import spectral_factor
+    from .pipeline.factor import spectral_factor
 
     P = sla.solve_discrete_lyapunov(Ad, Qd)
     P = (P + P.T) / 2.0

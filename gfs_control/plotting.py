@@ -23,7 +23,7 @@ import re
 import numpy as np
 import control as ct
 
-from .response import _siso
+from .pipeline.response import _siso
 from .result import PLOTTERS, SpectrumFit
 
 

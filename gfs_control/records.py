@@ -20,8 +20,8 @@ import scipy.signal as sig
 from scipy.stats import chi2
 
 from .fitting import fit_spectrum
-from .leakage import WINDOWS
-from .stages import _integer
+from .pipeline.leakage import WINDOWS
+from .pipeline.stages import _integer
 
 __all__ = ["WelchEstimate", "welch_dof", "welch_bin_dof", "welch_estimate",
            "fit_signal"]

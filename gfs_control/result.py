@@ -7,11 +7,11 @@ import numpy as np
 import scipy.linalg as sla
 import control as ct
 
-from .bilinear import c2d_bilinear, omega_to_theta
-from .reduction import hankel_singular_values
-from .response import band_power, filter_spectrum, summand_spectrum
-from .refine import _section_arrays
-from .score import log_spectrum
+from .pipeline.bilinear import c2d_bilinear, omega_to_theta
+from .pipeline.reduction import hankel_singular_values
+from .pipeline.response import band_power, filter_spectrum, summand_spectrum
+from .pipeline.refine import _section_arrays
+from .pipeline.score import log_spectrum
 
 _DB = 10.0 / np.log(10.0)
 
@@ -92,7 +92,7 @@ class SpectrumFit:
         spectrum.
     p_value : float or None
         On an estimate, the goodness of fit of the returned filter
-        (``gfs.likelihood.goodness_of_fit``).
+        (``gfs.algorithm.goodness_of_fit``).
     lines : ndarray
         Frequencies (rad per unit) of the spectral lines left out of the
         fit to an estimate; empty if none.
@@ -176,7 +176,7 @@ class SpectrumFit:
         if name not in d:
             part = d["_summands"][name]
             if isinstance(part, tuple):     # (basis, coefficients)
-                from .summand import spectral_summand
+                from .pipeline.summand import spectral_summand
 
                 part = spectral_summand(*part)
             ss = self.s_scale
@@ -339,7 +339,7 @@ class SpectrumFit:
         """Noise band of ``|G(j omega)|^2`` for a fit to an estimate.
 
         From the Fisher information of the Whittle likelihood at the
-        returned filter (``gfs.likelihood.log_spectrum_sd``): the
+        returned filter (``gfs.algorithm.log_spectrum_sd``): the
         standard deviation ``sd`` of ``ln |G|^2``, the band
         ``|G|^2 exp(+-z sd)`` with ``z`` the normal quantile of `level`.
         It covers the estimation noise of the filter, not the bias of the
@@ -375,7 +375,7 @@ class SpectrumFit:
         True
         """
         from scipy.stats import norm
-        from .objective import log_spectrum_band
+        from .pipeline.objective import log_spectrum_band
 
         if self._likelihood is None:
             raise ValueError(

@@ -14,13 +14,13 @@ import numpy as np
 
 import control as ct
 
-from .band import band_check, variance_check
-from ._rational import rational_start
-from .refine import _polynomials, _section_arrays
+from .pipeline.band import band_check, variance_check
+from .pipeline._rational import rational_start
+from .pipeline.refine import _polynomials, _section_arrays
 from .result import SpectrumFit
-from .samples import ZERO_DB
-from .score import Roots
-from .stages import assemble, refine_stage, relocated, resonance_finder
+from .pipeline.samples import ZERO_DB
+from .pipeline.score import Roots
+from .pipeline.stages import assemble, refine_stage, relocated, resonance_finder
 
 __all__ = ["Candidate", "OrderSearch", "finish"]
 
@@ -369,7 +369,7 @@ def finish(samples, opts, lam, search, names=None):
     if samples.dof_estimated:
         out.append(f"ν = {samples.dof[0]:.3g} degrees of freedom per sample, "
                    "estimated from the scatter of the samples (noise level "
-                   f"{samples.noise_db:.2g} dB, gfs.likelihood.dof_from_noise)"
+                   f"{samples.noise_db:.2g} dB, gfs.algorithm.dof_from_noise)"
                    "; pass dof= if it is known")
     lines = _line_frequencies(search, ws)
     line_text = None
@@ -380,7 +380,7 @@ def finish(samples, opts, lam, search, names=None):
                         " rad/unit (" + ", ".join(
                             f"{f / (2 * np.pi):.4g}" for f in lines)
                         + " cycles/unit)")
-                     + " stand far above the continuum (gfs.likelihood."
+                     + " stand far above the continuum (gfs.algorithm."
                      "spectral_lines) and are left out of the fit: the "
                      "filter models the continuous spectrum only (max "
                      f"|error| {_without_lines(search, samples):.3g} dB "

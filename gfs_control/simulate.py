@@ -23,9 +23,9 @@ triangular form as :func:`gfs_control.algorithm.ss_response`), one first-order
 only if the states are kept.
 
 For road profiles (:func:`simulate_profile`) the spatial filter G is fitted
-as in :mod:`gfs_control.road` (``|G(j 2 pi n)|^2 = S(n)``, one-sided, per
+as in :mod:`gfs_control.families.road` (``|G(j 2 pi n)|^2 = S(n)``, one-sided, per
 cycle/m) and the white noise has the intensity
-:func:`gfs_control.road.white_noise_intensity` gives, 1/2 for a one-sided S.
+:func:`gfs_control.families.road.white_noise_intensity` gives, 1/2 for a one-sided S.
 """
 
 import operator
@@ -37,8 +37,8 @@ import control as ct
 
 from .noise import (_check_strictly_proper, _sqrt_psd, _stable_ss, _van_loan,
                     discretize_noise, stationary_covariance)
-from .response import filter_spectrum, ss_response
-from .road import white_noise_intensity, _positive
+from .pipeline.response import filter_spectrum, ss_response
+from .families.road import white_noise_intensity, _positive
 
 __all__ = ["discretize_noise", "stationary_covariance", "white_noise_response",
            "RoadProfile", "simulate_profile"]
@@ -56,7 +56,7 @@ def _filter_and_intensity(G, psd, name, siso=True):
     A :class:`SpectrumFit` brings its own intensity
     (:attr:`SpectrumFit.noise_intensity`, from the `cycles` and `onesided`
     it was fitted with) and convention; a bare filter gets
-    :func:`gfs_control.road.white_noise_intensity` of `psd` (per cycle).
+    :func:`gfs_control.families.road.white_noise_intensity` of `psd` (per cycle).
     With ``siso=False`` p x m filters (and p x p fits) are accepted.
     """
     from .result import SpectrumFit
@@ -216,7 +216,7 @@ class RoadProfile:
 
     Unpacks as ``x, z = profile``.  From a p-output filter (a p x p fit
     of a density matrix, e.g. both wheel tracks of
-    :func:`gfs_control.road.two_track_spectrum`) `z` has one row per
+    :func:`gfs_control.families.road.two_track_spectrum`) `z` has one row per
     output and the spectra are p x p.
 
     Attributes
@@ -330,7 +330,7 @@ def simulate_profile(G, length, spacing, *, psd=None, seed=None,
     ``fit.variance()``.  A bare filter G is taken as fitted per cycle/m,
     ``S(n) = |G(j 2 pi n)|^2`` in the convention `psd` (q = 1/2 for
     one-sided, 1 for two-sided,
-    :func:`gfs_control.road.white_noise_intensity`).
+    :func:`gfs_control.families.road.white_noise_intensity`).
 
     A fit of a road spectrum with ``extrapolation='flat'`` is held level
     below its band, so that the profile's variance is set by the band's
@@ -380,7 +380,7 @@ def simulate_profile(G, length, spacing, *, psd=None, seed=None,
 
     See Also
     --------
-    gfs_control.vehicles.white_noise_response, gfs_control.road.white_noise_intensity
+    gfs_control.vehicles.white_noise_response, gfs_control.families.road.white_noise_intensity
 
     Examples
     --------

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 import gfs_control as gfs
-from gfs_control import coefficients
+from gfs_control.pipeline import coefficients
 
 
 def _trig_poly(c, theta):
@@ -100,7 +100,7 @@ def test_lsi_without_constraints_is_the_least_squares_solution():
     """No constraint rows: the unconstrained solution, without calling NNLS
     (scipy 1.17's NNLS aborts the interpreter on a problem with no
     unknowns)."""
-    from gfs_control.coefficients import _lsi
+    from gfs_control.pipeline.coefficients import _lsi
 
     rng = np.random.default_rng(0)
     R = np.triu(rng.standard_normal((5, 5))) + 3 * np.eye(5)

@@ -12,10 +12,10 @@ import control as ct
 from scipy.optimize import least_squares
 
 import gfs_control as gfs
-from gfs_control.objective import FilterResiduals, LogError
-from gfs_control.polish import lawson, levenberg_marquardt
-from gfs_control.refine import _pack
-from gfs_control.vectfit import vector_fit
+from gfs_control.pipeline.objective import FilterResiduals, LogError
+from gfs_control.pipeline.polish import lawson, levenberg_marquardt
+from gfs_control.pipeline.refine import _pack
+from gfs_control.pipeline.vectfit import vector_fit
 from ._util import assert_roots_close
 
 s = ct.tf("s")

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import gfs_control as gfs
-from gfs_control.samples import FLOOR_AUTO, FLOOR_SPAN_DB
+from gfs_control.pipeline.samples import FLOOR_AUTO, FLOOR_SPAN_DB
 
 W = np.arange(20, 301) / 100
 

@@ -12,7 +12,7 @@ import scipy.signal as sig
 import control as ct
 
 import gfs_control as gfs
-from gfs_control.refine import _log_spectrum, _pack
+from gfs_control.pipeline.refine import _log_spectrum, _pack
 from ._util import max_db_error, sb10yd_filter
 
 

@@ -14,7 +14,7 @@ import scipy.signal as sig
 
 import control as ct
 import gfs_control as gfs
-from gfs_control.likelihood import (Whittle, bin_correlation, dof_from_noise,
+from gfs_control.pipeline.likelihood import (Whittle, bin_correlation, dof_from_noise,
                                     goodness_of_fit, spectral_lines,
                                     whittle_deviance)
 

@@ -207,7 +207,7 @@ def test_a_sharp_resonance_is_recovered_at_any_sampling(N):
     (s**2 + 0.002 * s + 0.25) / ((s**2 + 0.02 * s + 1) * (s + 2)),
 ])
 def test_rational_start_recovers_poles_and_zeros(G0):
-    from gfs_control._rational import rational_start
+    from gfs_control.pipeline._rational import rational_start
     w = np.logspace(-2, 2, 400)
     S = gfs.filter_spectrum(G0, w)
     n = len(G0.poles())

@@ -57,9 +57,11 @@ def test_every_public_submodule_name_is_one_namespace_away():
     """New names of the modules flow into the face or a namespace without
     editing it: every name of every submodule's ``__all__`` is on the face,
     in gfs.algorithm or in gfs.vehicles, and is the same object there."""
-    modules = [m.name for m in pkgutil.iter_modules(gfs.__path__)
-               if not m.name.startswith("_") and m.name not in _NOT_RE_EXPORTED]
-    assert "basis" in modules and len(modules) > 10, modules
+    modules = [m.name[len("gfs_control."):] for m in
+               pkgutil.walk_packages(gfs.__path__, "gfs_control.")
+               if not m.ispkg and not m.name.rsplit(".", 1)[1].startswith("_")
+               and m.name.rsplit(".", 1)[1] not in _NOT_RE_EXPORTED]
+    assert "pipeline.basis" in modules and len(modules) > 10, modules
     for name in modules:
         mod = importlib.import_module(f"gfs_control.{name}")
         for n in mod.__all__:

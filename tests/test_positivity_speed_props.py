@@ -12,7 +12,7 @@ import scipy.linalg as sla
 import control as ct
 
 import gfs_control as gfs
-from gfs_control import positivity as pos
+from gfs_control.pipeline import positivity as pos
 
 DENSE = np.linspace(0.0, np.pi, 200001)
 

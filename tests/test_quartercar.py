@@ -1,4 +1,4 @@
-"""Quarter-car model and ride study (gfs_control.quartercar)."""
+"""Quarter-car model and ride study (gfs_control.vehicles.quartercar)."""
 
 import numpy as np
 import pytest

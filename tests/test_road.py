@@ -1,4 +1,4 @@
-"""Road spectra, converters and conventions (gfs_control.road)."""
+"""Road spectra, converters and conventions (gfs_control.families.road)."""
 
 import warnings
 

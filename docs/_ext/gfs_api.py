@@ -139,8 +139,8 @@ def write_api(outdir, package="gfs_control"):
     api = [n for n in names if n not in namespaces]
     order = [m for m in (sys.modules.get(f"{package}.{k}") for k in (
         "exceptions", "fitting", "result", "records", "batch",
-        "multivariable", "response", "basis", "simulate", "quartercar",
-        "filter_io", "plotting")) if m is not None]
+        "multivariable", "pipeline.response", "pipeline.basis", "simulate",
+        "vehicles.quartercar", "filter_io", "plotting")) if m is not None]
     parts = [_INTRO.format(pkg=package), "Main functions\n--------------\n\n",
              _table([n for n in api if not _is_data(getattr(pkg, n))],
                     toctree=False)]

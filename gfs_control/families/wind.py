@@ -13,13 +13,13 @@ Every spectrum here is a **one-sided** density: its integral over
   ``omega = V Omega`` and ``S(omega) = S(Omega) / V``.
 - With ``cycles=True`` the argument is in cycles (Hz, or cycles/m when
   ``V=None``) and the density is per cycle: ``S_f(f) = 2 pi S(2 pi f)``
-  (:func:`gfs_control.road.per_radian_to_per_cycle`).  The variance is the
+  (:func:`gfs_control.families.road.per_radian_to_per_cycle`).  The variance is the
   same either way.
 
 A density per rad/s is what :func:`gfs_control.fit_spectrum` fits as
 ``|G(j omega)|^2 = S(omega)``; the shaping filter then reproduces S when
 driven by white noise of intensity ``q = pi`` (one-sided, per radian, see
-:func:`gfs_control.road.white_noise_intensity`).  The reference filters of
+:func:`gfs_control.families.road.white_noise_intensity`).  The reference filters of
 this module (:func:`dryden_filter`, :func:`von_karman_filter`) are written,
 as in MIL-HDBK-1797, for the same convention: ``|H(j omega)|^2 = S(omega)``.
 
@@ -85,7 +85,7 @@ _LN10 = float(np.log(10.0))
 def _positive(name, value):
     """`value` as a float if it is a finite positive real number.
 
-    Refuses first what :func:`gfs_control.road._positive` would convert with
+    Refuses first what :func:`gfs_control.families.road._positive` would convert with
     ``float()``: strings, booleans (``True`` is an ``int``), complex numbers,
     arrays other than 0-d ones and anything that is not a real number; then
     that function checks that the number is finite and positive.
@@ -221,7 +221,7 @@ def _density(x, cycles, params, log_S, moderate, textbook, name="omega"):
     ``textbook(omega)`` (the formula as the standard writes it, per radian,
     at angular frequencies) where `moderate`, ``exp(log_S)`` elsewhere.  Per
     cycle, ``S_f(f) = 2 pi S(2 pi f)`` (as
-    :func:`gfs_control.road.per_radian_to_per_cycle`; in logs where the
+    :func:`gfs_control.families.road.per_radian_to_per_cycle`; in logs where the
     density comes from its log, so that it cannot overflow).  Where the
     density exceeds the largest float64, a ValueError names the parameters
     `params` (a dict) and the frequency.
@@ -413,7 +413,7 @@ def von_karman(omega, *, sigma, L, V, component="u", standard="MIL-F-8785C",
     Returns
     -------
     S : ndarray
-        One-sided density per rad/s (see :mod:`gfs_control.wind`);
+        One-sided density per rad/s (see :mod:`gfs_control.families.wind`);
         ``int_0^inf S d omega = sigma^2`` to the rounding of ``a = 1.339``
         (``1 - 1.10e-5`` times sigma^2, in every unit).
 
@@ -622,7 +622,7 @@ def dryden_filter(*, sigma, L, V, component="u", standard="MIL-F-8785C"):
     and ``H_w = H_v``.  Stable and minimum phase; driven by white noise of
     intensity pi it gives the one-sided density :func:`dryden` per rad/s
     (unit-intensity noise gives it as a two-sided density per Hz... see
-    :func:`gfs_control.road.white_noise_intensity`).
+    :func:`gfs_control.families.road.white_noise_intensity`).
 
     Parameters
     ----------

@@ -38,7 +38,7 @@ from .coefficients import (
     lstsq_coefficients,
     uniform_grid_samples,
 )
-from .exceptions import NotPositiveRealError
+from ..exceptions import NotPositiveRealError
 from .factor import spectral_factor
 from .leakage import WINDOWS
 from .placement import default_basis, find_resonances

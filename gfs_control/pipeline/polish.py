@@ -19,7 +19,7 @@ that tens of steps suffice:
 
 Examples
 --------
->>> from gfs_control.polish import levenberg_marquardt
+>>> from gfs_control.pipeline.polish import levenberg_marquardt
 >>> fun = lambda y: (np.array([y[0] - 1, 10 * (y[1] - y[0]**2)]),
 ...                  np.array([[1.0, 0.0], [-20 * y[0], 10.0]]))
 >>> res = levenberg_marquardt(fun, np.array([-1.2, 1.0]),

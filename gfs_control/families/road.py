@@ -46,7 +46,7 @@ import numpy as np
 import control as ct
 from scipy.special import gamma as _gamma, kv as _kv
 
-from .response import _check_system
+from ..pipeline.response import _check_system
 
 __all__ = [
     "split_power_law",

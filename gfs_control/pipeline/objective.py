@@ -3,7 +3,7 @@
 Two parts, kept apart so that either can be swapped:
 
 - the *model*, :class:`FilterResiduals`: a stable, minimum-phase filter in
-  the log parameters of ``gfs_control.refine`` (``log wn``, ``log(zeta -
+  the log parameters of ``gfs_control.pipeline.refine`` (``log wn``, ``log(zeta -
   zeta_req)``, ``log c`` per section, ``log k``), its log spectrum
   ``v = ln |G(j omega)|^2`` at the samples (seen through an FFT window's
   kernel at the lowest bins of an estimate), and the Jacobian of ``v``;
@@ -14,8 +14,8 @@ Two parts, kept apart so that either can be swapped:
 
 Examples
 --------
->>> from gfs_control.objective import FilterResiduals
->>> from gfs_control.refine import _pack
+>>> from gfs_control.pipeline.objective import FilterResiduals
+>>> from gfs_control.pipeline.refine import _pack
 >>> w = np.logspace(-1, 1, 30)
 >>> S = gfs.filter_spectrum(ct.tf([1, 2], [1, 1]), w)
 >>> x, shape = _pack(np.array([-2.0]), np.array([-1.0]), 1.0)
@@ -201,7 +201,7 @@ class LogError:
 
     Examples
     --------
-    >>> from gfs_control.objective import LogError
+    >>> from gfs_control.pipeline.objective import LogError
     >>> r, drdv = LogError(np.zeros(2), np.ones(2))(np.log([10.0, 1.0]))
     >>> np.round(r, 9).tolist(), bool(np.allclose(drdv, 10 / np.log(10)))
     ([10.0, 0.0], True)
@@ -327,7 +327,7 @@ class FilterResiduals:
 
     def start(self, x, shape, box=None):
         """Parameters ``y`` of the filter `x` (log parameters, as
-        ``gfs_control.refine._pack`` gives them), projected into the
+        ``gfs_control.pipeline.refine._pack`` gives them), projected into the
         bounds of `box` (default: a box that holds `x`), and the bounds."""
         box = self.box_for(x, shape) if box is None else box
         lo, hi = self.bounds(shape, box)
@@ -352,7 +352,7 @@ class FilterResiduals:
     def log_expectation(self, x, shape):
         """``v`` (the model's log spectrum at ``w``, through the window at
         an estimate's lowest bins) and ``dv/dx`` in the log parameters
-        `x` (``gfs_control.refine._pack``)."""
+        `x` (``gfs_control.pipeline.refine._pack``)."""
         v, J = _log_spectrum(x, shape, self._w2)
         leak = self.leak
         if leak is not None:  # the estimate's expectation, low bins

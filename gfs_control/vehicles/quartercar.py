@@ -18,9 +18,9 @@ ASTM E1926), scaled to ``m_s = 250`` kg.  The outputs depend only on these
 ratios.
 
 :func:`ride_study` drives the car with a spatial road filter G (fitted to a
-one-sided PSD in m^2/(cycle/m), see :mod:`gfs_control.road`) at speed v:
+one-sided PSD in m^2/(cycle/m), see :mod:`gfs_control.families.road`) at speed v:
 ``G_t(s) = G(s / v) / sqrt(v)`` driven by white noise of intensity 1/2
-(:func:`gfs_control.road.spatial_to_temporal_filter`), connected to the car
+(:func:`gfs_control.families.road.spatial_to_temporal_filter`), connected to the car
 with ``control.interconnect``.  The RMS responses come from the stationary
 covariance (Lyapunov equation) and, optionally, from an exact sampled
 simulation (:func:`gfs_control.vehicles.white_noise_response`).
@@ -31,9 +31,9 @@ import warnings
 import numpy as np
 import control as ct
 
-from .road import spatial_to_temporal_filter, _positive
-from .noise import _check_stationary, _stable_ss, stationary_covariance
-from .simulate import (MAX_SAMPLES, white_noise_response, _check_max_samples,
+from ..families.road import spatial_to_temporal_filter, _positive
+from ..noise import _check_stationary, _stable_ss, stationary_covariance
+from ..simulate import (MAX_SAMPLES, white_noise_response, _check_max_samples,
                        _filter_and_intensity, _n_samples, _rng)
 
 __all__ = ["GOLDEN_CAR", "quarter_car", "RideStudy", "ride_study"]
@@ -159,7 +159,7 @@ def ride_study(G_road, v, car=None, *, psd=None, duration=None, dt=None,
 
     The spatial filter `G_road` (s in rad/m, ``|G(j 2 pi n)|^2 = S(n)``) is
     turned into the temporal filter ``G_t(s) = G(s/v)/sqrt(v)``
-    (:func:`gfs_control.road.spatial_to_temporal_filter`), whose output under
+    (:func:`gfs_control.families.road.spatial_to_temporal_filter`), whose output under
     white noise of intensity ``q`` (1/2 for a one-sided S per cycle/m, or
     ``fit.noise_intensity`` when the fit itself is passed) has the temporal
     one-sided PSD ``S(f/v)/v``.  It is connected to `car` with

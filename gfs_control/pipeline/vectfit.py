@@ -17,7 +17,7 @@ imposed by moment constraints (the expansion at infinity starts at
 
 Examples
 --------
->>> from gfs_control.vectfit import vector_fit
+>>> from gfs_control.pipeline.vectfit import vector_fit
 >>> w = np.logspace(-1, 1, 80)
 >>> S = gfs.filter_spectrum(ct.tf([1, 3], [1, 1.2, 4]), w)
 >>> vf = vector_fit(w, np.log(S), np.ones(w.size), [-1.0], [-0.5, -5.0])

@@ -49,7 +49,7 @@ import control as ct
 from .coefficients import (MatrixLstsq, lstsq_coefficients, regressor,
                            spectrum_from_coefficients, _triangular_lstsq,
                            _lsi)
-from .exceptions import NotPositiveRealError
+from ..exceptions import NotPositiveRealError
 from .summand import spectral_summand
 from .response import evaluator, _check_system
 

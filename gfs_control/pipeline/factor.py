@@ -23,7 +23,7 @@ import control as ct
 from ._riccati import dare
 from .response import as_statespace
 
-from .exceptions import NotPositiveRealError
+from ..exceptions import NotPositiveRealError
 from .positivity import spectrum_minimum
 
 __all__ = ["spectral_factor"]

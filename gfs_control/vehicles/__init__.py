@@ -16,9 +16,10 @@ Examples
 
 from .quartercar import *  # noqa: F401,F403
 from .halfcar import *  # noqa: F401,F403
-from .noise import stationary_covariance  # noqa: F401
-from .simulate import white_noise_response  # noqa: F401
-from . import quartercar as _qc, halfcar as _hc, simulate as _sim
+from ..noise import stationary_covariance  # noqa: F401
+from ..simulate import white_noise_response  # noqa: F401
+from . import quartercar as _qc, halfcar as _hc
+from .. import simulate as _sim
 
 #: The modules whose public names this namespace holds.
 MODULES = (_qc, _hc, _sim)

@@ -47,7 +47,7 @@ def rational_start(omega, S, n, r):
 
     >>> w = np.logspace(-0.5, 1, 1500)
     >>> S = gfs.filter_spectrum(ct.tf([2], [1, 3e-3, 4]), w)
-    >>> from gfs_control._rational import rational_start
+    >>> from gfs_control.pipeline._rational import rational_start
     >>> r = rational_start(w, S, 2, 2)
     >>> bool(np.allclose(np.sort_complex(r.poles),
     ...                  np.sort_complex(np.roots([1, 3e-3, 4])), rtol=1e-9))

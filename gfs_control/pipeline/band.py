@@ -3,7 +3,7 @@
 White noise through ``fit.G`` has the variance :meth:`SpectrumFit.variance`,
 over the whole axis, while the data only cover ``[omega_min, omega_max]``.
 
-* ``gfs.band.flat_level_missed`` and ``gfs.band.choose_extrapolation``
+* ``gfs_control.pipeline.band.flat_level_missed`` and ``gfs_control.pipeline.band.choose_extrapolation``
   decide, on the returned filters, whether the spectrum is held level below the band
   (``extrapolation='auto'``): the samples are fitted free, and the flat
   extension is kept only where the free filter leaves ``S(omega_min)`` by
@@ -13,7 +13,7 @@ over the whole axis, while the data only cover ``[omega_min, omega_max]``.
   the band, and how level the spectrum stays below it with
   ``extrapolation='flat'``.  (It makes no guess at Hz passed as rad per
   unit: a peak at a round frequency is as likely in either unit.)
-* ``gfs.band.variance_check`` compares the filter's variance over the band with
+* ``gfs_control.pipeline.band.variance_check`` compares the filter's variance over the band with
   the integral of the samples.
 
 Each says so in notes and, where a figure a user takes from the filter is
@@ -26,7 +26,7 @@ from .response import band_power
 from .samples import _bottom
 from .score import log_spectrum
 
-# the stage's other steps stay one namespace down (gfs.band.*)
+# the stage's other steps stay in this module (gfs_control.pipeline.band)
 __all__ = ["band_check"]
 
 #: ``extrapolation='flat'`` promises the spectrum within this many dB of
@@ -64,11 +64,12 @@ def flat_level_missed(fit, flat):
 
     >>> import warnings
     >>> w = np.logspace(-1, 1, 30)
+    >>> from gfs_control.pipeline.band import flat_level_missed
     >>> smp = gfs.algorithm.prepare_samples(w, 1 / w**2)
     >>> with warnings.catch_warnings():
     ...     warnings.simplefilter("ignore", gfs.FitWarning)
     ...     fit = gfs.fit_spectrum(w, 1 / w**2, order=1, extrapolation="free")
-    >>> gfs.band.flat_level_missed(fit, gfs.algorithm.extend_below(smp, "flat"))
+    >>> flat_level_missed(fit, gfs.algorithm.extend_below(smp, "flat"))
     True
     """
     return _below_deviation(fit._roots, flat) > FLAT_DB

@@ -13,7 +13,7 @@ reaching far below the peak they span hundreds of dB.
 reference model near the peak.
 
 The parameters must be finite positive real numbers (a ValueError names the
-one that is not), and the spectra are evaluated as :mod:`gfs_control.wind`
+one that is not), and the spectra are evaluated as :mod:`gfs_control.families.wind`
 evaluates its own: as written where Hs, Tp and the widths are within
 1e+-30 and the density is a normal float64 on the near side of the
 exponential cut, from their logarithm elsewhere, so that no frequency from

@@ -18,7 +18,7 @@ Per wheel the defaults are the IRI Golden Car of
 
 :func:`half_car_study` drives it with a p = 2 road filter (from
 :func:`gfs_control.fit_matrix_spectrum` on
-:func:`gfs_control.road.two_track_spectrum`) through ``control.interconnect``
+:func:`gfs_control.families.road.two_track_spectrum`) through ``control.interconnect``
 and gives RMS responses from the Lyapunov equation and from an exact
 sampled simulation; :func:`simulate_tracks` gives left and right profiles
 from the one 2 x 2 filter.
@@ -28,9 +28,9 @@ import numpy as np
 import control as ct
 
 from .quartercar import GOLDEN_CAR
-from .road import spatial_to_temporal_filter, _positive
-from .noise import stationary_covariance
-from .simulate import (_filter_and_intensity, simulate_profile,
+from ..families.road import spatial_to_temporal_filter, _positive
+from ..noise import stationary_covariance
+from ..simulate import (_filter_and_intensity, simulate_profile,
                        white_noise_response)
 
 __all__ = ["half_car", "HalfCarStudy", "half_car_study", "TrackProfiles",
@@ -140,7 +140,7 @@ class HalfCarStudy:
 
 def _two_track_filter(G, psd, name):
     """``(state space, intensity, psd)`` of a two-track fit or filter."""
-    from .result import SpectrumFit
+    from ..result import SpectrumFit
 
     sys = G.G_ss if isinstance(G, SpectrumFit) else G
     try:
@@ -161,7 +161,7 @@ def half_car_study(G_road, v, car=None, *, psd=None, duration=None,
     """RMS responses of a half car on a two-track road given by a 2 x m filter.
 
     The spatial filter (s in rad/m, ``G G^H = Phi`` of
-    :func:`gfs_control.road.two_track_spectrum`) becomes the temporal one
+    :func:`gfs_control.families.road.two_track_spectrum`) becomes the temporal one
     ``G(s/v)/sqrt(v)`` and is connected to the car with
     ``control.interconnect``.  Pass the fit itself, as to
     :func:`gfs_control.ride_study`: its m white-noise inputs then have the
@@ -272,7 +272,7 @@ def simulate_tracks(G, length, spacing, *, psd=None, seed=None):
     """Left and right profiles of a two-track road from one filter.
 
     :func:`gfs_control.simulate_profile` of a two-track fit (the fit of
-    :func:`gfs_control.road.two_track_spectrum`, driven with
+    :func:`gfs_control.families.road.two_track_spectrum`, driven with
     ``fit.noise_intensity``) or of a 2 x m spatial filter (``G G^H = Phi``
     per cycle/m, driven by m independent white noises of intensity 1/2 for
     a one-sided PSD), sampled exactly; the two profiles have the

@@ -25,7 +25,7 @@ fitted spectrum (:func:`log_spectrum_sd`).
 
 Examples
 --------
->>> from gfs_control.likelihood import Whittle
+>>> from gfs_control.pipeline.likelihood import Whittle
 >>> r, drdv = Whittle(np.log([2.0, 1.0]), 10.0)(np.zeros(2))
 >>> bool(r[1] == 0), bool(r[0] > 0), round(float(r @ r), 6)   # 10 (2 - ln 2 - 1)
 (True, True, 3.068528)
@@ -91,7 +91,7 @@ def whittle_deviance(log_samples, v, dof):
 
     Examples
     --------
-    >>> from gfs_control.likelihood import whittle_deviance
+    >>> from gfs_control.pipeline.likelihood import whittle_deviance
     >>> whittle_deviance(np.zeros(3), np.zeros(3), 8.0)
     0.0
     """
@@ -123,7 +123,7 @@ def whittle_level(log_ratio, dof):
 
     Examples
     --------
-    >>> from gfs_control.likelihood import whittle_level
+    >>> from gfs_control.pipeline.likelihood import whittle_level
     >>> round(whittle_level(np.log([2.0, 4.0]), 1.0), 6)
     1.098612
     """
@@ -149,7 +149,7 @@ def bin_correlation(window="hann", nperseg=1024):
 
     Examples
     --------
-    >>> from gfs_control.likelihood import bin_correlation
+    >>> from gfs_control.pipeline.likelihood import bin_correlation
     >>> round(bin_correlation("hann"), 4), round(bin_correlation("boxcar"), 4)
     (1.9444, 1.0)
     """
@@ -165,7 +165,7 @@ def bic(deviance, n_params, n_bins, gamma=1.0):
 
     Examples
     --------
-    >>> from gfs_control.likelihood import bic
+    >>> from gfs_control.pipeline.likelihood import bic
     >>> bool(bic(100.0, 3, 500, 2.0) < bic(100.0, 4, 500, 2.0))
     True
     """
@@ -191,7 +191,7 @@ def goodness_of_fit(log_samples, v, dof, gamma=1.0, bands=16):
 
     Examples
     --------
-    >>> from gfs_control.likelihood import goodness_of_fit
+    >>> from gfs_control.pipeline.likelihood import goodness_of_fit
     >>> rng = np.random.default_rng(1)
     >>> P = rng.chisquare(20, 400) / 20
     >>> bool(goodness_of_fit(np.log(P), np.zeros(400), 20) > 0.01)
@@ -239,7 +239,7 @@ def spectral_lines(log_samples, dof, omega=None, *, lobe=2, reach=12):
 
     Examples
     --------
-    >>> from gfs_control.likelihood import spectral_lines
+    >>> from gfs_control.pipeline.likelihood import spectral_lines
     >>> P = np.random.default_rng(2).chisquare(30, 300) / 30
     >>> P[100] *= 200.0
     >>> [(int(b[0]), int(b[-1])) for b in spectral_lines(np.log(P), 30)]
@@ -296,7 +296,7 @@ def dof_from_noise(noise_db, window="hann"):
 
     Examples
     --------
-    >>> from gfs_control.likelihood import dof_from_noise
+    >>> from gfs_control.pipeline.likelihood import dof_from_noise
     >>> round(dof_from_noise(10 / np.log(10) * np.sqrt(2 / 32), None), -1)
     30.0
     """
@@ -336,7 +336,7 @@ def log_spectrum_sd(jacobian_data, dof, jacobian_eval, gamma=1.0):
 
     Examples
     --------
-    >>> from gfs_control.likelihood import log_spectrum_sd
+    >>> from gfs_control.pipeline.likelihood import log_spectrum_sd
     >>> J = np.ones((100, 1))          # a level fitted to 100 bins, nu = 2
     >>> round(float(log_spectrum_sd(J, 2.0, np.ones((1, 1)))[0]), 3)
     0.1

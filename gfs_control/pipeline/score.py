@@ -178,7 +178,7 @@ class Scorer:
     dof : array_like, optional
         The equivalent degrees of freedom of an estimate, one per sample:
         candidates are then compared by their Whittle deviance
-        (:mod:`gfs_control.likelihood`), the estimate's likelihood.
+        (:mod:`gfs_control.pipeline.likelihood`), the estimate's likelihood.
 
     Examples
     --------
@@ -287,7 +287,7 @@ def log_weights(omega):
 
     Examples
     --------
-    >>> np.round(gfs.score.log_weights(np.logspace(0, 1, 5)), 12)
+    >>> np.round(gfs.algorithm.log_weights(np.logspace(0, 1, 5)), 12)
     array([1., 1., 1., 1., 1.])
     """
     w = np.asarray(omega, dtype=float)
