@@ -24,7 +24,6 @@ import numpy as np
 
 from .response import band_power
 from .samples import _bottom
-from .score import log_spectrum
 
 # the stage's other steps stay one namespace down (gfs.band.*)
 __all__ = ["band_check"]
@@ -43,14 +42,16 @@ VARIANCE_RTOL = 0.2
 OUTSIDE_SHARE = 0.5
 
 
-def _below_deviation(roots, samples):
-    """Largest dB distance of the (normalized) filter `roots` from the
+def _below_deviation(fit, samples):
+    """Largest dB distance of `fit` (:meth:`SpectrumFit.error_db`) from the
     flat level of `samples` (:func:`extend_below`), from the bottom of its
-    extension up to ``omega_min``."""
+    extension up to ``omega_min``; for a p x p fit, of its auto-spectra
+    from the diagonal of the level matrix."""
     w = samples.w[samples.w > 0]
-    grid = np.geomspace(w[0], w[samples.n_below], 200)
-    return float(np.max(np.abs(10.0 / np.log(10.0) * (
-        log_spectrum(roots, grid) - np.log(samples.below_level)))))
+    grid = np.geomspace(w[0], w[samples.n_below], 200) * samples.w_scale
+    level = np.asarray(samples.below_level) * samples.s_scale
+    return float(np.nanmax(np.abs(fit.error_db(
+        grid, np.broadcast_to(level, grid.shape + level.shape)))))
 
 
 def flat_level_missed(fit, flat):
@@ -71,15 +72,18 @@ def flat_level_missed(fit, flat):
     >>> gfs.band.flat_level_missed(fit, gfs.algorithm.extend_below(smp, "flat"))
     True
     """
-    return _below_deviation(fit._roots, flat) > FLAT_DB
+    return _below_deviation(fit, flat) > FLAT_DB
 
 
 def _outside_shares(fit):
     """The fractions of ``fit.variance()`` below and above the data band
-    (NaN where the variance is not finite)."""
+    (NaN where the variance is not finite); of its trace, the summed
+    variance of the outputs, for a p x p fit."""
     c = 2 * np.pi if fit.cycles else 1.0
     w = fit.omega[fit.omega > 0]
     parts = fit._powers([0.0, w[0] / c, w[-1] / c, np.inf])
+    if parts.ndim == 3:         # (band, p, p)
+        parts = np.trace(parts, axis1=1, axis2=2)
     total = float(parts.sum())
     if not (np.isfinite(total) and total > 0):
         return float("nan"), float("nan")
@@ -126,11 +130,15 @@ def band_check(fit, samples):
 
     Parameters
     ----------
-    fit : SpectrumFit
-        The returned fit.
+    fit : SpectrumFit or MatrixSpectrumFit
+        The returned fit.  For a p x p fit the shares are those of the
+        trace of ``fit.variance()`` (the summed variance of the outputs),
+        and the flat extrapolation is measured on the auto-spectra.
     samples : Samples
         The samples it was fitted to, with the flat extrapolation of
-        :func:`extend_below` if there is one (``samples.n_below``).
+        :func:`extend_below` if there is one (``samples.n_below``); for a
+        p x p fit, the samples of the trace of Phi with the level matrix
+        ``Phi(omega_min)`` (normalized) as `below_level`.
 
     Returns
     -------
@@ -152,17 +160,22 @@ def band_check(fit, samples):
     ('13% of fit.variance() lies outside the data', True)
     """
     notes, warn = [], []
+    # a p x p fit: the shares are of the summed variance of the outputs
+    var = "fit.variance()" if fit.S.ndim == 1 else "trace(fit.variance())"
     unit = "cycles/unit" if fit.cycles else "rad/unit"
     c = 2 * np.pi if fit.cycles else 1.0
     w = fit.omega[fit.omega > 0]
     lo, hi = w[0] / c, w[-1] / c
     if samples.n_below:
-        dev = _below_deviation(fit._roots, samples)
+        dev = _below_deviation(fit, samples)
         bottom = samples.w[samples.w > 0][0] * samples.w_scale / c
+        level = np.asarray(samples.below_level) * samples.s_scale
+        held = (f"S = {float(level):.4g}" if level.ndim == 0 else
+                "diag Phi = [" + ", ".join(
+                    f"{x:.4g}" for x in np.real(np.diag(level))) + "]")
         notes.append(
             f"below the band the spectrum is held level (extrapolation="
-            f"'flat'): the filter is within {dev:.2g} dB of "
-            f"S = {samples.below_level * samples.s_scale:.4g} from "
+            f"'flat'): the filter is within {dev:.2g} dB of {held} from "
             f"{bottom:.4g} to {lo:.4g} {unit}; the order and the other "
             "decisions were scored on the samples and this extension")
         if dev > FLAT_DB:
@@ -170,21 +183,21 @@ def band_check(fit, samples):
                         f"S(omega_min), more than {FLAT_DB:g} dB")
     below, above = _outside_shares(fit)
     if not np.isfinite(below):
-        if not np.isfinite(fit.variance()):
+        if not np.all(np.isfinite(fit.variance())):
             notes.append("the filter is biproper: white noise through it has "
                          "no finite variance; fit.variance(band) gives the "
                          "power in a band")
         return notes, (" ".join(warn) or None)
     if below + above > 0.1:
         notes.append(
-            f"{below + above:.0%} of fit.variance() lies outside the data "
+            f"{below + above:.0%} of {var} lies outside the data "
             f"band [{lo:.4g}, {hi:.4g}] {unit}: {below:.0%} below it, "
             f"{above:.0%} above it")
     # below a flat extension the share is the level it holds, not news
     free = above + (0.0 if samples.n_below else below)
     if free > OUTSIDE_SHARE:
         warn.insert(0, (
-            f"{_OUTSIDE} {free:.0%} of fit.variance(): that share lies "
+            f"{_OUTSIDE} {free:.0%} of {var}: that share lies "
             f"outside the data band [{lo:.4g}, {hi:.4g}] {unit} "
             f"({below:.0%} below it, {above:.0%} above it); "
             "fit.variance(band) gives the power in the data band"))

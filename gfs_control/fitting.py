@@ -68,10 +68,10 @@ def fit_spectrum(omega, S, *, order=None, lam=None, basis=None, method="auto",
         shape (1, N) or (N, 1), is the same one spectrum).  A density matrix
         of p > 1 channels (auto- and cross-spectra, Hermitian), or its
         diagonal, is fitted by :func:`fit_matrix_spectrum` with the options
-        that apply to it (`cycles` and `onesided` included; the others must
-        keep their defaults or name what the p x p fit does:
-        ``reduction='stochastic'``, ``refine=False``,
-        ``extrapolation='free'``, ``relocate=False``, ``floor=None``) and
+        that apply to it (`cycles`, `onesided` and `extrapolation`
+        included; the others must keep their defaults or name what the
+        p x p fit does: ``reduction='stochastic'``, ``refine=False``,
+        ``relocate=False``, ``floor=None``) and
         gives a
         :class:`MatrixSpectrumFit`, a :class:`SpectrumFit` whose `G` is
         p x p.  Complex samples
@@ -400,7 +400,7 @@ _SISO_DEFAULTS = dict(reduction="auto", refine="auto", leakage="auto",
                      extrapolation="auto", floor="auto", dof=None)
 # what a p x p fit also accepts besides the default (its own behaviour)
 _MATRIX_ALSO = dict(reduction=("stochastic",), refine=(False,),
-                    extrapolation=("free",), relocate=(False,),
+                    extrapolation=("flat", "free"), relocate=(False,),
                     floor=(None,))
 
 
@@ -445,6 +445,7 @@ def _matrix(omega, S, *, siso_only, **kwargs):
                 f"shape {np.shape(S)}): expected {allowed}")
     if siso_only["relocate"] is False:
         kwargs["relocate"] = 0
+    kwargs["extrapolation"] = siso_only["extrapolation"]
     return fit_matrix_spectrum(omega, S, **kwargs)
 
 

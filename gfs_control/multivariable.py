@@ -42,6 +42,8 @@ argument).
 """
 
 import operator
+import warnings
+from dataclasses import replace
 
 import numpy as np
 import control as ct
@@ -51,12 +53,15 @@ from .basis import OrthonormalBasis, takenaka_malmquist
 from .bilinear import (omega_to_theta, theta_to_omega, d2c_bilinear,
                        poles_to_discrete, _check_lam)
 from .coefficients import dft_grid_size, dft_weights, uniform_grid_samples
-from .exceptions import NotPositiveRealError
+from .band import band_check
+from .exceptions import FitWarning, NotPositiveRealError
 from .factor import spectral_factor
 from .placement import default_basis, find_resonances
 from .prior import check_prior, decay_prior, relative_degree
 from .reduction import _ct_balance, _project, _stochastic_balance
-from .result import PLOTTERS, SpectrumFit
+from .response import band_power
+from .result import PLOTTERS, SpectrumFit, _band_edges
+from .samples import extend_below, prepare_samples
 from .summand import spectral_summand
 from .mv_coefficients import *  # noqa: F401,F403
 from .mv_coefficients import MatrixLstsq
@@ -75,6 +80,7 @@ _FLOOR = 0.1   # positivity floor: Phi_hat >= Phi / 10 (SISO: -10 dB)
 _POSITIVITY = ("auto", "constrained", "lift", "raise")
 _METHODS = ("auto", "lstsq", "dft")
 _WEIGHTING = ("auto", "relative", "absolute")
+_EXTRAPOLATION = ("auto", "flat", "free")
 
 
 def matrix_filter_spectrum(G, omega):
@@ -207,9 +213,22 @@ class MatrixSpectrumFit(SpectrumFit):
         """Output covariance matrix of the filter driven by
         :attr:`SpectrumFit.noise_intensity`, (p, p): ``q C P C^T``.
 
-        Infinite in the rows and columns of channels with a direct
-        feedthrough (biproper rows), as :meth:`SpectrumFit.variance`.
-        `band` is not available for p x p fits (ValueError).
+        Parameters
+        ----------
+        band : (lo, hi), optional
+            Only the power in ``lo <= |frequency| <= hi``, in the data's
+            frequency unit (cycles/unit with ``cycles=True``): the
+            covariance of the outputs band-passed to it,
+            ``(q / pi) Re integral G G^H d omega`` over ``[lo, hi]``
+            (rad/unit), as :meth:`SpectrumFit.variance`.  Default: the
+            whole axis.
+
+        Returns
+        -------
+        ndarray, shape (p, p)
+            Infinite in the rows and columns of channels with a direct
+            feedthrough (biproper rows) when the band reaches infinity,
+            as :meth:`SpectrumFit.variance`.
 
         Examples
         --------
@@ -220,11 +239,13 @@ class MatrixSpectrumFit(SpectrumFit):
         >>> np.round(fit.variance() / np.pi, 4)    # P = B B^T / 2
         array([[0.5  , 0.25 ],
                [0.25 , 0.625]])
+        >>> np.round(fit.variance((0, 1)) / fit.variance(), 4)  # arctan(1)/(pi/2)
+        array([[0.5, 0.5],
+               [0.5, 0.5]])
         """
         if band is not None:
-            raise ValueError(
-                f"band is not available for p x p fits, got {band=!r}; "
-                "leave band=None for the covariance matrix")
+            lo, hi = _band_edges(band)
+            return self._powers([lo, hi])[0]
         from .noise import stationary_covariance
 
         G = self.G_ss
@@ -240,7 +261,41 @@ class MatrixSpectrumFit(SpectrumFit):
         return cov
 
     def _powers(self, edges):
-        raise ValueError("band powers are not available for p x p fits")
+        """:meth:`variance` in each band between consecutive `edges` (the
+        data's frequency unit), shape (len(edges) - 1, p, p).
+
+        Each entry from :func:`band_power` of single-input rows: the
+        diagonal ``integral |g_i|^2`` summed over the inputs, the rest by
+        polarization, ``Re g_i g_k^H = (|g_i + g_k|^2 - |g_i|^2 -
+        |g_k|^2) / 2`` on rows scaled to unit power (no cancellation
+        between channels of different size).
+        """
+        c = 2.0 * np.pi if self.cycles else 1.0
+        e = c * np.asarray(edges, dtype=float)
+        G = self.G_ss
+        A, B, C, D = (np.atleast_2d(np.asarray(m, dtype=float))
+                      for m in (G.A, G.B, G.C, G.D))
+        p = C.shape[0]
+
+        def power(c_row, d_row):        # integral |c (sI - A)^-1 B + d|^2
+            return sum(band_power(A, B[:, j], c_row, d_row[j], e)
+                       for j in range(B.shape[1]))
+
+        out = np.empty((e.size - 1, p, p))
+        for i in range(p):
+            out[:, i, i] = power(C[i], D[i])
+        d = np.diagonal(out, axis1=1, axis2=2)
+        big = np.where(np.isfinite(d) & (d > 0), d, 0.0).max(axis=0)
+        r = 1.0 / np.sqrt(np.where(big > 0, big, 1.0))
+        for i in range(p):
+            for k in range(i):
+                both = power(r[i] * C[i] + r[k] * C[k], r[i] * D[i] + r[k] * D[k])
+                with np.errstate(invalid="ignore"):
+                    x = (both - r[i] ** 2 * d[:, i] - r[k] ** 2 * d[:, k]) / (
+                        2.0 * r[i] * r[k])
+                out[:, i, k] = out[:, k, i] = np.where(
+                    np.isinf(d[:, i]) | np.isinf(d[:, k]), np.inf, x)
+        return self.noise_intensity / np.pi * out
 
     def summand_spectrum(self, omega=None, *, reduced=False):
         """Spectrum of the summand, ``H + H^H`` at ``theta``, in the units of
@@ -706,7 +761,8 @@ def fit_matrix_spectrum(omega, Phi, *, order=None, lam=None, basis=None,
                         positivity="auto", tol_db=1.0, tol_coherence=0.05,
                         relocate=4, n_grid=None, interpolation="linear",
                         hermitian_tol=1e-6, psd_tol=1e-6, cycles=False,
-                        onesided=True, inputs=None, outputs=None, name=None):
+                        onesided=True, extrapolation="auto", inputs=None,
+                        outputs=None, name=None):
     """Fit a p x p stable, minimum-phase shaping filter to a density matrix.
 
     Finds ``G(s)``, p x p, continuous time, stable, with every transmission
@@ -779,6 +835,18 @@ def fit_matrix_spectrum(omega, Phi, *, order=None, lam=None, basis=None,
         ``G(j 2 pi f) G(j 2 pi f)^H = Phi(f)`` and returned in rad per unit.
         With `onesided` they set :attr:`SpectrumFit.noise_intensity`, the
         intensity of each of the p white noises that reproduces Phi.
+    extrapolation : {'auto', 'flat', 'free'}
+        'flat': Phi is held at its level at the bottom of the band,
+        ``Phi(omega_min)``, from ``omega_min / 100`` to ``omega_min / 2``,
+        as :func:`extend_below` holds a spectrum (its frequencies and level
+        read off the trace of Phi, the matrix scaled to that trace), and the
+        fit is scored on the samples and this extension.  'free' (and
+        'auto', for p x p spectra): nothing is imposed below the band.
+        ``fit.notes`` say how much of the summed variance of the outputs
+        (the trace of ``fit.variance()``) lies outside the band, and a
+        :class:`FitWarning` when more than half of it lies where the
+        filter extrapolates freely, or when 'flat' leaves an auto-spectrum
+        more than 3 dB off its level (:func:`band_check`).
     inputs, outputs, name : str or list of str, optional
         Signal names of ``fit.G`` and ``fit.G_ss`` (a str ``'w'`` gives
         ``'w[0]', ..., 'w[p-1]'``) and the system's name.
@@ -795,6 +863,12 @@ def fit_matrix_spectrum(omega, Phi, *, order=None, lam=None, basis=None,
     NotPositiveRealError
         With ``positivity='raise'``, if the summand is not strictly
         positive real.
+
+    Warns
+    -----
+    FitWarning
+        When the filter's extrapolation sets most of the variance, or a
+        flat extrapolation is missed (see `extrapolation`).
 
     Examples
     --------
@@ -814,13 +888,15 @@ def fit_matrix_spectrum(omega, Phi, *, order=None, lam=None, basis=None,
         P.shape[1], cycles=cycles, onesided=onesided, lam=lam, method=method,
         weighting=weighting, positivity=positivity, tol_db=tol_db,
         tol_coherence=tol_coherence, basis=basis, order=order,
-        relocate=relocate, inputs=inputs, outputs=outputs, name=name)
+        relocate=relocate, extrapolation=extrapolation, inputs=inputs,
+        outputs=outputs, name=name)
     if cycles:
         w = 2.0 * np.pi * w
     lam = _default_or_checked_lam(w, lam)
     order = opts["order"]
-    ch = _scaled_channels(P, w, prior, lam)                          # 1.
-    search = _MatrixSearch(w, lam, ch, basis, opts, n_grid,          # 2.-6.
+    smp, w_x, P_x = _held_below(w, P, opts["extrapolation"], lam)
+    ch = _scaled_channels(P_x, w_x, prior, lam)                      # 1.
+    search = _MatrixSearch(w_x, lam, ch, basis, opts, n_grid,        # 2.-6.
                            interpolation)
     notes = list(ch["notes"])
     R = int(ch["r_auto"].sum())
@@ -832,12 +908,12 @@ def fit_matrix_spectrum(omega, Phi, *, order=None, lam=None, basis=None,
         G_ss, best, note = _with_relative_degree(search, order, ch)
         notes.append(note)
     return _matrix_fit(G_ss, best, search, ch, P, notes, opts,
-                       cycles=cycles, onesided=onesided)
+                       cycles=cycles, onesided=onesided, samples=smp)
 
 
 def _check_matrix_options(p, *, cycles, onesided, lam, method, weighting,
                           positivity, tol_db, tol_coherence, basis, order,
-                          relocate, inputs, outputs, name):
+                          relocate, extrapolation, inputs, outputs, name):
     """The options of :func:`fit_matrix_spectrum`, validated, 'auto'
     resolved, for p channels: a dict (``lam`` is checked by
     :func:`_default_or_checked_lam`)."""
@@ -852,7 +928,8 @@ def _check_matrix_options(p, *, cycles, onesided, lam, method, weighting,
         names["name"] = name
     for key, val, allowed in (("method", method, _METHODS),
                               ("weighting", weighting, _WEIGHTING),
-                              ("positivity", positivity, _POSITIVITY)):
+                              ("positivity", positivity, _POSITIVITY),
+                              ("extrapolation", extrapolation, _EXTRAPOLATION)):
         if not (isinstance(val, str) and val in allowed):
             raise ValueError(f"{key} must be one of {allowed}, got {val!r}")
     for key, val in (("tol_db", tol_db), ("tol_coherence", tol_coherence)):
@@ -881,7 +958,27 @@ def _check_matrix_options(p, *, cycles, onesided, lam, method, weighting,
                 tol_coherence=tol_coherence, names=names,
                 method="lstsq" if method == "auto" else method,
                 weighting="relative" if weighting == "auto" else weighting,
-                positivity="constrained" if positivity == "auto" else positivity)
+                positivity="constrained" if positivity == "auto" else positivity,
+                extrapolation="free" if extrapolation == "auto" else extrapolation)
+
+
+def _held_below(w, P, extrapolation, lam):
+    """The samples with Phi held level below the band if asked, as
+    :func:`extend_below` holds a spectrum: ``(samples, w, P)``, `samples`
+    those of the trace of Phi (extended, with the level matrix as
+    ``below_level``: ``Phi(omega_min)`` scaled to the trace's level, so
+    that an estimate's level is read as for p = 1), `w` and `P` extended
+    likewise."""
+    tr = prepare_samples(w, np.real(np.trace(P, axis1=1, axis2=2)))
+    smp = extend_below(tr, extrapolation, lam / tr.w_scale)
+    if not smp.n_below:
+        return smp, w, P
+    k = int(np.flatnonzero((tr.w > 0) & (tr.s > 0))[0])
+    level = P[k] * (smp.below_level / tr.s[k])       # the trace's level
+    i = int(np.flatnonzero(w > 0)[0])
+    held = np.broadcast_to(level, (smp.n_below,) + level.shape)
+    return (replace(smp, below_level=level / tr.s_scale),
+            smp.w * smp.w_scale, np.concatenate([P[:i], held, P[i:]]))
 
 
 def _default_or_checked_lam(w, lam):
@@ -1232,9 +1329,11 @@ def _degree_candidates(search, n, ch, tried):
 
 
 def _matrix_fit(G_rot, best, search, ch, P, notes, opts, *, cycles,
-                onesided):
+                onesided, samples):
     """The filter in the data's units (``G = K V G_rot``), checked stable and
-    minimum phase, as a :class:`MatrixSpectrumFit` with its final note."""
+    minimum phase, as a :class:`MatrixSpectrumFit` with its band notes
+    (:func:`band_check`, on the trace `samples`) and final note; the band
+    warning is issued here."""
     _, order, (basis, pr, H_raw, G_hat, bal), anotes = best
     notes = notes + anotes
     names = opts["names"]
@@ -1252,15 +1351,20 @@ def _matrix_fit(G_rot, best, search, ch, P, notes, opts, *, cycles,
     fit = MatrixSpectrumFit(
         G=_normalized_tf(G_rot, rot, k, search.lam, names), G_ss=G_ss,
         order=G_ss.nstates, lam=search.lam,
-        basis=basis, omega=search.w, S=P, theta=search.theta,
+        basis=basis, omega=search.w[samples.data], S=P,
+        theta=search.theta[samples.data],
         coefficients=pr.coefficients,
         H=pr.H, H_raw=H_raw, H_reduced=pr.H, positivity=pr, ssv=bal[1],
         prior=None if all(W is None for W in Ws) else Ws,
         relative_degree=ch["r_auto"], scale=k, rotation=rot, notes=notes,
         cycles=bool(cycles), onesided=bool(onesided),
         method=opts["method"], weighting=opts["weighting"],
-        reduction="stochastic", refined=None, extrapolation="free",
-        floor=None)
+        reduction="stochastic", refined=None,
+        extrapolation="flat" if samples.n_below else "free", floor=None)
+    band_notes, outside = band_check(fit, samples)
+    notes += band_notes
+    if outside:     # to the caller of fit_matrix_spectrum
+        warnings.warn(outside, FitWarning, stacklevel=3)
     err = fit.error_db()
     notes.append(
         f"final: max |auto-spectrum error| {np.nanmax(np.abs(err)):.3g} dB, "

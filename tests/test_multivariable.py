@@ -276,7 +276,10 @@ def test_two_track_road_split_law(coherence):
     c = coherence(n)
     assert c[0] > 0.97 and c[-1] < 1e-3        # from 1 to 0 over the band
     Phi = gfs.road.two_track_spectrum(n, gfs.road.split_power_law, coherence)
-    fit = gfs.fit_spectrum(n, Phi, order=12, cycles=True)
+    # free below the band, the rising law puts most variance there (and
+    # says so: tests/test_matrix_band.py)
+    with pytest.warns(gfs.FitWarning, match=r"sets \d+% of trace\(fit.variance\(\)\)"):
+        fit = gfs.fit_spectrum(n, Phi, order=12, cycles=True)
     assert fit.order == fit.G_ss.nstates == 12
     assert np.nanmax(np.abs(fit.error_db())) <= 1.0
     assert np.max(fit.coherence_error()) <= 0.05
@@ -347,8 +350,8 @@ def test_fit_spectrum_dispatches_density_matrices():
         gfs.fit_spectrum(w, Phi, outputs=["L"])
     # options without a p x p meaning are refused by name, not ignored
     for kw in (dict(refine="lsq"), dict(leakage="hann"), dict(s_pi=1.0),
-               dict(reduction="summand"), dict(extrapolation="flat"),
-               dict(detrend=None), dict(floor=1e-6)):
+               dict(reduction="summand"), dict(detrend=None),
+               dict(floor=1e-6)):
         key = next(iter(kw))
         with pytest.raises(ValueError, match=f"{key}=.* is not available for "
                            r"p x p spectra"):
