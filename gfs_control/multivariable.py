@@ -190,7 +190,8 @@ class MatrixSpectrumFit(SpectrumFit):
     refined : None
         No refinement is made for p x p filters.
     extrapolation : str
-        ``'free'``: nothing is imposed below the band.
+        ``'free'``: nothing is imposed below the band; ``'flat'``: Phi was
+        held at ``Phi(omega_min)`` below it (``fit.notes`` say how closely).
     floor : None
         No floor is applied to p x p samples.
     notes : list of str
