@@ -24,21 +24,39 @@ from ._riccati import dare
 from .response import as_statespace
 
 from .exceptions import NotPositiveRealError
-from .positivity import spectrum_minimum
-from .mv_positivity import matrix_spectrum_minimum
+from .positivity import SpectrumMinimum, spectrum_minimum
+from .mv_positivity import matrix_spectrum_minimum, matrix_summand_spectrum
 
 __all__ = ["spectral_factor"]
 
 
-def _not_pr_error(H, m=None):
+def _not_pr_error(H, m=None, *, sampled=False):
     if m is None:
         m = (spectrum_minimum(H) if H.ninputs == 1 and H.noutputs == 1
              else matrix_spectrum_minimum(H))
     return NotPositiveRealError(
         f"the spectral summand is not strictly positive real: its spectrum "
-        f"reaches {m.value:.4g} at theta={m.theta:.6g} rad, so Riccati "
-        f"equation (30) has no stabilizing solution",
+        f"reaches {m.value:.4g} at theta={m.theta:.6g} rad"
+        + (" (smallest on a grid)" if sampled else "")
+        + ", so Riccati equation (30) has no stabilizing solution",
         min_value=m.value, theta=m.theta)
+
+
+def _sampled_minimum(H):
+    """Smallest eigenvalue of a p x p summand's spectrum on the grid of
+    16 (n + 1) + 1 angles that :func:`matrix_spectrum_minimum` starts from.
+
+    For the error of a factorization not asked to check (``check=False``:
+    the caller has tested positivity): the exact level-set search cost
+    several times the factorization itself (0.19 s against 0.05 s for a
+    2 x 2 summand with 60 states), for a message.
+    """
+    n = np.atleast_2d(np.asarray(H.A)).shape[0]
+    grid = np.linspace(0.0, np.pi, 16 * (n + 1) + 1)
+    Phi = matrix_summand_spectrum(H, grid)
+    lam = np.linalg.eigvalsh((Phi + np.conj(np.swapaxes(Phi, 1, 2))) / 2)[:, 0]
+    k = int(np.argmin(lam))
+    return SpectrumMinimum(float(lam[k]), float(grid[k]), np.zeros(0))
 
 
 def _dual_dare(A, F, C, E):
@@ -142,12 +160,12 @@ def _matrix_factor(H, check):
     else:
         X = _dual_dare(A, F, C, E)
         if X is None:
-            raise _not_pr_error(H)
+            raise _matrix_pr_error(H, check)
     P = -X
     try:
         L = np.linalg.cholesky((E - C @ P @ C.T + (E - C @ P @ C.T).T) / 2)
     except np.linalg.LinAlgError:
-        raise _not_pr_error(H) from None
+        raise _matrix_pr_error(H, check) from None
     if n == 0:
         return ct.ss([], [], [], L, dt=H.dt)
     Bh = sla.solve_triangular(L, (F - A @ P @ C.T).T, lower=True).T
@@ -157,3 +175,11 @@ def _matrix_factor(H, check):
         if np.max(np.abs(zeros), initial=0.0) >= 1.0:
             raise _not_pr_error(H)
     return Gd
+
+
+def _matrix_pr_error(H, check):
+    """The error of a p x p factorization that failed: the exact minimum
+    when checking was asked for, else the sampled one."""
+    if check:
+        return _not_pr_error(H)
+    return _not_pr_error(H, _sampled_minimum(H), sampled=True)
