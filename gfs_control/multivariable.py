@@ -52,7 +52,8 @@ from .bilinear import (omega_to_theta, theta_to_omega, d2c_bilinear,
                        poles_to_discrete, _check_lam)
 from .coefficients import dft_grid_size, dft_weights, uniform_grid_samples
 from .exceptions import NotPositiveRealError
-from .factor import spectral_factor
+from ._blas import single_blas_thread
+from .factor import _sampled_minimum, spectral_factor
 from .placement import default_basis, find_resonances
 from .prior import check_prior, decay_prior, relative_degree
 from .reduction import _ct_balance, _project, _stochastic_balance
@@ -72,6 +73,11 @@ __all__ = ["MatrixSpectrumFit", "fit_matrix_spectrum", "matrix_filter_spectrum",
            "coherence_of"] + _mvc.__all__ + _mvp.__all__
 
 _FLOOR = 0.1   # positivity floor: Phi_hat >= Phi / 10 (SISO: -10 dB)
+# A score this small (a thousandth of tol_db and tol_coherence) ends the
+# search among alternatives: the other starting basis, or the cascade beside
+# the rows, is not tried (each costs more than the fit found; it could gain
+# only below this)
+_ENOUGH = 1e-3
 _POSITIVITY = ("auto", "constrained", "lift", "raise")
 _METHODS = ("auto", "lstsq", "dft")
 _WEIGHTING = ("auto", "relative", "absolute")
@@ -1020,6 +1026,7 @@ class _MatrixSearch:
                        [_matrix_basis(w, lam, ch["autos"], per_decade=k)
                         for k in (4, 8)])
         self._best = {}
+        self._start_stages = {}   # id(start basis) -> stage(start basis)
 
     def positive_summand(self, b, notes):
         """Least squares on basis b, made strictly positive real."""
@@ -1028,9 +1035,12 @@ class _MatrixSearch:
         Hc = spectral_summand(b, c0)
         if is_matrix_positive_real(Hc, floor=self.margin):
             return MatrixPositiveRealFit(c0, Hc, None, 0, "none"), Hc
-        m = matrix_spectrum_minimum(Hc)
-        where = float(theta_to_omega(m.theta, self.lam))
         positivity = self.opts["positivity"]
+        # the note's minimum on a grid: the exact search (level sets and a
+        # bounded polish) cost up to 0.2 s a summand, 4 times its factor
+        m = (matrix_spectrum_minimum(Hc) if positivity == "raise"
+             else _sampled_minimum(Hc))
+        where = float(theta_to_omega(m.theta, self.lam))
         if positivity == "raise":
             raise NotPositiveRealError(
                 f"the p x p spectral summand is not strictly positive real: "
@@ -1044,7 +1054,7 @@ class _MatrixSearch:
         how = (f"{fix.scheme!r} in {fix.rounds} round(s)" if fix.scheme !=
                "lift" else f"'lift' (Phi_hat + {fix.lift:.3g} I)")
         notes.append(
-            f"summand not strictly positive real (min eigenvalue "
+            f"summand not strictly positive real (min eigenvalue on a grid "
             f"{m.value:.3g} at omega={where:.4g}); fixed by {how}")
         return fix, Hc
 
@@ -1063,6 +1073,20 @@ class _MatrixSearch:
         nmax = int(np.sum(bal[1] > 1e3 * np.finfo(float).eps * len(bal[1])))
         return pr_, Hraw, G_full, bal, nmax, notes
 
+    def start_stage(self, b0):
+        """``stage(b0)`` of a starting basis, computed once for every order
+        (a failure too: it is raised again)."""
+        key = id(b0)
+        if key not in self._start_stages:
+            try:
+                self._start_stages[key] = self.stage(b0)
+            except (ValueError, np.linalg.LinAlgError) as err:
+                self._start_stages[key] = err
+        out = self._start_stages[key]
+        if isinstance(out, Exception):
+            raise out
+        return out
+
     @staticmethod
     def truncate(G_full, bal, n):
         abcd, sv, Lc, Lo, U, Vt = bal
@@ -1077,7 +1101,7 @@ class _MatrixSearch:
         """Stages 3-6 from basis b0: (score, order, fields, notes)."""
         tol_db, tol_coh = self.opts["tol_db"], self.opts["tol_coherence"]
         notes = []
-        pr, H_raw, G_full, bal, nmax, snotes = self.stage(b0)
+        pr, H_raw, G_full, bal, nmax, snotes = self.start_stage(b0)
         notes += snotes
         if order is None:
             Pf = matrix_filter_spectrum(G_full, self.w)
@@ -1110,6 +1134,11 @@ class _MatrixSearch:
                 pz = poles_to_discrete(np.linalg.eigvals(G_cur.A), self.lam)
                 if not np.all(np.abs(pz) < 1):
                     break
+                if _same_poles(pz, prev):
+                    # a fixed point: the model fitted on a basis holding
+                    # its poles returned them; the next basis would only
+                    # repeat them once more
+                    break
                 b2 = takenaka_malmquist(np.r_[b0.poles, prev, pz, pz])
                 if self.w.size < len(b2) + 1:
                     break
@@ -1141,6 +1170,11 @@ class _MatrixSearch:
         None below order 1)."""
         if order is not None and order < 1:
             return None
+        # small dense problems: one BLAS thread (as fit_spectrum, see _blas)
+        with single_blas_thread():
+            return self._best_of_starts(order)
+
+    def _best_of_starts(self, order):
         if order not in self._best:
             best = None
             for b0 in self.starts:
@@ -1152,12 +1186,21 @@ class _MatrixSearch:
                     continue
                 if best is None or res[0] < best[0]:
                     best = res
-                if best[0] < 1e-9:
+                if best[0] <= _ENOUGH:
                     break
             self._best[order] = best
             if order is None:
                 self._best[best[1]] = best
         return self._best[order]
+
+
+def _same_poles(a, b, rtol=1e-8):
+    """True if two sets of discrete poles agree to `rtol` (matched by
+    sorting; all inside the unit circle)."""
+    if len(a) != len(b) or len(a) == 0:
+        return False
+    return bool(np.max(np.abs(np.sort_complex(a) - np.sort_complex(b)))
+                <= rtol)
 
 
 def _with_relative_degree(search, order, ch):
@@ -1221,7 +1264,7 @@ def _degree_candidates(search, n, ch, tried):
         tried.append(f"rows at {n} states: " + (
             f"{e:.3g}" if ok else "not minimum phase"))
         cands.append((e, n, "rows", Gr, res))
-    res = search.best(n - R)
+    res = None if cands and cands[0][0] <= _ENOUGH else search.best(n - R)
     if res is not None:
         Gc = ch["Wd"] * res[2][3]
         e = search.score(Gc, ch["Pk"])
