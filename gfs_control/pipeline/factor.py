@@ -24,18 +24,19 @@ from ._riccati import dare
 from .response import as_statespace
 
 from ..exceptions import NotPositiveRealError
-from .positivity import spectrum_minimum
+from .positivity import spectrum_minimum, _sampled_minimum
 
 __all__ = ["spectral_factor"]
 
 
-def _not_pr_error(H, m=None):
+def _not_pr_error(H, m=None, *, sampled=False):
     if m is None:
         m = spectrum_minimum(H)
     return NotPositiveRealError.at_minimum(
         m, "the spectral summand is not strictly positive real: its spectrum "
-        "reaches {value:.4g} at theta={theta:.6g} rad, so Riccati equation "
-        "(30) has no stabilizing solution")
+        "reaches {value:.4g} at theta={theta:.6g} rad"
+        + (" (smallest on a grid)" if sampled else "")
+        + ", so Riccati equation (30) has no stabilizing solution")
 
 
 def _dual_dare(A, F, C, E):
@@ -139,12 +140,12 @@ def _matrix_factor(H, check):
     else:
         X = _dual_dare(A, F, C, E)
         if X is None:
-            raise _not_pr_error(H)
+            raise _matrix_pr_error(H, check)
     P = -X
     try:
         L = np.linalg.cholesky((E - C @ P @ C.T + (E - C @ P @ C.T).T) / 2)
     except np.linalg.LinAlgError:
-        raise _not_pr_error(H) from None
+        raise _matrix_pr_error(H, check) from None
     if n == 0:
         return ct.ss([], [], [], L, dt=H.dt)
     Bh = sla.solve_triangular(L, (F - A @ P @ C.T).T, lower=True).T
@@ -154,3 +155,11 @@ def _matrix_factor(H, check):
         if np.max(np.abs(zeros), initial=0.0) >= 1.0:
             raise _not_pr_error(H)
     return Gd
+
+
+def _matrix_pr_error(H, check):
+    """The error of a p x p factorization that failed: the exact minimum
+    when checking was asked for, else the sampled one."""
+    if check:
+        return _not_pr_error(H)
+    return _not_pr_error(H, _sampled_minimum(H), sampled=True)

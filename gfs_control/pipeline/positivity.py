@@ -429,6 +429,17 @@ def _grid(A):
     return grid
 
 
+def _sampled_minimum(H):
+    """The smallest value of the spectrum on the grid :func:`spectrum_minimum`
+    starts from (:func:`_grid`), with no eigenproblem: for the message of a
+    failure whose caller has tested positivity already."""
+    H = _summand(H)
+    grid = _grid(np.atleast_2d(np.asarray(H.A, dtype=float)))
+    vals = _spectrum_function(H)(grid)
+    k = int(np.argmin(vals))
+    return SpectrumMinimum(float(vals[k]), float(grid[k]), np.zeros(0))
+
+
 def is_positive_real(H, *, floor=0.0):
     """True if ``2 Re H(e^{j theta}) > floor`` for every theta (exact test);
     for a p x p summand, if ``Phi(theta) > floor I``.
