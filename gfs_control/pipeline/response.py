@@ -243,10 +243,12 @@ def _mimo_evaluator(sys):
 
     def f(pts):
         pts = np.asarray(pts, dtype=complex).ravel()
-        x = np.empty((n, B.shape[1], pts.size), dtype=complex)
+        nu = B.shape[1]
+        x = np.empty((n, nu, pts.size), dtype=complex)
+        flat = x.reshape(n, -1)            # a view: row i is x[i] raveled
         x[n - 1] = Bz[n - 1][:, None] / (pts - diag[n - 1])
         for i in range(n - 2, -1, -1):
-            acc = np.tensordot(T[i, i + 1:], x[i + 1:], axes=(0, 0))
+            acc = (T[i, i + 1:] @ flat[i + 1:]).reshape(nu, -1)
             x[i] = (Bz[i][:, None] + acc) / (pts - diag[i])
         out = np.tensordot(Cz, x, axes=(1, 0))       # (ny, nu, N)
         return np.moveaxis(out, 2, 0) + Dc
