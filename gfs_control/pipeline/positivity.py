@@ -27,8 +27,9 @@ standard 2n x 2n symplectic eigenproblem of ``N_r^{-1} L_r`` with
 ``L_r = [[F, -G], [0, I]]``, ``N_r = [[I, 0], [-Q, F^T]]``,
 ``G = B B^T / R``, ``Q = C^T C / R``.  A dip of S below the level on a grid
 already decides a test (or starts the minimum) without any eigenproblem;
-only proving positivity, or that no lower point exists, needs one.  The
-reductions are those of p = 1; a p x p summand takes the full pencil.
+only proving positivity, or that no lower point exists, needs one.  A
+p x p summand has the same pencil and reduction (``R`` a matrix); the
+Chebyshev shortcut is for p = 1.
 
 Enforcement (:func:`enforce_positive_real`) is least squares subject to
 ``S_hat >= floor`` on a set of angles, exchanged until the exact test
@@ -219,28 +220,54 @@ def _chebyshev_crossings(a):
     return np.sort(np.abs(np.angle(z[on])))
 
 
+def _lu(M):
+    """LU factors ``(lu, piv)`` of `M` for ``lu_solve``, or None if it is
+    exactly singular (LAPACK's getrf, which warns of nothing)."""
+    lu, piv, info = sla.lapack.dgetrf(M)
+    return None if info != 0 else (lu, piv)
+
+
 def _symplectic(A, B, C, R):
     """The standard 2n x 2n eigenproblem of the pencil of
-    :func:`level_crossings` with ``u`` eliminated (``R`` != 0), or None when
-    ``F = A - B C / R`` or the result is too ill conditioned for it.
+    :func:`level_crossings` with ``u`` eliminated (``R`` invertible), or
+    None when ``R``, ``F = A - B R^-1 C`` or the result is too ill
+    conditioned for it.
 
-    ``u = -(C x + B^T w) / R`` leaves ``L_r v = z N_r v`` with
+    ``u = -R^-1 (C x + B^T w)`` leaves ``L_r v = z N_r v`` with
     ``L_r = [[F, -G], [0, I]]``, ``N_r = [[I, 0], [-Q, F^T]]``,
-    ``G = B B^T / R``, ``Q = C^T C / R``; the matrix is
-    ``N_r^{-1} L_r = [[F, -G], [F^-T Q F, F^-T (I - Q G)]]``.
+    ``G = B R^-1 B^T``, ``Q = C^T R^-1 C`` (``R`` is symmetric); the matrix
+    is ``N_r^{-1} L_r = [[F, -G], [F^-T Q F, F^-T (I - Q G)]]``.
     """
-    n = A.shape[0]
-    r = float(R[0, 0])
+    n, p = A.shape[0], R.shape[0]
     scale = max(np.abs(A).sum(0).max(), np.abs(B).sum(), np.abs(C).sum(),
-                abs(r))
-    if not abs(r) > _RCOND_MIN * scale:
-        return None
-    F = A - (B @ C) / r
-    G = (B @ B.T) / r
-    Q = (C.T @ C) / r
+                np.abs(R).sum(0).max())
+    if p == 1:
+        r = float(R[0, 0])
+        if not abs(r) > _RCOND_MIN * scale:
+            return None
+        F = A - (B @ C) / r
+        G = (B @ B.T) / r
+        Q = (C.T @ C) / r
+    else:
+        norm = np.abs(R).sum(0).max()
+        if not norm > _RCOND_MIN * scale:
+            return None
+        lu_r = _lu(R)
+        if lu_r is None:
+            return None
+        rcond, info = sla.lapack.dgecon(lu_r[0], norm, norm="1")
+        if info != 0 or not rcond > _RCOND_MIN:
+            return None
+        RiC = sla.lu_solve(lu_r, C, check_finite=False)
+        F = A - B @ RiC
+        G = B @ sla.lu_solve(lu_r, B.T, check_finite=False)
+        Q = C.T @ RiC
     if not np.all(np.isfinite(F)):
         return None
-    lu, piv = sla.lu_factor(F, check_finite=False)
+    lu_f = _lu(F)
+    if lu_f is None:
+        return None
+    lu, piv = lu_f
     rcond, info = sla.lapack.dgecon(lu, np.abs(F).sum(0).max(), norm="1")
     if info != 0 or not rcond > _RCOND_MIN:
         return None
@@ -266,11 +293,10 @@ def level_crossings(H, level=0.0):
     The unit-circle eigenvalues of the pencil in the module docstring, from
     the smallest problem with the same eigenvalues: the roots of a Chebyshev
     series of degree n for an FIR summand (``A`` strictly triangular), else
-    the standard 2n x 2n symplectic eigenproblem when ``R = 2 D - level``
-    and ``A - B C / R`` are well conditioned, else the (2n+1)-square pencil
-    itself.  For a p x p summand, the angles where an eigenvalue of
-    ``Phi(theta)`` equals `level` (the full pencil, ``R = D + D^T - level
-    I``).  Results for the last few summands and levels are reused.
+    the standard 2n x 2n symplectic eigenproblem when ``R = D + D^T -
+    level I`` (``2 D - level`` for p = 1) and ``A - B R^-1 C`` are well
+    conditioned, else the (2n+p)-square pencil itself.  For a p x p summand,
+    the angles where an eigenvalue of ``Phi(theta)`` equals `level`.  Results for the last few summands and levels are reused.
 
     Parameters
     ----------
@@ -310,8 +336,7 @@ def level_crossings(H, level=0.0):
         a[0] -= level
         theta = _chebyshev_crossings(a)
     else:
-        theta = _pencil_crossings(A, B, C, D, level,
-                                  reduce=D.shape == (1, 1))
+        theta = _pencil_crossings(A, B, C, D, level)
     with _cache_lock:
         _cache[key] = theta
         while len(_cache) > _CACHE_SIZE:
