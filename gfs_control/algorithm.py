@@ -1,6 +1,6 @@
 """The building blocks of a fit, one namespace away: ``gfs.algorithm``.
 
-The steps of Algorithm 3 live in the :mod:`gfs_control.pipeline` wing; the
+The steps of Algorithm 3 live in the ``gfs_control.pipeline`` wing; the
 decisions around them (the order search, the likelihood search), the fit
 and the Welch estimate stand beside the result at the top.  This namespace
 holds the public names of both.
