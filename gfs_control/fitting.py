@@ -15,7 +15,8 @@ from dataclasses import replace
 import numpy as np
 
 from ._blas import single_blas_thread
-from .pipeline.band import choose_extrapolation, flat_level_missed
+from .pipeline.band import (HELD_TOL_DB, choose_extrapolation,
+                             flat_level_missed, held_below)
 from .pipeline.basis import fir
 from .evidence import LikelihoodSearch
 from .pipeline.likelihood import dof_from_noise
@@ -188,7 +189,10 @@ def fit_spectrum(omega, S, *, order=None, lam=None, basis=None, method="auto",
         towards the bottom of the band (slope below ``omega^-0.5``, not a
         noisy estimate, not ``method='dft'``) and the free filter leaves
         ``S(omega_min)`` by more than 3 dB below it, they are fitted again
-        held level, and that fit is returned if its in-band error is at
+        held level (the search on the extended samples, and the free filter
+        polished to hold the level within 3 dB,
+        ``gfs_control.pipeline.band.held_below``; the better on the data),
+        and that fit is returned if its in-band error is at
         most ``max(0.05 dB, 10 %)`` above the free one's; otherwise the free
         fit is returned with a :class:`FitWarning` giving the share of its
         variance below the band (``gfs_control.pipeline.band.choose_extrapolation``).  A
@@ -316,7 +320,8 @@ def fit_spectrum(omega, S, *, order=None, lam=None, basis=None, method="auto",
             fit, warned = _fit_samples(smp, opts, lam_n, names)
             if flat.n_below and flat_level_missed(fit, flat):
                 fit, warned = choose_extrapolation(
-                    (fit, warned), _fit_samples(flat, opts, lam_n, names))
+                    (fit, warned),
+                    _fit_samples(flat, opts, lam_n, names, free=fit))
         for text in warned:
             warnings.warn(text, FitWarning, stacklevel=2)
         return fit
@@ -335,9 +340,11 @@ def _with_dof(smp, opts):
     return replace(smp, dof=np.full(smp.w.size, nu), dof_estimated=True)
 
 
-def _fit_samples(smp, opts, lam_n, names):
+def _fit_samples(smp, opts, lam_n, names, free=None):
     """The stages after the samples: one search per plausible prior, the
-    better one finished (:func:`finish`); the fit and its warning texts."""
+    better one finished (:func:`finish`); the fit and its warning texts.
+    On samples extended below the band, the `free` fit refined to hold
+    their level (:func:`held_below`) is a candidate too."""
     # one search per plausible prior (two if the top-of-band slope lies
     # between relative degrees, or on a noisy estimate within two of its
     # standard errors of another), the better returned
@@ -367,6 +374,17 @@ def _fit_samples(smp, opts, lam_n, names):
             f"the slope ω^{choices[0].slope:.2f} at the top of the band "
             f"{where} relative degrees {choices[0].r} and "
             f"{choices[1].r}: " + what.format(search.prior.r))
+    if free is not None:
+        held = held_below(free._roots, smp,
+                          search.scorer.restricted(smp.scored),
+                          free.score.max_db)
+        if held is not None:
+            search.consider(held, (
+                f"the free filter, polished on the data and the level held "
+                f"below the band (errors in tolerances: "
+                f"{free.score.max_db:.3g} dB on the data, {HELD_TOL_DB:g} dB "
+                f"on the level), scored better on the data than the flat "
+                f"fit's search"))
     return finish(smp, opts, lam_n, search, names)
 
 

@@ -246,6 +246,20 @@ class OrderSearch:
         self.best = self._run()
         return self.best
 
+    def consider(self, roots, note):
+        """Another filter for the samples (normalized `roots`): it replaces
+        the best candidate if it scores better on the data (the samples
+        without an extrapolation, above a floor).  True if it did."""
+        scored = self.samples.scored
+        data = (self.scorer if np.all(scored)
+                else self.scorer.restricted(scored))
+        if not data(roots) < data(self.best.roots):
+            return False
+        self.best = replace(self.best, roots=roots, score=self.scorer(roots),
+                            refined=None, kept_refinement=True,
+                            notes=self.best.notes + [note])
+        return True
+
     def order_note(self, order):
         """What the automatic order is, for the notes (None for a given
         order)."""

@@ -79,24 +79,32 @@ def test_flat_extrapolation_on_the_road_example():
 
 @pytest.mark.parametrize("order, free_db", [(2, 1.46), (4, 0.49), (8, 0.04)])
 def test_auto_on_the_road_follows_the_in_band_cost(order, free_db):
-    # the paper's road fitted free at or below 1.46/0.49/0.04 dB (issue 21).
-    # Holding it level below the band is kept only where that costs at most
-    # max(0.05 dB, 10 %) in the band over the free fit (r = 2: 1.25 against
-    # 1.15 dB; r = 8: 0.071 against 0.027); otherwise (r = 4: 0.44 against
-    # 0.35) the free fit is returned, with the share of its variance below
-    # the band
+    # the paper's road with the defaults at or below 1.46/0.49/0.04 dB at
+    # r = 2/4/8, the free figures of issue 21.  Holding it level below the
+    # band is kept only where that costs at most max(0.05 dB, 10 %) in the
+    # band over the free fit; the free filter polished to hold the level
+    # within 3 dB (band.held_below) makes that 0.354 against 0.322 dB at
+    # r = 4 and 0.038 against 0.026 at r = 8, where the flat search gave
+    # 0.445 and 0.072.  Otherwise (r = 2: 1.24 against 1.12) the free fit is
+    # returned, with the share of its variance below the band
     n, S = gfs.road.road_example(cycles=True)
     fit, warned = _fit(n, S, cycles=True, order=order)
     free, _ = _fit(n, S, cycles=True, order=order, extrapolation="free")
     flat, _ = _fit(n, S, cycles=True, order=order, extrapolation="flat")
-    e_free, e_flat = (np.abs(f.error_db()).max() for f in (free, flat))
-    assert e_free <= free_db + 0.005        # the free figures of issue 21
+    e_fit, e_free, e_flat = (np.abs(f.error_db()).max()
+                             for f in (fit, free, flat))
+    assert e_fit <= free_db + 0.005
     allowed = max(0.05, 0.1 * e_free)
-    assert np.abs(fit.error_db()).max() <= e_free + allowed
-    if e_flat - e_free <= allowed:
-        assert fit.extrapolation == "flat" and not warned
-        np.testing.assert_allclose(fit.error_db(), flat.error_db(), atol=1e-9)
+    assert e_fit <= e_free + allowed
+    if fit.extrapolation == "flat":
+        assert not warned and e_fit <= e_flat + 1e-9
+        # the promise: within 3 dB of S(n_min) from n_min / 100 to n_min
+        g = np.geomspace(n[0] / 100, n[0], 200)
+        level = np.full(g.size, S[0])
+        assert np.max(np.abs(fit.error_db(g, level))) <= 3.0
+        assert "held level below the band" in fit.notes[0]
         return
+    assert min(e_flat, e_fit) - e_free > allowed or e_fit == e_free
     assert fit.extrapolation == "free"
     np.testing.assert_allclose(fit.error_db(), free.error_db(), atol=1e-9)
     below = fit.variance((0.0, n[0])) / fit.variance()

@@ -54,9 +54,11 @@ def test_scale_invariance(k, m):
     w, S = _ROAD
     ref, ref_warned = fit_and_warnings(w, S, order=4)
     fit, warned = fit_and_warnings(w * 10.0**m, S * 10.0**k, order=4)
-    # the same decisions (the free fit kept, one below-band warning) ...
-    assert fit.extrapolation == ref.extrapolation
-    assert len(warned) == len(ref_warned) == 1 and "would cost" in warned[0]
+    # the same decisions (at order 4 the level held below the band, by the
+    # free filter polished to hold it: band.held_below), the same warnings ...
+    assert fit.extrapolation == ref.extrapolation == "flat"
+    assert [t.split(":")[0] for t in warned] == [
+        t.split(":")[0] for t in ref_warned]
     # ... and the same filter
     np.testing.assert_allclose(fit.error_db(), ref.error_db(), atol=1e-4)
     np.testing.assert_allclose(np.sort(np.abs(fit.G_ss.poles())),

@@ -22,8 +22,11 @@ not the data's, in a :class:`FitWarning`.
 
 import numpy as np
 
+from .objective import ToleratedError
+from .refine import refine_filter
 from .response import band_power
 from .samples import _bottom
+from .score import Roots, log_spectrum
 
 # the stage's other steps stay in this module (gfs_control.pipeline.band)
 __all__ = ["band_check"]
@@ -37,6 +40,10 @@ FLAT_COST_DB, FLAT_COST_REL = 0.05, 0.10
 #: :func:`variance_check` warns when the filter's variance over the band and
 #: the integral of the samples differ by more than this fraction ...
 VARIANCE_RTOL = 0.2
+#: :func:`held_below`: the level's tolerance in the refinement (dB), and the
+#: free fit's error up to which it counts as exact (and is kept as it is).
+HELD_TOL_DB, EXACT_DB = FLAT_DB / 3, 1e-6
+_DB = 10.0 / np.log(10.0)   # dB per neper of power
 #: ... and when more than this fraction of ``fit.variance()`` lies outside
 #: the band.
 OUTSIDE_SHARE = 0.5
@@ -47,11 +54,82 @@ def _below_deviation(fit, samples):
     flat level of `samples` (:func:`extend_below`), from the bottom of its
     extension up to ``omega_min``; for a p x p fit, of its auto-spectra
     from the diagonal of the level matrix."""
-    w = samples.w[samples.w > 0]
-    grid = np.geomspace(w[0], w[samples.n_below], 200) * samples.w_scale
+    grid = _level_grid(samples) * samples.w_scale
     level = np.asarray(samples.below_level) * samples.s_scale
     return float(np.nanmax(np.abs(fit.error_db(
         grid, np.broadcast_to(level, grid.shape + level.shape)))))
+
+
+def _level_grid(samples):
+    """Normalized frequencies from the bottom of the extension of
+    `samples` up to ``omega_min``."""
+    w = samples.w[samples.w > 0]
+    return np.geomspace(w[0], w[samples.n_below], 200)
+
+
+def held_below(roots, samples, data, error_db):
+    """The free filter refined to hold the level below the band.
+
+    With ``extrapolation='auto'``, besides the flat fit (the whole search on
+    the extended samples, every sample weighted alike), the free filter is
+    polished on the extended samples by :class:`ToleratedError`: errors on
+    the data in units of the free fit's largest one, on the extension in
+    ``HELD_TOL_DB`` (a third of ``FLAT_DB``).  The level is a promise to
+    ``FLAT_DB``, not a datum: what the extension need not be held to, the
+    data get.  On the paper's road at order 8 this is 0.038 dB in the band
+    (the flat fit 0.072 dB, the free one 0.026 dB but with 189 times the
+    variance, rising below the band).
+
+    Parameters
+    ----------
+    roots : Roots
+        The free filter, normalized.
+    samples : Samples
+        The extended samples (:func:`extend_below`, ``n_below > 0``).
+    data : Scorer
+        The measure of the data alone: it sets the gain.
+    error_db : float
+        The free fit's largest error over the data (dB).
+
+    Returns
+    -------
+    Roots or None
+        None if the free fit is exact (within ``EXACT_DB``, kept as it is),
+        if the polish fails, or if the result leaves the level by more than
+        ``FLAT_DB`` between the bottom of the extension and ``omega_min``.
+
+    Examples
+    --------
+    The paper's road at order 8 (free: 0.026 dB in the band):
+
+    >>> import warnings
+    >>> from gfs_control.pipeline.band import held_below
+    >>> w, S = gfs.road.road_example()
+    >>> smp = gfs.algorithm.prepare_samples(w, S)
+    >>> with warnings.catch_warnings():
+    ...     warnings.simplefilter("ignore", gfs.FitWarning)  # 99 % below
+    ...     free = gfs.fit_spectrum(w, S, order=8, extrapolation="free")
+    >>> data = gfs.algorithm.Scorer(smp.w, smp.s)
+    >>> held = held_below(free._roots, gfs.algorithm.extend_below(smp, "flat"),
+    ...                   data, free.score.max_db)
+    >>> round(free.score.max_db, 3), round(data(held).max_db, 3)
+    (0.026, 0.038)
+    """
+    if not error_db > EXACT_DB:
+        return None
+    ok = samples.s > 0
+    tol = np.where(samples.data, error_db, HELD_TOL_DB)[ok]
+    loss = ToleratedError(np.log(samples.s[ok]), tol)
+    try:
+        res = refine_filter(roots.zeros, roots.poles, roots.gain,
+                            samples.w[ok], samples.s[ok], loss=loss,
+                            starts="given", max_points=int(np.sum(ok)))
+    except (ValueError, np.linalg.LinAlgError):
+        return None
+    held = data.fit_gain(Roots(res.zeros, res.poles, res.gain))
+    grid = _level_grid(samples)
+    dev = np.max(np.abs(log_spectrum(held, grid) - np.log(samples.below_level)))
+    return held if _DB * dev <= FLAT_DB else None
 
 
 def flat_level_missed(fit, flat):

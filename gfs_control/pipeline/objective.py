@@ -33,7 +33,7 @@ from .leakage import LeakageOperator, dft_bin_width
 from .likelihood import log_spectrum_sd
 from .placement import NOISY_DB, noise_level
 
-__all__ = ["LogError", "FilterResiduals", "log_spectrum_band"]
+__all__ = ["LogError", "ToleratedError", "FilterResiduals", "log_spectrum_band"]
 
 _DB = 10.0 / np.log(10.0)
 
@@ -216,6 +216,33 @@ class LogError:
         """Residuals at the log spectrum `v`, and their derivative in `v`
         (one per residual: the loss is separable)."""
         return self._c * (v - self.log_samples), self._c
+
+
+class ToleratedError:
+    """The dB error of a log spectrum in units of a tolerance per sample,
+    squared: ``r_k = sign(e_k) (e_k / tau_k)^2``.
+
+    The sum of squares is ``sum (e_k / tau_k)^4``, an L4 norm of the errors
+    in tolerances: it presses on the samples furthest outside theirs, as the
+    largest error would, and lets samples with a wide tolerance (a level
+    held below the band to within 3 dB) move where the data need it.
+
+    Examples
+    --------
+    >>> from gfs_control.pipeline.objective import ToleratedError
+    >>> r, _ = ToleratedError(np.zeros(2), [1.0, 2.0])(np.log([10.0, 10.0]))
+    >>> np.round(r, 9).tolist()
+    [100.0, 25.0]
+    """
+
+    def __init__(self, log_samples, tolerance):
+        self.log_samples = np.asarray(log_samples, dtype=float)
+        self._c = _DB / np.asarray(tolerance, dtype=float)
+
+    def __call__(self, v):
+        """Residuals at the log spectrum `v`, and their derivative in `v`."""
+        e = self._c * (v - self.log_samples)
+        return np.sign(e) * e * e, 2.0 * np.abs(e) * self._c
 
 
 class FilterResiduals:
