@@ -84,27 +84,21 @@ def test_the_quickstart_and_the_ride_study_in_the_right_units():
 
 # ------------------------------------------------------ the variance check
 @pytest.mark.parametrize("order", [2, 4])
-def test_jonswap_at_low_order_says_whether_its_variance_is_off(order):
-    # Hs = 3 m: m0 = Hs^2/16 = 0.5625 m^2 (DNV-RP-C205 3.5.5).  The order-2
-    # and order-4 filters of the trust-region engine (c248204) held 0.057 and
-    # 0.061 of it over 0.2-3 rad/s, both warned; the present order-2 filter
-    # is still more than 20 % off and warns, the order-4 one (about 1.1
-    # times) agrees within 20 % and must not
+def test_jonswap_at_low_order_says_its_variance_is_off(order):
+    # Hs = 3 m: m0 = Hs^2/16 = 0.5625 m^2 (DNV-RP-C205 3.5.5).  Both
+    # filters miss tol_db (up to 15 dB at the peak), so their exact power
+    # over the band is compared with the samples' integral: the order-2
+    # filter holds 0.57 times it, the order-4 one 1.6 times (a resonance
+    # between two samples, 16 dB above the data, that the trapezoid rule on
+    # the samples would not see: under that rule it is 1.1), and both warn
+    # with both figures (issue 21)
     S = gfs.waves.jonswap(_W_SEA, Hs=3.0, Tp=9.0)
     fit, warned = _fit(_W_SEA, S, order=order)
     band = fit.variance((0.2, 3.0))
     data = np.trapezoid(S, _W_SEA)
-    # the decision: the same rule (trapezoid in log omega) on the filter's
-    # spectrum and on the samples (band_check's variance_check)
-    lw = np.log(_W_SEA)
-    ratio = (np.trapezoid(fit.spectrum(_W_SEA) * _W_SEA, lw)
-             / np.trapezoid(S * _W_SEA, lw))
+    assert np.abs(fit.error_db()).max() > 1.0
+    assert abs(band / data - 1) > 0.2
     text = [t for t in warned if "integral of the samples" in t]
-    if order == 2:
-        assert abs(ratio - 1) > 0.2
-    if abs(ratio - 1) <= 0.2:
-        assert not text
-        return
     assert len(text) == 1
     assert f"{band:.4g}" in text[0] and f"{data:.4g}" in text[0]
     hint = int(text[0].split("; order ")[1].split()[0])

@@ -23,7 +23,7 @@ not the data's, in a :class:`FitWarning`.
 import numpy as np
 
 from .objective import ToleratedError
-from .refine import refine_filter
+from .refine import _section_arrays, refine_filter
 from .response import band_power
 from .samples import _bottom
 from .score import Roots, log_spectrum
@@ -288,12 +288,17 @@ def variance_check(fit, samples, search):
     the data band with the integral of the samples.
 
     The integral of the samples is the trapezoid rule in ``log omega`` over
-    the positive frequencies, ``integral S omega d(ln omega)``.  The
-    decision compares it with the same rule applied to the filter's
-    spectrum at the same frequencies, so that a grid too coarse for a sharp
-    peak (where the rule itself is off) does not count against an exact
-    filter; the warning states the filter's exact figure,
-    ``fit.variance(band)`` (:func:`band_power`), beside the samples'.
+    the positive frequencies, ``integral S omega d(ln omega)``.  A filter
+    within ``tol_db`` of every (clean) sample is compared under the same
+    rule, applied to its spectrum at the same frequencies, so that a grid
+    too coarse for a sharp peak (where the rule itself is off) does not
+    count against an exact filter.  A filter that misses ``tol_db``
+    somewhere is not to be trusted between the samples either, and its
+    exact figure, ``fit.variance(band)`` (:func:`band_power`), is compared
+    (JONSWAP at order 4: a resonance between two samples, 16 dB above the
+    data, holds 1.6 times the samples' integral while the same rule finds
+    1.1).  The warning states ``fit.variance(band)`` beside the samples'
+    integral.
 
     Parameters
     ----------
@@ -352,9 +357,17 @@ def variance_check(fit, samples, search):
         with np.errstate(over="ignore", under="ignore"):
             return integral(np.exp(scorer.model(roots)[keep])) / data
 
+    def exact_ratio(roots):   # its exact power over the band
+        sections = _section_arrays(roots.zeros, roots.poles, roots.gain)
+        return float(band_power(*sections, [w_n[0], w_n[-1]])[0]) / data
+
     to_user = fit.noise_intensity / np.pi * ws * ss
     exact = float(band_power(*fit._sections, [w_n[0], w_n[-1]])[0]) * to_user
-    off = ratio(fit._roots)
+    # a filter that misses tol_db on clean samples: its exact figure
+    missed = (scorer.dof is None and not samples.noisy
+              and fit.score.max_db > search.opts.tol_db)
+    measure = exact_ratio if missed else ratio
+    off = measure(fit._roots)
     note = (f"variance over the data band {exact:.4g} (fit.variance(band)), "
             f"integral of the samples {data * to_user:.4g}"
             + (" without the lines' bins" if search.lines else ""))
@@ -381,9 +394,9 @@ def variance_check(fit, samples, search):
     hint = (f"; no order up to {top} brings them within "
             f"{rtol:.0%}")
     for n in range(fit.order + 1, top + 1):
-        if abs(ratio(search.unrefined(n).roots) - 1.0) > 2 * rtol:
+        if abs(measure(search.unrefined(n).roots) - 1.0) > 2 * rtol:
             continue
-        if abs(ratio(search.at(n).roots) - 1.0) <= rtol:
+        if abs(measure(search.at(n).roots) - 1.0) <= rtol:
             hint = (f"; order {n} would bring them within "
                     f"{rtol:.0%}")
             break
