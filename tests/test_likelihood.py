@@ -155,6 +155,36 @@ def test_dof_estimated_from_the_scatter_is_said():
     assert fit.dof is not None and fit.dof[0] == pytest.approx(16, rel=0.35)
 
 
+def test_a_long_welch_estimate_is_an_estimate():
+    # the brief's newcomer: a third-order process at fs = 50 Hz, a long
+    # record (K ~ 195 averages at nperseg = 1024: 0.2 dB scatter, below
+    # NOISY_DB = 0.3) passed to fit_spectrum without dof.  On its DFT grid
+    # the scatter marks an estimate (NOISY_DFT_DB = 0.05 dB), nu is read off
+    # it and the order is the process's; fitted as exact samples it was 13
+    wn, z, wc = 2 * np.pi * 2.0, 0.1, 2 * np.pi * 5.0
+    G0 = ct.tf([wn**2 * wc], np.polymul([1, 2 * z * wn, wn**2], [1, wc]))
+    # circulant synthesis of a record with the one-sided spectrum
+    # 2 |G0(j 2 pi f)|^2 per Hz (no aliasing of a sampled model)
+    fs, n = 50.0, 100000
+    M = 1 << int(np.ceil(np.log2(8 * n)))
+    fk = np.minimum(np.arange(M), M - np.arange(M)) * fs / M
+    amp = np.sqrt(2 * gfs.filter_spectrum(G0, 2 * np.pi * fk) * fs / M)
+    amp[0] = 0.0
+    rng = np.random.default_rng(0)
+    Z = (rng.standard_normal(M) + 1j * rng.standard_normal(M)) / np.sqrt(2)
+    f, P = sig.welch(np.fft.fft(amp * Z).real[:n], fs=fs, nperseg=1024)
+    smp = gfs.algorithm.prepare_samples(2 * np.pi * f[1:], P[1:])
+    assert smp.bin_width is not None and 0.05 < smp.noise_db < 0.3
+    assert smp.noisy
+    fit = gfs.fit_spectrum(f[1:], P[1:], cycles=True)
+    assert fit.order == 3, fit.notes
+    assert any("estimated from the scatter" in n for n in fit.notes)
+    # a spectrum evaluated on such a grid is no estimate
+    w = np.arange(20, 301) / 100
+    clean = gfs.algorithm.prepare_samples(w, gfs.waves.jonswap(w, Hs=3.0, Tp=9.0))
+    assert clean.bin_width is not None and not clean.noisy
+
+
 def test_the_likelihood_fit_does_not_depend_on_units():
     S, P = _estimate(G3, 20, 5)
     a = gfs.fit_spectrum(W, P, dof=20)

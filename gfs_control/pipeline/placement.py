@@ -11,11 +11,17 @@ import numpy as np
 from .basis import takenaka_malmquist
 from .bilinear import poles_to_discrete
 
-__all__ = ["NOISY_DB", "default_basis", "find_resonances", "noise_level"]
+__all__ = ["NOISY_DB", "NOISY_DFT_DB", "default_basis", "find_resonances",
+           "noise_level"]
 
 #: Noise level (dB, :func:`noise_level`) above which samples are treated as
 #: a noisy estimate rather than values of a spectrum.
 NOISY_DB = 0.3
+#: The same on a DFT grid ``k d`` (the frequencies of an FFT estimate): a
+#: Welch estimate of K averages scatters by about 4.3 / sqrt(K) dB (0.22 dB
+#: for 100000 samples at nperseg=1024), while spectra evaluated on such a
+#: grid scatter by nothing (the benchmark's wave spectra: 0.0003 dB).
+NOISY_DFT_DB = 0.05
 #: :func:`find_resonances` also searches a noisy estimate averaged (in dB)
 #: over this many samples.
 NOISY_SMOOTH = 5

@@ -16,7 +16,7 @@ import numpy as np
 from scipy.ndimage import median_filter
 
 from .leakage import dft_bin_width
-from .placement import NOISY_DB, noise_level
+from .placement import NOISY_DB, NOISY_DFT_DB, noise_level
 
 __all__ = ["Samples", "apply_floor", "default_lam", "extend_below",
            "prepare_samples"]
@@ -201,8 +201,10 @@ class Samples:
     @property
     def noisy(self):
         """True if the samples are an estimate: degrees of freedom given
-        (`dof`), or a noise level above ``NOISY_DB``."""
-        return self.dof is not None or self.noise_db > NOISY_DB
+        (`dof`), or a noise level above ``NOISY_DB`` (``NOISY_DFT_DB`` on a
+        DFT grid, :attr:`bin_width`)."""
+        return self.dof is not None or self.noise_db > (
+            NOISY_DB if self.bin_width is None else NOISY_DFT_DB)
 
     @property
     def data(self):
