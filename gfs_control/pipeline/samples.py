@@ -202,7 +202,7 @@ class Samples:
     def noisy(self):
         """True if the samples are an estimate: degrees of freedom given
         (`dof`), or a noise level above ``NOISY_DB`` (``NOISY_DFT_DB`` on a
-        DFT grid, :attr:`bin_width`)."""
+        DFT grid, ``bin_width``)."""
         return self.dof is not None or self.noise_db > (
             NOISY_DB if self.bin_width is None else NOISY_DFT_DB)
 
