@@ -15,8 +15,7 @@ from dataclasses import replace
 import numpy as np
 
 from ._blas import single_blas_thread
-from .pipeline.band import (HELD_TOL_DB, choose_extrapolation,
-                             flat_level_missed, held_below)
+from .pipeline.band import choose_extrapolation, flat_level_missed
 from .pipeline.basis import fir
 from .evidence import LikelihoodSearch
 from .pipeline.likelihood import dof_from_noise
@@ -344,7 +343,7 @@ def _fit_samples(smp, opts, lam_n, names, free=None):
     """The stages after the samples: one search per plausible prior, the
     better one finished (:func:`finish`); the fit and its warning texts.
     On samples extended below the band, the `free` fit refined to hold
-    their level (:func:`held_below`) is a candidate too."""
+    their level is a candidate too (:meth:`OrderSearch.hold_level`)."""
     # one search per plausible prior (two if the top-of-band slope lies
     # between relative degrees, or on a noisy estimate within two of its
     # standard errors of another), the better returned
@@ -375,16 +374,7 @@ def _fit_samples(smp, opts, lam_n, names, free=None):
             f"{where} relative degrees {choices[0].r} and "
             f"{choices[1].r}: " + what.format(search.prior.r))
     if free is not None:
-        held = held_below(free._roots, smp,
-                          search.scorer.restricted(smp.scored),
-                          free.score.max_db)
-        if held is not None:
-            search.consider(held, (
-                f"the free filter, polished on the data and the level held "
-                f"below the band (errors in tolerances: "
-                f"{free.score.max_db:.3g} dB on the data, {HELD_TOL_DB:g} dB "
-                f"on the level), scored better on the data than the flat "
-                f"fit's search"))
+        search.hold_level(free)
     return finish(smp, opts, lam_n, search, names)
 
 

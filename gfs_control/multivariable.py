@@ -41,7 +41,6 @@ Convention: ``Phi_ij = sum_k G_ik conj(G_jk)``; from time series,
 argument).
 """
 
-import operator
 import warnings
 from dataclasses import replace
 
@@ -67,6 +66,7 @@ from .pipeline.reduction import _ct_balance, _project, _stochastic_balance
 from .pipeline.response import band_power, ss_response, summand_spectrum
 from .result import PLOTTERS, SpectrumFit, _band_edges
 from .pipeline.samples import extend_below, prepare_samples
+from .pipeline.stages import _integer, _one_of, _real
 from .pipeline.summand import spectral_summand
 
 __all__ = ["MatrixSpectrumFit", "fit_matrix_spectrum", "matrix_filter_spectrum",
@@ -932,10 +932,9 @@ def _check_matrix_options(p, *, cycles, onesided, lam, method, weighting,
                               ("weighting", weighting, _WEIGHTING),
                               ("positivity", positivity, _POSITIVITY),
                               ("extrapolation", extrapolation, _EXTRAPOLATION)):
-        if not (isinstance(val, str) and val in allowed):
-            raise ValueError(f"{key} must be one of {allowed}, got {val!r}")
+        _one_of(key, val, allowed)
     for key, val in (("tol_db", tol_db), ("tol_coherence", tol_coherence)):
-        if not (np.isfinite(val) and val > 0):
+        if not (np.isfinite(_real(key, val)) and val > 0):
             raise ValueError(f"{key} must be a positive number, got {key}={val}")
     if basis is not None and not isinstance(basis, OrthonormalBasis):
         raise ValueError(
@@ -945,17 +944,8 @@ def _check_matrix_options(p, *, cycles, onesided, lam, method, weighting,
         raise ValueError(
             f"method='dft' needs an FIR basis (basis=gfs.fir(M)), got {basis=!r}")
     if order is not None:
-        try:
-            order = operator.index(order)
-        except TypeError:
-            raise ValueError(f"order must be an integer, got {order=!r}") from None
-        if order < 1:
-            raise ValueError(f"order must be a positive integer, got {order=}")
-    try:
-        relocate = operator.index(relocate)
-    except TypeError:
-        raise ValueError(
-            f"relocate must be a non-negative integer, got {relocate=!r}") from None
+        order = _integer("order", order, 1)
+    relocate = _integer("relocate", relocate, 0)
     return dict(order=order, relocate=relocate, tol_db=tol_db,
                 tol_coherence=tol_coherence, names=names,
                 method="lstsq" if method == "auto" else method,

@@ -14,7 +14,7 @@ import numpy as np
 
 import control as ct
 
-from .pipeline.band import band_check, variance_check
+from .pipeline.band import HELD_TOL_DB, band_check, held_below, variance_check
 from .pipeline._rational import rational_start
 from .pipeline.refine import _polynomials, _section_arrays
 from .result import SpectrumFit
@@ -246,16 +246,21 @@ class OrderSearch:
         self.best = self._run()
         return self.best
 
-    def consider(self, roots, note):
-        """Another filter for the samples (normalized `roots`): it replaces
-        the best candidate if it scores better on the data (the samples
-        without an extrapolation, above a floor).  True if it did."""
-        scored = self.samples.scored
-        data = (self.scorer if np.all(scored)
-                else self.scorer.restricted(scored))
-        if not data(roots) < data(self.best.roots):
+    def hold_level(self, free):
+        """On samples extended below the band: the `free` fit's filter,
+        polished to hold their level (:func:`held_below`), replaces the best
+        candidate if it scores better on the data (the samples without the
+        extension, above a floor).  True if it did."""
+        data = _data_scorer(self, self.samples)
+        error = free.score.max_db
+        held = held_below(free._roots, self.samples, data, error)
+        if held is None or not data(held) < data(self.best.roots):
             return False
-        self.best = replace(self.best, roots=roots, score=self.scorer(roots),
+        note = (f"the free filter, polished on the data and the level held "
+                f"below the band (errors in tolerances: {error:.3g} dB on "
+                f"the data, {HELD_TOL_DB:g} dB on the level), scored better "
+                "on the data than the flat fit's search")
+        self.best = replace(self.best, roots=held, score=self.scorer(held),
                             refined=None, kept_refinement=True,
                             notes=self.best.notes + [note])
         return True
@@ -314,6 +319,14 @@ class OrderSearch:
         return best
 
 
+def _data_scorer(search, samples):
+    """The search's measure on the data alone: without a flat extension
+    below the band, above a floor (``samples.scored``)."""
+    scored = samples.scored
+    return (search.scorer if np.all(scored)
+            else search.scorer.restricted(scored))
+
+
 def finish(samples, opts, lam, search, names=None):
     """The filter in the user's units, measured once more, as a SpectrumFit.
 
@@ -349,9 +362,7 @@ def finish(samples, opts, lam, search, names=None):
         raise RuntimeError(  # cannot happen by construction: never silent
             "internal error: the filter is not stable and minimum phase")
     # measured on the data only, without a flat extrapolation, above a floor
-    scored = samples.scored
-    final = (search.scorer if np.all(scored)
-             else search.scorer.restricted(scored))(cand.roots)
+    final = _data_scorer(search, samples)(cand.roots)
     red = cand.reduced
     out = list(notes) + list(red.notes) + list(cand.notes)
     r_final = cand.roots.relative_degree
@@ -415,7 +426,7 @@ def finish(samples, opts, lam, search, names=None):
                    f" × its peak (S < {floor:.4g}) were raised to that floor "
                    "and the filter is fitted and measured above it (floor=)")
     measured = len(out)     # the band notes go before this measurement
-    n_pos = int(np.count_nonzero(samples.positive & scored))
+    n_pos = int(np.count_nonzero(samples.positive & samples.scored))
     out.append(f"max |error| {final.max_db:.3g} dB over the {n_pos} samples "
                f"with S > 0" + (" above the floor" if floor is not None else "")
                + f", rms {final.rms_db:.3g} dB"

@@ -104,7 +104,6 @@ def test_auto_on_the_road_follows_the_in_band_cost(order, free_db):
         assert np.max(np.abs(fit.error_db(g, level))) <= 3.0
         assert "held level below the band" in fit.notes[0]
         return
-    assert min(e_flat, e_fit) - e_free > allowed or e_fit == e_free
     assert fit.extrapolation == "free"
     np.testing.assert_allclose(fit.error_db(), free.error_db(), atol=1e-9)
     below = fit.variance((0.0, n[0])) / fit.variance()
@@ -112,6 +111,11 @@ def test_auto_on_the_road_follows_the_in_band_cost(order, free_db):
     assert "would cost" in warned[0] and f"{below:.0%} of fit.variance()" \
         in warned[0]
     assert fit.notes[0] == warned[0]
+    # the level was refused for its cost: the better held candidate (the
+    # flat search's or the polished free filter) costs more than allowed
+    # (the warning rounds to 3 digits, as these bounds are rounded here)
+    cost = float(warned[0].split("would cost ")[1].split(" dB")[0])
+    assert float(f"{e_free + allowed:.3g}") <= cost <= float(f"{e_flat:.3g}")
 
 
 def test_auto_keeps_flat_where_it_costs_nothing():

@@ -42,12 +42,14 @@ def _name(path):
 
 def _resolve(importer, level, module):
     """Dotted name below gfs_control of ``from <level dots><module>``."""
-    pkg = importer.split(".")
-    is_pkg = (PKG / pathlib.Path(*pkg) / "__init__.py").exists() or importer == "__init__"
-    base = pkg if is_pkg and importer != "__init__" else pkg[:-1]
-    if importer == "__init__":
+    parts = importer.split(".")
+    if importer == "__init__":                  # the package itself
         base = []
-    base = base[:len(base) - (level - 1)] if level > 1 else base
+    elif (PKG / pathlib.Path(*parts) / "__init__.py").exists():
+        base = parts                            # a wing's __init__
+    else:
+        base = parts[:-1]                       # a module: its package
+    base = base[:len(base) - (level - 1)]
     return ".".join(base + ([module] if module else []))
 
 

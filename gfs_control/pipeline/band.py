@@ -25,7 +25,6 @@ import numpy as np
 from .objective import ToleratedError
 from .refine import _section_arrays, refine_filter
 from .response import band_power
-from .samples import _bottom
 from .score import Roots, log_spectrum
 
 # the stage's other steps stay in this module (gfs_control.pipeline.band)
@@ -77,8 +76,8 @@ def held_below(roots, samples, data, error_db):
     ``HELD_TOL_DB`` (a third of ``FLAT_DB``).  The level is a promise to
     ``FLAT_DB``, not a datum: what the extension need not be held to, the
     data get.  On the paper's road at order 8 this is 0.038 dB in the band
-    (the flat fit 0.072 dB, the free one 0.026 dB but with 189 times the
-    variance, rising below the band).
+    (the flat fit 0.072 dB, the free one 0.026 dB but, rising below the
+    band, with 186 times the flat fit's variance).
 
     Parameters
     ----------

@@ -97,6 +97,10 @@ def lstsq_coefficients(basis, theta, S, weights=None):
     >>> c = gfs.algorithm.lstsq_coefficients(gfs.fir(2), th, 3 + 2 * np.cos(th))
     >>> np.allclose(c, [3, 1, 0])
     True
+    >>> C = np.array([2 * np.eye(2), [[0.3, 0.2], [-0.1, 0.4]]])
+    >>> Phi = gfs.algorithm.spectrum_from_coefficients(gfs.fir(1), C, th)
+    >>> np.allclose(gfs.algorithm.lstsq_coefficients(gfs.fir(1), th, Phi), C)
+    True
     """
     if np.ndim(S) == 3:
         return MatrixLstsq(basis, theta, S, weights).solve()

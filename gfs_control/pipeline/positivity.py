@@ -296,7 +296,8 @@ def level_crossings(H, level=0.0):
     the standard 2n x 2n symplectic eigenproblem when ``R = D + D^T -
     level I`` (``2 D - level`` for p = 1) and ``A - B R^-1 C`` are well
     conditioned, else the (2n+p)-square pencil itself.  For a p x p summand,
-    the angles where an eigenvalue of ``Phi(theta)`` equals `level`.  Results for the last few summands and levels are reused.
+    the angles where an eigenvalue of ``Phi(theta)`` equals `level`.
+    Results for the last few summands and levels are reused.
 
     Parameters
     ----------
@@ -346,7 +347,7 @@ def level_crossings(H, level=0.0):
 
 def _pencil_crossings(A, B, C, D, level, *, reduce=True):
     """:func:`level_crossings` from the 2n x 2n reduction (`reduce` and
-    well conditioned) or the full (2n+1)-square pencil."""
+    well conditioned) or the full (2n+p)-square pencil."""
     n, p = A.shape[0], D.shape[0]
     R = D + D.T - level * np.eye(p)
     M = _symplectic(A, B, C, R) if reduce else None
@@ -519,6 +520,10 @@ def lift_summand(H, min_value):
     --------
     >>> H = gfs.algorithm.spectral_summand(gfs.fir(1), [1.0, 0.75])   # min S = -0.5
     >>> round(gfs.algorithm.spectrum_minimum(gfs.algorithm.lift_summand(H, 0.1)).value, 12)
+    0.1
+    >>> C = np.array([np.eye(2), [[0.0, 0.5], [0.0, 0.0]]])  # eig 1 +- 0.5
+    >>> H2 = gfs.algorithm.lift_summand(gfs.algorithm.spectral_summand(gfs.fir(1), C), 0.1)
+    >>> round(gfs.algorithm.spectrum_minimum(H2).value, 10)
     0.1
     """
     H = _summand(H)

@@ -27,7 +27,6 @@ from the one 2 x 2 filter.
 import numpy as np
 import control as ct
 
-from .quartercar import GOLDEN_CAR
 from ..families.road import spatial_to_temporal_filter, _positive
 from ..noise import stationary_covariance
 from ..simulate import (_filter_and_intensity, simulate_profile,
