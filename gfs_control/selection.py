@@ -248,7 +248,8 @@ class OrderSearch:
 
     def hold_level(self, free):
         """On samples extended below the band: the `free` fit's filter,
-        polished to hold their level (:func:`held_below`), replaces the best
+        polished to hold their level
+        (``gfs_control.pipeline.band.held_below``), replaces the best
         candidate if it scores better on the data (the samples without the
         extension, above a floor).  True if it did."""
         data = _data_scorer(self, self.samples)
