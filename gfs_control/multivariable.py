@@ -1111,13 +1111,16 @@ class _MatrixSearch:
         self._best = {}
         self._start_stages = {}   # id(start basis) -> stage(start basis)
 
-    def positive_summand(self, b, notes):
-        """Least squares on basis b, made strictly positive real."""
+    def positive_summand(self, b, notes, enforce=True):
+        """Least squares on basis b, made strictly positive real (None if
+        it is not and `enforce` is false)."""
         prob = MatrixLstsq(b, self.th_ls, self.P_ls, self.wt)
         c0 = prob.solve()
         Hc = spectral_summand(b, c0)
         if is_positive_real(Hc, floor=self.margin):
             return PositiveRealFit(c0, Hc, None, 0, "none"), Hc
+        if not enforce:
+            return None
         positivity = self.opts["positivity"]
         # the note's minimum on a grid: the exact search (level sets and a
         # bounded polish) cost up to 0.2 s a summand, 4 times its factor
@@ -1142,10 +1145,15 @@ class _MatrixSearch:
             f"{m.value:.3g} at omega={where:.4g}); fixed by {how}")
         return fix, Hc
 
-    def stage(self, b):
-        """Fit on basis b to the full-order factor; its notes kept apart."""
+    def stage(self, b, enforce=True):
+        """Fit on basis b to the full-order factor; its notes kept apart
+        (None if the summand is not positive real and `enforce` is
+        false)."""
         notes = []
-        pr_, Hraw = self.positive_summand(b, notes)
+        out = self.positive_summand(b, notes, enforce)
+        if out is None:
+            return None
+        pr_, Hraw = out
         G_full = d2c_bilinear(spectral_factor(pr_.H, check=False), self.lam)
         try:
             bal = _stochastic_balance(G_full)
@@ -1226,10 +1234,17 @@ class _MatrixSearch:
                 b2 = takenaka_malmquist(np.r_[b0.poles, prev, pz, pz])
                 if self.w.size < len(b2) + 1:
                     break
+                # a relocated summand that is not positive real ends the
+                # steps: enforced, it has never scored better than the
+                # model it came from on the benchmark, and the enforcement
+                # costs up to 20 times the stage (benchmarks/README.md)
                 try:
-                    pr2, H2, G2, bal2, nmax2, notes2 = self.stage(b2)
+                    out = self.stage(b2, enforce=False)
                 except (ValueError, np.linalg.LinAlgError):
                     break
+                if out is None:
+                    break
+                pr2, H2, G2, bal2, nmax2, notes2 = out
                 if nmax2 < order:
                     break
                 G_cur = self.truncate(G2, bal2, order)
