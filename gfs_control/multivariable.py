@@ -78,6 +78,9 @@ _FLOOR = 0.1   # positivity floor: Phi_hat >= Phi / 10 (SISO: -10 dB)
 # the rows, is not tried (each costs more than the fit found; it could gain
 # only below this)
 _ENOUGH = 1e-3
+# A score this small (a millionth of the tolerances) is an exact fit: the
+# relocation steps stop (exact fits level off at 1e-7 - 1e-6 by rounding)
+_EXACT = 1e-6
 _POSITIVITY = ("auto", "constrained", "lift", "raise")
 _METHODS = ("auto", "lstsq", "dft")
 _WEIGHTING = ("auto", "relative", "absolute")
@@ -1213,15 +1216,15 @@ class _MatrixSearch:
         basis = b0
         # 6. GOBF steps: the reduced model's poles join the basis, twice (a
         # repeated pole absorbs its own error to first order), with the
-        # previous step's.  As in iterative pole relocation, the next step
-        # uses the latest poles even when a step did not improve; the best
-        # is kept.
+        # previous step's, while each step gets closer to the data and the
+        # model is not yet exact (a score of _EXACT: 1e-6 dB; exact fits
+        # level off at 1e-7 - 1e-6).  On the benchmark no step gained after
+        # one that did not.
         if (self.own_basis and self.opts["method"] == "lstsq"
                 and order < self.p * len(b0)):
             prev, G_cur = np.zeros(0, dtype=complex), G_hat
-            stale = 0
             for step in range(self.opts["relocate"]):
-                if stale >= 2:   # two steps without gain: the rest rarely help
+                if e_best <= _EXACT:
                     break
                 pz = poles_to_discrete(np.linalg.eigvals(G_cur.A), self.lam)
                 if not np.all(np.abs(pz) < 1):
@@ -1257,10 +1260,7 @@ class _MatrixSearch:
                                  f"(score {e_first:.3g} -> {e2:.3g})")
                     basis, pr, H_raw, G_hat, bal, e_best = (b2, pr2, H2, G_cur,
                                                             bal2, e2)
-                    stale = 0
                 else:
-                    stale += 1
-                if e_best < 1e-9:
                     break
         return e_best, order, (basis, pr, H_raw, G_hat, bal), notes
 
