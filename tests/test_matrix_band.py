@@ -55,8 +55,10 @@ def test_band_variance_analytic_diagonal():
     for lo, hi in [(0.0, 1.0), (0.5, 3.0), (2.0, np.inf)]:
         ref = np.diag([np.arctan(hi) - np.arctan(lo),
                        4 / 3 * (np.arctan(hi / 3) - np.arctan(lo / 3))])
+        # to the fit's own accuracy (relative Frobenius error 2e-7)
+        assert fit.relative_error() < 1e-6
         np.testing.assert_allclose(fit.variance(band=(lo, hi)), ref,
-                                   rtol=1e-8, atol=1e-12)
+                                   rtol=1e-6, atol=1e-12)
 
 
 def test_band_variance_cycles_and_two_sided():

@@ -332,10 +332,13 @@ def test_fit_spectrum_dispatches_density_matrices():
     np.testing.assert_allclose(fc.spectrum(w), Phi, rtol=1e-6, atol=1e-12)
     # output covariance: q C P C^T, against the known factor's (D = I: inf)
     assert np.all(np.isinf(fit.variance()))
-    # diagonal Phi as (N, p): two independent channels
-    d = np.stack([1 / (1 + w ** 2), 4 / (4 + w ** 2)], axis=1)
+    # diagonal Phi as (N, p): two independent channels, diag(1/(s + 0.5),
+    # 2/(s + 2)) recovered at its McMillan degree.  (Not a pole at -lam = -1:
+    # there the rows W_i G_hat_i have no exact form on G_hat's states, see
+    # _rows_with_prior, and which candidate wins turns on rounding.)
+    d = np.stack([1 / (0.25 + w ** 2), 4 / (4 + w ** 2)], axis=1)
     fd = gfs.fit_spectrum(w, d, order=2)
-    assert fd.G_ss.noutputs == 2
+    assert fd.G_ss.noutputs == 2 and fd.G_ss.nstates == 2
     np.testing.assert_allclose(np.diagonal(fd.spectrum(), axis1=1, axis2=2).real,
                                d, rtol=1e-6)
     # the summand's spectrum in the data's units

@@ -7,6 +7,18 @@ called through slycot's low-level wrapper, whose warning flag and error
 code are read directly, and scipy's Schur solvers take over when SLICOT
 fails or leaves a residual above ``1e-8`` (relative).  No warning
 filter is touched.
+
+Equations with several inputs (the p x p fit's, 2n = 50-200) are solved
+first by the structure-preserving doubling algorithm (:func:`_doubling`;
+Chu, Fan & Lin, "A structure-preserving doubling algorithm for
+continuous-time algebraic Riccati equations", Linear Algebra Appl. 396,
+2005; the CARE through its Cayley transform), a dozen n x n solves and
+products that converge quadratically: 5-7 times faster than SG02AD's 2n QZ
+at those sizes (benchmarks/README.md).  It is kept only when it converged
+to the stabilizing solution (the doubled ``A_k`` vanished) and passes the
+same residual test; otherwise SLICOT and scipy solve as for one input.
+Single-input equations (the scalar pipeline) go to SLICOT first, so that
+its results stay as they were.
 """
 
 import numpy as np
@@ -44,9 +56,70 @@ def _slycot(dico, A, B, Q, R, S):
     return X
 
 
+def _doubling(A, G, H, maxiter=64):
+    """Stabilizing X of ``X = H + A^T X (I + G X)^-1 A`` by doubling, or
+    None: ``A_k`` (the closed loop's 2^k-th power) must vanish and ``H_k``
+    settle to rounding within `maxiter` steps."""
+    n = A.shape[0]
+    eye = np.eye(n)
+    a0 = max(float(np.abs(A).sum(0).max()), 1.0)
+    for _ in range(maxiter):
+        lu = sla.lu_factor(eye + G @ H, check_finite=False)
+        V1 = sla.lu_solve(lu, A, check_finite=False)
+        V2 = sla.lu_solve(lu, G, check_finite=False)
+        H_new = H + A.T @ H @ V1
+        G = G + A @ V2 @ A.T
+        A = A @ V1
+        if not np.all(np.isfinite(H_new)):
+            return None
+        step = float(np.abs(H_new - H).max())
+        H = H_new
+        if (step <= 1e-14 * float(np.abs(H).max())
+                and float(np.abs(A).sum(0).max()) <= 1e-8 * a0):
+            return (H + H.T) / 2.0
+    return None
+
+
+def _dare_doubling(A, B, Q, R, S):
+    with np.errstate(all="ignore"):
+        try:
+            Ri_BT = np.linalg.solve(R, B.T)
+            Ri_ST = np.linalg.solve(R, S.T)
+            return _doubling(A - B @ Ri_ST, B @ Ri_BT, Q - S @ Ri_ST)
+        except (np.linalg.LinAlgError, ValueError):
+            return None
+
+
+def _care_doubling(A, B, Q, R):
+    # the Cayley transform (H + g)(H - g)^-1 of the Hamiltonian maps its
+    # stable eigenvalues into the unit disc; in the standard symplectic
+    # form (Chu, Fan & Lin 2005, eq. 2.3) with Ag = A - g I and
+    # Wg = Ag^T + Q Ag^-1 G: A0 = I + 2g Wg^-T, G0 = 2g Ag^-1 G Wg^-1,
+    # H0 = 2g Wg^-1 Q Ag^-1
+    n = A.shape[0]
+    g = max(float(np.linalg.norm(A)) / np.sqrt(n), np.finfo(float).tiny)
+    with np.errstate(all="ignore"):
+        try:
+            G = B @ np.linalg.solve(R, B.T)
+            Ag_i = np.linalg.inv(A - g * np.eye(n))
+            W_i = np.linalg.inv(A.T - g * np.eye(n) + Q @ Ag_i @ G)
+            return _doubling(np.eye(n) + 2 * g * W_i.T,
+                             2 * g * Ag_i @ G @ W_i, 2 * g * W_i @ Q @ Ag_i)
+        except (np.linalg.LinAlgError, ValueError):
+            return None
+
+
 def dare(A, B, Q, R, S):
     """X of ``A^T X A - X - (A^T X B + S)(B^T X B + R)^-1 (B^T X A + S^T)
     + Q = 0``, stabilizing; None if neither solver finds one."""
+    if B.shape[1] > 1:
+        X = _dare_doubling(A, B, Q, R, S)
+        if X is not None:
+            K = np.linalg.solve(B.T @ X @ B + R, B.T @ X @ A + S.T)
+            if (_residual_ok(A.T @ X @ A - X - (A.T @ X @ B + S) @ K + Q, X,
+                             A)
+                    and np.max(np.abs(np.linalg.eigvals(A - B @ K))) < 1.0):
+                return X
     X = _slycot("D", A, B, Q, R, S)
     if X is not None:
         K = np.linalg.solve(B.T @ X @ B + R, B.T @ X @ A + S.T)
@@ -66,6 +139,13 @@ def dare(A, B, Q, R, S):
 
 def care(A, B, Q, R):
     """X of ``A^T X + X A - X B R^-1 B^T X + Q = 0``, stabilizing."""
+    if B.shape[1] > 1:
+        X = _care_doubling(A, B, Q, R)
+        if X is not None:
+            K = np.linalg.solve(R, B.T @ X)
+            if (_residual_ok(A.T @ X + X @ A - X @ B @ K + Q, X, A)
+                    and np.max(np.linalg.eigvals(A - B @ K).real) < 0.0):
+                return X
     X = _slycot("C", A, B, Q, R, np.zeros(B.shape))
     if X is not None:
         res = A.T @ X + X @ A - X @ B @ np.linalg.solve(R, B.T @ X) + Q
