@@ -1219,9 +1219,11 @@ class _MatrixSearch:
         # previous step's, while each step gets closer to the data and the
         # model is not yet exact (a score of _EXACT: 1e-6 dB; exact fits
         # level off at 1e-7 - 1e-6).  On the benchmark no step gained after
-        # one that did not.
+        # one that did not.  Only the first starting basis is relocated:
+        # where the denser one won (22 of the benchmark's orders), it won
+        # unrelocated, and its steps (80-90 states) cost the most.
         if (self.own_basis and self.opts["method"] == "lstsq"
-                and order < self.p * len(b0)):
+                and b0 is self.starts[0] and order < self.p * len(b0)):
             prev, G_cur = np.zeros(0, dtype=complex), G_hat
             for step in range(self.opts["relocate"]):
                 if e_best <= _EXACT:
