@@ -1112,6 +1112,8 @@ class _MatrixSearch:
                        [_matrix_basis(w, lam, ch["autos"], per_decade=k)
                         for k in (4, 8)])
         self._best = {}
+        self._attempts = {}       # (start index, order) -> attempt
+        self._candidates = {}     # (kind, degree, id(attempt)) -> candidate
         self._start_stages = {}   # id(start basis) -> stage(start basis)
 
     def positive_summand(self, b, notes, enforce=True):
@@ -1266,33 +1268,64 @@ class _MatrixSearch:
                     break
         return e_best, order, (basis, pr, H_raw, G_hat, bal), notes
 
-    def best(self, order):
-        """The best attempt over the starting bases (built once per order;
-        None below order 1)."""
+    def best(self, order, starts=None):
+        """The best attempt over the starting bases, or over the first
+        `starts` of them (None below order 1, or when those fail)."""
         if order is not None and order < 1:
             return None
+        k = len(self.starts) if starts is None else min(starts,
+                                                         len(self.starts))
         # small dense problems: one BLAS thread (as fit_spectrum, see _blas)
         with single_blas_thread():
-            return self._best_of_starts(order)
+            return self._best_of_starts(order, k)
 
-    def _best_of_starts(self, order):
-        if order not in self._best:
-            best = None
-            for b0 in self.starts:
-                try:
-                    res = self.attempt(b0, order)
-                except (ValueError, np.linalg.LinAlgError):
-                    if b0 is self.starts[-1] and best is None:
-                        raise
-                    continue
-                if best is None or res[0] < best[0]:
-                    best = res
-                if best[0] <= _ENOUGH:
-                    break
+    def candidate(self, key, res, build):
+        """``build()``, once per `key` and attempt `res` (the rows or the
+        cascade of a degree, met again when the other basis loses)."""
+        k = key + (id(res),)
+        if k not in self._candidates:
+            self._candidates[k] = build()
+        return self._candidates[k]
+
+    def _attempt(self, i, order):
+        """``attempt(starts[i], order)``, computed once (a failure too: it
+        is raised again)."""
+        key = (i, order)
+        if key not in self._attempts:
+            try:
+                self._attempts[key] = self.attempt(self.starts[i], order)
+            except (ValueError, np.linalg.LinAlgError) as err:
+                self._attempts[key] = err
+            else:
+                if order is None:   # the order it chose: the same attempt
+                    self._attempts.setdefault((i, self._attempts[key][1]),
+                                              self._attempts[key])
+        out = self._attempts[key]
+        if isinstance(out, Exception):
+            raise out
+        return out
+
+    def _best_of_starts(self, order, k):
+        full = k == len(self.starts)
+        if order in self._best:    # over all the bases already: no worse
+            return self._best[order]
+        best = None
+        for i in range(k):
+            try:
+                res = self._attempt(i, order)
+            except (ValueError, np.linalg.LinAlgError):
+                if full and i == k - 1 and best is None:
+                    raise
+                continue
+            if best is None or res[0] < best[0]:
+                best = res
+            if best[0] <= _ENOUGH:
+                break
+        if full:
             self._best[order] = best
             if order is None:
                 self._best[best[1]] = best
-        return self._best[order]
+        return best
 
 
 def _same_poles(a, b, rtol=1e-8):
@@ -1349,30 +1382,56 @@ def _with_relative_degree(search, order, ch):
 def _degree_candidates(search, n, ch, tried):
     """The better of the rows and the cascade at McMillan degree n:
     ``(score, n, how, G, attempt)`` or None; `tried` gets what each
-    scored."""
-    R = int(ch["r_auto"].sum())
-    cands = []
-    res = search.best(n)
-    if res is not None:
-        Gh = res[2][3]
-        A, B, C, D = (np.atleast_2d(np.asarray(m, dtype=float))
-                      for m in (Gh.A, Gh.B, Gh.C, Gh.D))
-        Gr = ct.ss(*_rows_with_prior(A, B, C, D, ch["Ws"], ch["r_auto"],
-                                     search.w))
-        ok = (np.all(np.linalg.eigvals(Gr.A).real < 0)
-              and np.all(_transmission_zeros(Gr).real < 0))
-        e = search.score(Gr, ch["Pk"]) if ok else np.inf
-        tried.append(f"rows at {n} states: " + (
-            f"{e:.3g}" if ok else "not minimum phase"))
-        cands.append((e, n, "rows", Gr, res))
-    res = None if cands and cands[0][0] <= _ENOUGH else search.best(n - R)
-    if res is not None:
-        Gc = ch["Wd"] * res[2][3]
-        e = search.score(Gc, ch["Pk"])
-        tried.append(f"cascade of the order-{n - R} model: {e:.3g}")
-        cands.append((e, n, "cascade", Gc, res))
-    cands = [c for c in cands if np.isfinite(c[0])]
+    scored.  Both are built from the first starting basis first; the other
+    basis is tried only if neither is within _ENOUGH."""
+    for starts in (1, None):
+        cands, notes = _rows_and_cascade(search, n, ch, starts)
+        if (starts is None or len(search.starts) == 1
+                or (cands and min(c[0] for c in cands) <= _ENOUGH)):
+            break
+    tried.extend(notes)
     return min(cands, key=lambda c: c[0]) if cands else None
+
+
+def _rows_and_cascade(search, n, ch, starts):
+    """The rows at n states and the cascade of the order-(n - R) model, the
+    cascade not tried when the rows are within _ENOUGH: the finite-scored
+    candidates and the notes of what each scored."""
+    R = int(ch["r_auto"].sum())
+    cands, notes = [], []
+    res = search.best(n, starts)
+    if res is not None:
+        cand, note = search.candidate(("rows", n), res, lambda: _rows(
+            search, n, ch, res))
+        notes.append(note)
+        cands.append(cand)
+    res = (None if cands and cands[0][0] <= _ENOUGH
+           else search.best(n - R, starts))
+    if res is not None:
+        def cascade():
+            Gc = ch["Wd"] * res[2][3]
+            e = search.score(Gc, ch["Pk"])
+            return ((e, n, "cascade", Gc, res),
+                    f"cascade of the order-{n - R} model: {e:.3g}")
+        cand, note = search.candidate(("cascade", n), res, cascade)
+        notes.append(note)
+        cands.append(cand)
+    return [c for c in cands if np.isfinite(c[0])], notes
+
+
+def _rows(search, n, ch, res):
+    """The rows candidate on the states of attempt `res` and its note."""
+    Gh = res[2][3]
+    A, B, C, D = (np.atleast_2d(np.asarray(m, dtype=float))
+                  for m in (Gh.A, Gh.B, Gh.C, Gh.D))
+    Gr = ct.ss(*_rows_with_prior(A, B, C, D, ch["Ws"], ch["r_auto"],
+                                 search.w))
+    ok = (np.all(np.linalg.eigvals(Gr.A).real < 0)
+          and np.all(_transmission_zeros(Gr).real < 0))
+    e = search.score(Gr, ch["Pk"]) if ok else np.inf
+    return ((e, n, "rows", Gr, res),
+            f"rows at {n} states: " + (f"{e:.3g}" if ok
+                                       else "not minimum phase"))
 
 
 def _matrix_fit(G_rot, best, search, ch, P, notes, opts, *, cycles,

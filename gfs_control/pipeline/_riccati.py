@@ -65,8 +65,8 @@ def _doubling(A, G, H, maxiter=64):
     a0 = max(float(np.abs(A).sum(0).max()), 1.0)
     for _ in range(maxiter):
         lu = sla.lu_factor(eye + G @ H, check_finite=False)
-        V1 = sla.lu_solve(lu, A, check_finite=False)
-        V2 = sla.lu_solve(lu, G, check_finite=False)
+        V = sla.lu_solve(lu, np.hstack([A, G]), check_finite=False)
+        V1, V2 = V[:, :n], V[:, n:]
         H_new = H + A.T @ H @ V1
         G = G + A @ V2 @ A.T
         A = A @ V1
