@@ -97,9 +97,16 @@ def _care_doubling(A, B, Q, R):
     # Wg = Ag^T + Q Ag^-1 G: A0 = I + 2g Wg^-T, G0 = 2g Ag^-1 G Wg^-1,
     # H0 = 2g Wg^-1 Q Ag^-1
     n = A.shape[0]
-    g = max(float(np.linalg.norm(A)) / np.sqrt(n), np.finfo(float).tiny)
     with np.errstate(all="ignore"):
         try:
+            # the shift near the geometric mean of the eigenvalues' sizes
+            # (estimated by ||A|| and 1/||A^-1||), so that the Cayley
+            # transform maps the smallest and the largest ones equally far
+            # inside the circle: fewer doubling steps
+            g = float(np.sqrt(np.abs(A).sum(0).max()
+                              / np.abs(np.linalg.inv(A)).sum(0).max()))
+            if not (np.isfinite(g) and g > 0.0):
+                return None
             G = B @ np.linalg.solve(R, B.T)
             Ag_i = np.linalg.inv(A - g * np.eye(n))
             W_i = np.linalg.inv(A.T - g * np.eye(n) + Q @ Ag_i @ G)
