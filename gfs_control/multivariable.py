@@ -78,6 +78,10 @@ _FLOOR = 0.1   # positivity floor: Phi_hat >= Phi / 10 (SISO: -10 dB)
 # the rows, is not tried (each costs more than the fit found; it could gain
 # only below this)
 _ENOUGH = 1e-3
+# A degree whose candidates from the first starting basis score above this
+# (ten times the tolerances) is not searched with the denser basis: where
+# that basis won on the benchmark it gained at most 5x (1.29 -> 0.276)
+_FAR = 10.0
 # A score this small (a millionth of the tolerances) is an exact fit: the
 # relocation steps stop (exact fits level off at 1e-7 - 1e-6 by rounding)
 _EXACT = 1e-6
@@ -1383,11 +1387,13 @@ def _degree_candidates(search, n, ch, tried):
     """The better of the rows and the cascade at McMillan degree n:
     ``(score, n, how, G, attempt)`` or None; `tried` gets what each
     scored.  Both are built from the first starting basis first; the other
-    basis is tried only if neither is within _ENOUGH."""
+    basis is tried only if the better of them is neither within _ENOUGH
+    nor beyond _FAR."""
     for starts in (1, None):
         cands, notes = _rows_and_cascade(search, n, ch, starts)
-        if (starts is None or len(search.starts) == 1
-                or (cands and min(c[0] for c in cands) <= _ENOUGH)):
+        e = min((c[0] for c in cands), default=np.inf)
+        if (starts is None or len(search.starts) == 1 or e <= _ENOUGH
+                or e > _FAR):
             break
     tried.extend(notes)
     return min(cands, key=lambda c: c[0]) if cands else None
