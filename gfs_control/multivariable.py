@@ -1126,7 +1126,7 @@ class _MatrixSearch:
         prob = MatrixLstsq(b, self.th_ls, self.P_ls, self.wt)
         c0 = prob.solve()
         Hc = spectral_summand(b, c0)
-        if is_positive_real(Hc, floor=self.margin):
+        if is_positive_real(Hc, floor=self.margin, expansion=(b, c0)):
             return PositiveRealFit(c0, Hc, None, 0, "none"), Hc
         if not enforce:
             return None

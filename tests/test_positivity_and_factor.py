@@ -34,6 +34,27 @@ def test_minimum_agrees_with_dense_sampling(seed):
                                        atol=1e-8 * np.abs(S).max())
 
 
+@pytest.mark.parametrize("p", [1, 2])
+@pytest.mark.parametrize("seed", range(6))
+def test_positive_real_through_the_expansion_agrees(seed, p):
+    # is_positive_real(expansion=(basis, c)) samples the spectrum through
+    # the basis expansion: the same verdict as from the state space, both
+    # against a dense sampling of the spectrum, at levels on either side
+    rng = np.random.default_rng(seed)
+    b = gfs.takenaka_malmquist([0.8, -0.3, 0.6 + 0.5j, 0.6 - 0.5j, 0.1, 0.7])
+    c = 0.4 * rng.standard_normal((len(b) + 1, p, p)) if p > 1 else \
+        0.4 * rng.standard_normal(len(b) + 1)
+    c[0] = c[0] + (1.0 + 0.3 * seed - 0.6) * (np.eye(p) if p > 1 else 1.0)
+    H = gfs.algorithm.spectral_summand(b, c)
+    S = gfs.algorithm.summand_spectrum(H, THETA[::10])
+    smin = S.min() if p == 1 else np.linalg.eigvalsh(S)[:, 0].min()
+    for floor in (smin - 0.05, smin + 0.05):
+        want = bool(smin > floor)
+        assert gfs.algorithm.is_positive_real(H, floor=floor) == want
+        assert gfs.algorithm.is_positive_real(H, floor=floor,
+                                              expansion=(b, c)) == want
+
+
 def test_narrow_dip_between_samples_is_found():
     # S = 1 - 1.02 P/P(0.7), P the Poisson kernel of poles 0.9999 e^{+-0.7j}:
     # negative only in a sliver around theta = 0.7 that a grid misses.

@@ -444,13 +444,15 @@ def spectrum_minimum(H, *, rtol=1e-10, maxiter=60):
     return SpectrumMinimum(best, where, summand=H)
 
 
-def _grid(A):
+def _grid(A, poles=None):
     """Angles where a test samples S first: a uniform grid with 16 points
     per state and the angles of the poles (none but 0 for an FIR
-    summand)."""
+    summand; `poles` if known)."""
     n = A.shape[0]
     grid = np.linspace(0.0, np.pi, 16 * (n + 1) + 1)
-    if n and not (np.all(np.triu(A) == 0) or np.all(np.tril(A) == 0)):
+    if poles is not None:
+        grid = np.union1d(grid, np.abs(np.angle(poles)))
+    elif n and not (np.all(np.triu(A) == 0) or np.all(np.tril(A) == 0)):
         grid = np.union1d(grid, np.abs(np.angle(np.linalg.eigvals(A))))
     return grid
 
@@ -466,7 +468,7 @@ def _sampled_minimum(H):
     return SpectrumMinimum(float(vals[k]), float(grid[k]), np.zeros(0))
 
 
-def is_positive_real(H, *, floor=0.0):
+def is_positive_real(H, *, floor=0.0, expansion=None):
     """True if ``2 Re H(e^{j theta}) > floor`` for every theta (exact test);
     for a p x p summand, if ``Phi(theta) > floor I``.
 
@@ -474,6 +476,11 @@ def is_positive_real(H, *, floor=0.0):
     crossing on the circle and one value above `floor` prove it by
     continuity.  A sample at or below `floor` on the grid of 16 points per
     state and at the angles of the poles disproves it without one.
+    ``expansion=(basis, coefficients)``, the expansion H was built from
+    (:func:`spectral_summand`), samples the spectrum through it
+    (:func:`spectrum_from_coefficients`) and takes the poles' angles from
+    the basis: the same values, for a p x p summand in about half the time
+    of its state space.
 
     Examples
     --------
@@ -491,7 +498,14 @@ def is_positive_real(H, *, floor=0.0):
     # the eigenproblem proves it; values at the ends, at the angles of the
     # poles and on a grid can only disprove it, and catch a pencil whose
     # eigenvalues are too ill-conditioned to land on the circle
-    if np.any(_spectrum_function(H)(_grid(A)) <= floor):
+    if expansion is None:
+        values = _spectrum_function(H)(_grid(A))
+    else:
+        basis, c = expansion
+        values = spectrum_from_coefficients(basis, c, _grid(A, basis.poles))
+        if values.ndim == 3:
+            values = np.linalg.eigvalsh(values)[:, 0]
+    if np.any(values <= floor):
         return False
     return bool(level_crossings(H, floor).size == 0)
 
