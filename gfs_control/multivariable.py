@@ -1283,12 +1283,13 @@ class _MatrixSearch:
         with single_blas_thread():
             return self._best_of_starts(order, k)
 
-    def candidate(self, key, res, build):
-        """``build()``, once per `key` and attempt `res` (the rows or the
-        cascade of a degree, met again when the other basis loses)."""
+    def candidate(self, key, res, build, *args):
+        """``build(self, *args, res)``, once per `key` and attempt `res`
+        (the rows or the cascade of a degree, met again when the other
+        basis loses)."""
         k = key + (id(res),)
         if k not in self._candidates:
-            self._candidates[k] = build()
+            self._candidates[k] = build(self, *args, res)
         return self._candidates[k]
 
     def _attempt(self, i, order):
@@ -1407,22 +1408,25 @@ def _rows_and_cascade(search, n, ch, starts):
     cands, notes = [], []
     res = search.best(n, starts)
     if res is not None:
-        cand, note = search.candidate(("rows", n), res, lambda: _rows(
-            search, n, ch, res))
+        cand, note = search.candidate(("rows", n), res, _rows, n, ch)
         notes.append(note)
         cands.append(cand)
     res = (None if cands and cands[0][0] <= _ENOUGH
            else search.best(n - R, starts))
     if res is not None:
-        def cascade():
-            Gc = ch["Wd"] * res[2][3]
-            e = search.score(Gc, ch["Pk"])
-            return ((e, n, "cascade", Gc, res),
-                    f"cascade of the order-{n - R} model: {e:.3g}")
-        cand, note = search.candidate(("cascade", n), res, cascade)
+        cand, note = search.candidate(("cascade", n), res, _cascade, n, ch)
         notes.append(note)
         cands.append(cand)
     return [c for c in cands if np.isfinite(c[0])], notes
+
+
+def _cascade(search, n, ch, res):
+    """The priors cascaded with the model of attempt `res` (n states in
+    all) and its note."""
+    Gc = ch["Wd"] * res[2][3]
+    e = search.score(Gc, ch["Pk"])
+    return ((e, n, "cascade", Gc, res), f"cascade of the order-"
+            f"{n - int(ch['r_auto'].sum())} model: {e:.3g}")
 
 
 def _rows(search, n, ch, res):
