@@ -53,7 +53,6 @@ from .pipeline import (bilinear, basis, response, coefficients, summand,
                        leakage, objective, vectfit, polish, refine, samples,
                        score, stages, band, likelihood)
 from . import selection, evidence, fitting, records
-from .multivariable import coherence_of, matrix_filter_spectrum  # noqa: F401
 
 #: The modules whose public names this namespace holds, in pipeline order.
 MODULES = (bilinear, basis, response, coefficients, summand, reduction,
@@ -62,5 +61,4 @@ MODULES = (bilinear, basis, response, coefficients, summand, reduction,
            evidence, fitting, records)
 
 __all__ = list(dict.fromkeys(
-    [n for m in MODULES for n in m.__all__ if n not in _FACE]
-    + ["matrix_filter_spectrum", "coherence_of"]))
+    [n for m in MODULES for n in m.__all__ if n not in _FACE]))

@@ -24,7 +24,7 @@ FLOORS = {
        if p.stem != "__init__"},
     "families.road": 2, "families.wind": 2, "families.waves": 2,
     "noise": 3, "result": 3,
-    "selection": 4, "evidence": 4, "multivariable": 4,
+    "selection": 4, "evidence": 4, "matrix_search": 4, "multivariable": 4,
     "fitting": 5, "records": 5,
     "simulate": 6, "batch": 6, "plotting": 6, "filter_io": 6,
     "vehicles.quartercar": 7, "vehicles.halfcar": 7, "cli": 7, "__main__": 8,

@@ -13,7 +13,8 @@ import scipy.linalg as sla
 import control as ct
 
 __all__ = ["ss_response", "evaluator", "as_statespace", "summand_spectrum",
-           "filter_spectrum", "band_power"]
+           "filter_spectrum", "band_power", "matrix_filter_spectrum",
+           "coherence_of"]
 
 
 def ss_response(sys, points, *, squeeze=True):
@@ -391,3 +392,55 @@ def band_power(A, B, C, D, edges):
     out = np.array([2.0 * np.real(C @ (-1j * (hi - lo)) @ right).item()
                     for lo, hi in zip(logs[:-1], logs[1:])])
     return np.where(width > 0, out + square, 0.0)
+
+
+def matrix_filter_spectrum(G, omega):
+    """Output spectrum ``G(j omega) G(j omega)^H`` of a p x m filter, (N, p, p).
+
+    For a discrete-time `G` the values at ``e^{j omega}`` are returned.
+
+    Examples
+    --------
+    >>> G = ct.ss(-1.0, [[1.0, 0.0]], [[1.0], [2.0]], [[0.0, 1.0], [1.0, 0.0]])
+    >>> Phi = gfs.algorithm.matrix_filter_spectrum(G, [0.0])
+    >>> Phi[0].real          # G(0) = [[1, 1], [3, 0]]
+    array([[2., 3.],
+           [3., 9.]])
+    """
+    w = np.asarray(omega, dtype=float).ravel()
+    pts = np.exp(1j * w) if ct.isdtime(G, strict=True) else 1j * w
+    F = ss_response(G, pts, squeeze=False)
+    return F @ np.conj(np.swapaxes(F, 1, 2))
+
+
+def coherence_of(Phi):
+    """Magnitude-squared coherence ``|Phi_ij|^2 / (Phi_ii Phi_jj)``, (N, p, p).
+
+    The definition of ``scipy.signal.coherence``; 1 on the diagonal.
+
+    Examples
+    --------
+    >>> Phi = np.array([[[4.0, 1.0], [1.0, 1.0]]])
+    >>> gfs.algorithm.coherence_of(Phi)[0]
+    array([[1.  , 0.25],
+           [0.25, 1.  ]])
+    """
+    Phi = np.asarray(Phi)
+    d = np.real(np.diagonal(Phi, axis1=1, axis2=2))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.abs(Phi) ** 2 / (d[:, :, None] * d[:, None, :])
+
+
+def _coherency(Phi):
+    d = np.sqrt(np.abs(np.real(np.diagonal(Phi, axis1=1, axis2=2))))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return Phi / (d[:, :, None] * d[:, None, :])
+
+
+def _transmission_zeros(G):
+    """Finite transmission zeros of a square StateSpace."""
+    A, B, C, D = (np.atleast_2d(np.asarray(m, dtype=float))
+                  for m in (G.A, G.B, G.C, G.D))
+    if np.linalg.cond(D) < 1e10:
+        return np.linalg.eigvals(A - B @ np.linalg.solve(D, C))
+    return np.asarray(ct.zeros(G), dtype=complex)
