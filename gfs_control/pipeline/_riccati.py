@@ -15,8 +15,8 @@ continuous-time algebraic Riccati equations", Linear Algebra Appl. 396,
 2005; the CARE through its Cayley transform), a dozen n x n solves and
 products that converge quadratically: 5-7 times faster than SG02AD's 2n QZ
 at those sizes (benchmarks/README.md).  It is kept only when it converged
-to the stabilizing solution (the doubled ``A_k`` vanished) and passes the
-same residual test; otherwise SLICOT and scipy solve as for one input.
+to the stabilizing solution (certified by the doubling identity, see
+:func:`_doubling`) and passes the same residual test; otherwise SLICOT and scipy solve as for one input.
 Single-input equations (the scalar pipeline) go to SLICOT first, so that
 its results stay as they were.
 """
@@ -58,14 +58,23 @@ def _slycot(dico, A, B, Q, R, S):
 
 def _doubling(A, G, H, maxiter=64):
     """Stabilizing X of ``X = H + A^T X (I + G X)^-1 A`` by doubling, or
-    None: ``A_k`` (the closed loop's 2^k-th power) must vanish and ``H_k``
-    settle to rounding within `maxiter` steps."""
+    None.
+
+    ``H_k`` must settle to rounding and ``A_k`` vanish within `maxiter`
+    steps, and the limit must be the stabilizing solution: for a solution
+    X with closed loop ``S = (I + G X)^-1 A``, ``(I + G_k X)^-1 A_k =
+    S^(2^k)`` (the doubling identity), so a norm of that product below 1
+    proves ``rho(S) < 1``; it is asked to be below 1e-3.  (A limit that is
+    another solution has ``rho(S) >= 1`` and a product that does not
+    vanish.)
+    """
     n = A.shape[0]
     eye = np.eye(n)
     a0 = max(float(np.abs(A).sum(0).max()), 1.0)
     for _ in range(maxiter):
-        lu = sla.lu_factor(eye + G @ H, check_finite=False)
-        V = sla.lu_solve(lu, np.hstack([A, G]), check_finite=False)
+        # numpy's solve: a singular matrix raises LinAlgError (the callers
+        # return None), with no LinAlgWarning as scipy's LU would give
+        V = np.linalg.solve(eye + G @ H, np.hstack([A, G]))
         V1, V2 = V[:, :n], V[:, n:]
         H_new = H + A.T @ H @ V1
         G = G + A @ V2 @ A.T
@@ -76,7 +85,9 @@ def _doubling(A, G, H, maxiter=64):
         H = H_new
         if (step <= 1e-14 * float(np.abs(H).max())
                 and float(np.abs(A).sum(0).max()) <= 1e-8 * a0):
-            return (H + H.T) / 2.0
+            X = (H + H.T) / 2.0
+            T = np.linalg.solve(eye + G @ X, A)
+            return X if float(np.abs(T).sum(0).max()) <= 1e-3 else None
     return None
 
 
@@ -123,9 +134,8 @@ def dare(A, B, Q, R, S):
         X = _dare_doubling(A, B, Q, R, S)
         if X is not None:
             K = np.linalg.solve(B.T @ X @ B + R, B.T @ X @ A + S.T)
-            if (_residual_ok(A.T @ X @ A - X - (A.T @ X @ B + S) @ K + Q, X,
-                             A)
-                    and np.max(np.abs(np.linalg.eigvals(A - B @ K))) < 1.0):
+            if _residual_ok(A.T @ X @ A - X - (A.T @ X @ B + S) @ K + Q, X,
+                            A):
                 return X
     X = _slycot("D", A, B, Q, R, S)
     if X is not None:
@@ -150,8 +160,7 @@ def care(A, B, Q, R):
         X = _care_doubling(A, B, Q, R)
         if X is not None:
             K = np.linalg.solve(R, B.T @ X)
-            if (_residual_ok(A.T @ X + X @ A - X @ B @ K + Q, X, A)
-                    and np.max(np.linalg.eigvals(A - B @ K).real) < 0.0):
+            if _residual_ok(A.T @ X + X @ A - X @ B @ K + Q, X, A):
                 return X
     X = _slycot("C", A, B, Q, R, np.zeros(B.shape))
     if X is not None:
