@@ -62,7 +62,7 @@ import numpy as np
 import control as ct
 
 import gfs_control as gfs
-from gfs_control.multivariable import _transmission_zeros
+from gfs_control.pipeline.response import _transmission_zeros
 
 
 def two_track(coherence):

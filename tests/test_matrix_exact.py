@@ -12,7 +12,8 @@ import control as ct
 import pytest
 
 import gfs_control as gfs
-from gfs_control.multivariable import _transmission_zeros, fit_matrix_spectrum
+from gfs_control import fit_matrix_spectrum
+from gfs_control.pipeline.response import _transmission_zeros
 
 W = np.logspace(-2, 2, 160)
 

@@ -12,7 +12,7 @@ from scipy.integrate import quad
 from scipy.stats import ortho_group
 
 import gfs_control as gfs
-from gfs_control.multivariable import _transmission_zeros
+from gfs_control.pipeline.response import _transmission_zeros
 
 W = np.logspace(-2, 2, 100)
 
