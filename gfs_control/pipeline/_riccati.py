@@ -16,7 +16,8 @@ continuous-time algebraic Riccati equations", Linear Algebra Appl. 396,
 products that converge quadratically: 5-7 times faster than SG02AD's 2n QZ
 at those sizes (benchmarks/README.md).  It is kept only when it converged
 to the stabilizing solution (certified by the doubling identity, see
-:func:`_doubling`) and passes the same residual test; otherwise SLICOT and scipy solve as for one input.
+:func:`_doubling`) and passes the same residual test; otherwise SLICOT
+and scipy solve as for one input.
 Single-input equations (the scalar pipeline) go to SLICOT first, so that
 its results stay as they were.
 """
@@ -127,21 +128,34 @@ def _care_doubling(A, B, Q, R):
             return None
 
 
+def _dare_solved(X, A, B, Q, R, S):
+    """True if X (or None) solves the DARE of :func:`dare` to the residual
+    test."""
+    if X is None:
+        return False
+    K = np.linalg.solve(B.T @ X @ B + R, B.T @ X @ A + S.T)
+    return _residual_ok(A.T @ X @ A - X - (A.T @ X @ B + S) @ K + Q, X, A)
+
+
+def _care_solved(X, A, B, Q, R):
+    """True if X (or None) solves the CARE of :func:`care` to the residual
+    test."""
+    if X is None:
+        return False
+    res = A.T @ X + X @ A - X @ B @ np.linalg.solve(R, B.T @ X) + Q
+    return _residual_ok(res, X, A)
+
+
 def dare(A, B, Q, R, S):
     """X of ``A^T X A - X - (A^T X B + S)(B^T X B + R)^-1 (B^T X A + S^T)
     + Q = 0``, stabilizing; None if neither solver finds one."""
     if B.shape[1] > 1:
         X = _dare_doubling(A, B, Q, R, S)
-        if X is not None:
-            K = np.linalg.solve(B.T @ X @ B + R, B.T @ X @ A + S.T)
-            if _residual_ok(A.T @ X @ A - X - (A.T @ X @ B + S) @ K + Q, X,
-                            A):
-                return X
-    X = _slycot("D", A, B, Q, R, S)
-    if X is not None:
-        K = np.linalg.solve(B.T @ X @ B + R, B.T @ X @ A + S.T)
-        if _residual_ok(A.T @ X @ A - X - (A.T @ X @ B + S) @ K + Q, X, A):
+        if _dare_solved(X, A, B, Q, R, S):
             return X
+    X = _slycot("D", A, B, Q, R, S)
+    if _dare_solved(X, A, B, Q, R, S):
+        return X
     if not all(np.all(np.isfinite(M)) for M in (A, B, Q, R, S)):
         return None
     try:
@@ -158,13 +172,9 @@ def care(A, B, Q, R):
     """X of ``A^T X + X A - X B R^-1 B^T X + Q = 0``, stabilizing."""
     if B.shape[1] > 1:
         X = _care_doubling(A, B, Q, R)
-        if X is not None:
-            K = np.linalg.solve(R, B.T @ X)
-            if _residual_ok(A.T @ X + X @ A - X @ B @ K + Q, X, A):
-                return X
-    X = _slycot("C", A, B, Q, R, np.zeros(B.shape))
-    if X is not None:
-        res = A.T @ X + X @ A - X @ B @ np.linalg.solve(R, B.T @ X) + Q
-        if _residual_ok(res, X, A):
+        if _care_solved(X, A, B, Q, R):
             return X
+    X = _slycot("C", A, B, Q, R, np.zeros(B.shape))
+    if _care_solved(X, A, B, Q, R):
+        return X
     return sla.solve_continuous_are(A, B, Q, R)
