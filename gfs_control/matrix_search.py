@@ -277,19 +277,24 @@ class _MatrixSearch:
         nmax = int(np.sum(bal[1] > 1e3 * np.finfo(float).eps * len(bal[1])))
         return pr_, Hraw, G_full, bal, nmax, notes
 
-    def start_stage(self, b0):
-        """``stage(b0)`` of a starting basis, computed once for every order
-        (a failure too: it is raised again)."""
-        key = id(b0)
-        if key not in self._start_stages:
+    @staticmethod
+    def _once(store, key, compute):
+        """``compute()``, stored under `key`: computed once (a failure
+        too: it is raised again)."""
+        if key not in store:
             try:
-                self._start_stages[key] = self.stage(b0)
+                store[key] = compute()
             except (ValueError, np.linalg.LinAlgError) as err:
-                self._start_stages[key] = err
-        out = self._start_stages[key]
+                store[key] = err
+        out = store[key]
         if isinstance(out, Exception):
             raise out
         return out
+
+    def start_stage(self, b0):
+        """``stage(b0)`` of a starting basis, computed once for every
+        order."""
+        return self._once(self._start_stages, id(b0), lambda: self.stage(b0))
 
     @staticmethod
     def truncate(G_full, bal, n):
@@ -396,21 +401,12 @@ class _MatrixSearch:
         return self._candidates[k]
 
     def _attempt(self, i, order):
-        """``attempt(starts[i], order)``, computed once (a failure too: it
-        is raised again)."""
-        key = (i, order)
-        if key not in self._attempts:
-            try:
-                self._attempts[key] = self.attempt(self.starts[i], order)
-            except (ValueError, np.linalg.LinAlgError) as err:
-                self._attempts[key] = err
-            else:
-                if order is None:   # the order it chose: the same attempt
-                    self._attempts.setdefault((i, self._attempts[key][1]),
-                                              self._attempts[key])
-        out = self._attempts[key]
-        if isinstance(out, Exception):
-            raise out
+        """``attempt(starts[i], order)``, computed once; with ``order=None``
+        also stored under the order it chose (the same attempt)."""
+        out = self._once(self._attempts, (i, order),
+                         lambda: self.attempt(self.starts[i], order))
+        if order is None:
+            self._attempts.setdefault((i, out[1]), out)
         return out
 
     def _best_of_starts(self, order, k):
