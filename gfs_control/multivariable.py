@@ -193,19 +193,9 @@ class MatrixSpectrumFit(SpectrumFit):
         if band is not None:
             lo, hi = _band_edges(band)
             return self._powers([lo, hi])[0]
-        from .noise import stationary_covariance
+        from .noise import _output_covariance
 
-        G = self.G_ss
-        p = G.noutputs
-        if G.nstates == 0:
-            cov = np.zeros((p, p))
-        else:
-            C = np.atleast_2d(np.asarray(G.C, dtype=float))
-            cov = C @ stationary_covariance(G, self.noise_intensity) @ C.T
-        feed = np.any(np.atleast_2d(np.asarray(G.D)) != 0, axis=1)
-        cov[feed, :] = np.inf
-        cov[:, feed] = np.inf
-        return cov
+        return _output_covariance(self.G_ss, self.noise_intensity)[0]
 
     def _powers(self, edges):
         """:meth:`variance` in each band between consecutive `edges` (the

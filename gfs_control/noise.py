@@ -102,6 +102,25 @@ def stationary_covariance(sys, intensity=1.0):
     return (P + P.T) / 2.0
 
 
+def _output_covariance(sys, intensity=1.0):
+    """Output covariance ``C P C^T`` of `sys` driven by white noise of
+    `intensity`, infinite in the rows and columns of outputs with a direct
+    feedthrough of the noise: ``(cov, P, feed)``, `P` from
+    :func:`stationary_covariance` (which checks stability) and `feed` the
+    outputs with a feedthrough."""
+    C = np.atleast_2d(np.asarray(sys.C, dtype=float))
+    D = np.atleast_2d(np.asarray(sys.D, dtype=float))
+    if sys.nstates == 0:
+        P, cov = np.zeros((0, 0)), np.zeros((D.shape[0], D.shape[0]))
+    else:
+        P = stationary_covariance(sys, intensity)
+        cov = C @ P @ C.T
+    feed = np.any(D != 0, axis=1)
+    cov[feed, :] = np.inf
+    cov[:, feed] = np.inf
+    return cov, P, feed
+
+
 def _intensity_matrix(intensity, m):
     try:
         q = np.asarray(intensity, dtype=float)

@@ -28,7 +28,7 @@ import numpy as np
 import control as ct
 
 from ..families.road import spatial_to_temporal_filter, _positive
-from ..noise import stationary_covariance
+from ..noise import _output_covariance
 from ..simulate import (_filter_and_intensity, simulate_profile,
                        white_noise_response)
 
@@ -212,13 +212,7 @@ def half_car_study(G_road, v, car=None, *, psd=None, duration=None,
         inplist=[f"road.w[{i}]" for i in range(m)],
         inputs=[f"w[{i}]" for i in range(m)],
         outlist=[f"car.{y}" for y in outputs], outputs=outputs, name="ride")
-    P = stationary_covariance(sys, q)
-    C = np.atleast_2d(np.asarray(sys.C, dtype=float))
-    D = np.atleast_2d(np.asarray(sys.D, dtype=float))
-    cov = C @ P @ C.T
-    feed = np.any(D != 0, axis=1)
-    cov[feed, :] = np.inf
-    cov[:, feed] = np.inf
+    cov, _, feed = _output_covariance(sys, q)
     rms = np.sqrt(np.diag(cov))
     rms_sim = None
     if duration is not None:
@@ -228,6 +222,7 @@ def half_car_study(G_road, v, car=None, *, psd=None, duration=None,
         dt = _positive("dt", dt)
         t = np.arange(0.0, duration + dt / 2, dt)
         keep = np.flatnonzero(~feed)
+        C = np.atleast_2d(np.asarray(sys.C, dtype=float))
         sub = ct.ss(sys.A, sys.B, C[keep], np.zeros((keep.size, m)))
         y = white_noise_response(sub, t, intensity=q, seed=seed).outputs
         rms_sim = np.full(len(outputs), np.nan)

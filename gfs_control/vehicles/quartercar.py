@@ -32,7 +32,7 @@ import numpy as np
 import control as ct
 
 from ..families.road import spatial_to_temporal_filter, _positive
-from ..noise import _check_stationary, _stable_ss, stationary_covariance
+from ..noise import _check_stationary, _output_covariance, _stable_ss
 from ..simulate import (MAX_SAMPLES, white_noise_response, _check_max_samples,
                        _filter_and_intensity, _n_samples, _rng)
 
@@ -244,13 +244,7 @@ def ride_study(G_road, v, car=None, *, psd=None, duration=None, dt=None,
         inplist=["road.w"], inputs=["w"],
         outlist=[f"car.{y}" for y in outputs], outputs=outputs,
         name="ride")
-    P = stationary_covariance(sys, q)  # also checks stability
-    C = np.atleast_2d(np.asarray(sys.C, dtype=float))
-    D = np.atleast_2d(np.asarray(sys.D, dtype=float))
-    cov = C @ P @ C.T
-    feed = np.any(D != 0, axis=1)
-    cov[feed, :] = np.inf
-    cov[:, feed] = np.inf
+    cov, P, feed = _output_covariance(sys, q)  # also checks stability
     if feed.any():
         names = [outputs[i] for i in np.flatnonzero(feed)]
         warnings.warn(
@@ -269,6 +263,7 @@ def ride_study(G_road, v, car=None, *, psd=None, duration=None, dt=None,
         t = dt * np.arange(_n_samples(duration, dt, "duration", "dt",
                                       max_samples))
         keep = np.flatnonzero(~feed)
+        C = np.atleast_2d(np.asarray(sys.C, dtype=float))
         sub = ct.ss(sys.A, sys.B, C[keep], np.zeros((keep.size, 1)),
                     outputs=[outputs[i] for i in keep], name="ride")
         response = white_noise_response(sub, t, intensity=q, seed=rng)
