@@ -234,10 +234,11 @@ class _MatrixSearch:
         if not enforce:
             return None
         positivity = self.opts["positivity"]
-        # the note's minimum on a grid: the exact search (level sets and a
-        # bounded polish) cost up to 0.2 s a summand, 4 times its factor
+        # the note's minimum on the test's grid: the exact search (level
+        # sets and a bounded polish) cost up to 0.2 s a summand, 4 times
+        # its factor
         m = (spectrum_minimum(Hc) if positivity == "raise"
-             else _sampled_minimum(Hc))
+             else _sampled_minimum(Hc, expansion=(b, c0)))
         where = float(theta_to_omega(m.theta, self.lam))
         if positivity == "raise":
             raise NotPositiveRealError.at_minimum(

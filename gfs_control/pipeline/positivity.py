@@ -168,10 +168,22 @@ def _fir_cosines(A, B, C, D):
     return a
 
 
-def _spectrum_function(H):
+def _lowest(Phi):
+    """The smallest eigenvalue of each Hermitian matrix of `Phi`, (N,)."""
+    return np.linalg.eigvalsh(Phi)[:, 0]
+
+
+def _spectrum_function(H, expansion=None):
     """``theta -> S(theta)`` for arrays of angles: a Chebyshev sum (Clenshaw)
-    for an FIR summand, the Schur-form evaluator otherwise; for a p x p
-    summand the smallest eigenvalue of ``Phi(theta)``."""
+    for an FIR summand, the Schur-form evaluator otherwise, or through the
+    ``expansion=(basis, coefficients)`` H was built from
+    (:func:`spectrum_from_coefficients`); for a p x p summand the smallest
+    eigenvalue of ``Phi(theta)``."""
+    if expansion is not None:
+        basis, c = expansion
+        if np.ndim(c) == 3:
+            return lambda t: _lowest(spectrum_from_coefficients(basis, c, t))
+        return lambda t: spectrum_from_coefficients(basis, c, t)
     A, B, C, D = _abcd(H)
     a = _fir_cosines(A, B, C, D) if A.shape[0] else None
     if a is not None:
@@ -181,7 +193,7 @@ def _spectrum_function(H):
     if D.shape[0] > 1:
         def smallest(t):
             F = ev(np.exp(1j * np.atleast_1d(np.asarray(t, dtype=float))))
-            return np.linalg.eigvalsh(F + np.conj(np.swapaxes(F, 1, 2)))[:, 0]
+            return _lowest(F + np.conj(np.swapaxes(F, 1, 2)))
         return smallest
     return lambda t: 2.0 * ev(
         np.exp(1j * np.atleast_1d(np.asarray(t, dtype=float)))).real
@@ -457,13 +469,15 @@ def _grid(A, poles=None):
     return grid
 
 
-def _sampled_minimum(H):
+def _sampled_minimum(H, expansion=None):
     """The smallest value of the spectrum on the grid :func:`spectrum_minimum`
     starts from (:func:`_grid`), with no eigenproblem: for the message of a
-    failure whose caller has tested positivity already."""
+    failure whose caller has tested positivity already (on the same grid,
+    through the same `expansion` as :func:`is_positive_real`)."""
     H = _summand(H)
-    grid = _grid(np.atleast_2d(np.asarray(H.A, dtype=float)))
-    vals = _spectrum_function(H)(grid)
+    grid = _grid(np.atleast_2d(np.asarray(H.A, dtype=float)),
+                 None if expansion is None else expansion[0].poles)
+    vals = _spectrum_function(H, expansion)(grid)
     k = int(np.argmin(vals))
     return SpectrumMinimum(float(vals[k]), float(grid[k]), np.zeros(0))
 
@@ -498,14 +512,8 @@ def is_positive_real(H, *, floor=0.0, expansion=None):
     # the eigenproblem proves it; values at the ends, at the angles of the
     # poles and on a grid can only disprove it, and catch a pencil whose
     # eigenvalues are too ill-conditioned to land on the circle
-    if expansion is None:
-        values = _spectrum_function(H)(_grid(A))
-    else:
-        basis, c = expansion
-        values = spectrum_from_coefficients(basis, c, _grid(A, basis.poles))
-        if values.ndim == 3:
-            values = np.linalg.eigvalsh(values)[:, 0]
-    if np.any(values <= floor):
+    grid = _grid(A, None if expansion is None else expansion[0].poles)
+    if np.any(_spectrum_function(H, expansion)(grid) <= floor):
         return False
     return bool(level_crossings(H, floor).size == 0)
 
