@@ -42,6 +42,14 @@ VARIANCE_RTOL = 0.2
 #: :func:`held_below`: the level's tolerance in the refinement (dB), and the
 #: free fit's error up to which it counts as exact (and is kept as it is).
 HELD_TOL_DB, EXACT_DB = FLAT_DB / 3, 1e-6
+
+#: Most Levenberg-Marquardt steps of the polish that holds the level: the
+#: L4 loss of ``ToleratedError`` converges slowly.  At 80 steps (the
+#: refinement's default) the paper's road at order 8 stopped at the cap,
+#: 0.046 dB, with OpenBLAS's Haswell, SkylakeX and Zen kernels, and converged
+#: in 61 steps to 0.038 dB with its Sandybridge ones; at 200 it converges on
+#: all (178 steps, 0.039 dB).
+HELD_STEPS = 200
 _DB = 10.0 / np.log(10.0)   # dB per neper of power
 #: ... and when more than this fraction of ``fit.variance()`` lies outside
 #: the band.
@@ -75,8 +83,8 @@ def held_below(roots, samples, data, error_db):
     the data in units of the free fit's largest one, on the extension in
     ``HELD_TOL_DB`` (a third of ``FLAT_DB``).  The level is a promise to
     ``FLAT_DB``, not a datum: what the extension need not be held to, the
-    data get.  On the paper's road at order 8 this is 0.038 dB in the band
-    (the flat fit 0.072 dB, the free one 0.026 dB but, rising below the
+    data get.  On the paper's road at order 8 this is 0.038-0.039 dB in the
+    band (the flat fit 0.072 dB, the free one 0.026 dB but, rising below the
     band, with 186 times the flat fit's variance).
 
     Parameters
@@ -111,8 +119,8 @@ def held_below(roots, samples, data, error_db):
     >>> data = gfs.algorithm.Scorer(smp.w, smp.s)
     >>> held = held_below(free._roots, gfs.algorithm.extend_below(smp, "flat"),
     ...                   data, free.score.max_db)
-    >>> round(free.score.max_db, 3), round(data(held).max_db, 3)
-    (0.026, 0.038)
+    >>> bool(free.score.max_db < data(held).max_db < 0.04)
+    True
     """
     if not error_db > EXACT_DB:
         return None
@@ -122,7 +130,8 @@ def held_below(roots, samples, data, error_db):
     try:
         res = refine_filter(roots.zeros, roots.poles, roots.gain,
                             samples.w[ok], samples.s[ok], loss=loss,
-                            starts="given", max_points=int(np.sum(ok)))
+                            starts="given", max_points=int(np.sum(ok)),
+                            max_steps=HELD_STEPS)
     except (ValueError, np.linalg.LinAlgError):
         return None
     held = data.fit_gain(Roots(res.zeros, res.poles, res.gain))
