@@ -99,27 +99,43 @@ def _slots(shape):
             np.r_[np.ones(nzf), -np.ones(npf)], iw.astype(int) + 1)
 
 
-def _log_spectrum(x, shape, w2):
-    """``ln |G(j omega)|^2`` and its Jacobian in the log parameters."""
+def _log_spectrum(x, shape, w2, chain=None):
+    """``ln |G(j omega)|^2`` and its Jacobian in the log parameters.
+
+    With ``chain=(g, h)`` (one number per second-order section each) the
+    Jacobian is that of the refinement's parameters ``y`` instead, in which
+    ``log zeta = log(zeta_req(wn) + exp(y_z))``: the columns of a section's
+    ``log zeta`` are multiplied by ``h = d log zeta / d y_z`` and those of its
+    ``log wn`` get ``g = d log zeta / d log wn`` times them
+    (:meth:`FilterResiduals.log_spectrum`), without a second pass over J.
+    """
     e = np.exp(np.minimum(np.maximum(x, -300.0), 300.0))
     iw, i1, s2, s1, iz = _slots(shape)
-    w2c = w2[:, None]
-    J = np.empty((w2.size, x.size))   # every column is set below
-    J[:, -1] = 2.0
-    wn, z = e[iw], e[iz]
-    a1, a0 = 2.0 * z * wn, wn * wn
-    q = a0 - w2c
-    t = a1 * a1 * w2c
-    d = q * q + t
-    j1 = s2 * (2.0 * t / d)                       # d/d log a1 (= d/d log zeta)
-    j0 = s2 * (2.0 * q * a0 / d)                  # d/d log a0
-    J[:, iw] = j1 + 2.0 * j0                      # d/d log wn
-    J[:, iz] = j1
-    c2 = e[i1] ** 2
-    d1 = w2c + c2
-    J[:, i1] = s1 * (2.0 * c2 / d1)
-    val = (2.0 * x[-1] + np.log(d) @ s2 + np.log(d1) @ s1)
-    return val, J
+    # computed as (parameter, frequency): numpy's inner loops then run over
+    # the frequencies, not over the few sections; J is returned transposed
+    JT = np.empty((x.size, w2.size))   # every row is set below
+    JT[-1] = 2.0
+    val = np.full(w2.size, 2.0 * x[-1])
+    if iw.size:
+        wn, z = e[iw], e[iz]
+        a1, a0 = 2.0 * z * wn, wn * wn
+        q = a0[:, None] - w2
+        t = (a1 * a1)[:, None] * w2
+        d = q * q + t
+        rd = 2.0 / d
+        j1 = t * rd                 # d/d log a1 (= d/d log zeta), unsigned
+        g, h = (0.0, 1.0) if chain is None else chain
+        # d/d log wn = d/d log a1 + 2 d/d log a0, with 2 q a0 / d the latter
+        JT[iw] = j1 * (s2 * (1.0 + g))[:, None] \
+            + (q * rd) * (2.0 * s2 * a0)[:, None]
+        JT[iz] = j1 * (s2 * h)[:, None]
+        val += s2 @ np.log(d)
+    if i1.size:
+        c2 = e[i1] ** 2
+        d1 = c2[:, None] + w2
+        JT[i1] = (2.0 * s1 * c2)[:, None] / d1
+        val += s1 @ np.log(d1)
+    return val, JT.T
 
 
 def _binned(omega, S, max_points):
@@ -394,11 +410,14 @@ class FilterResiduals:
         """``v`` (:meth:`log_expectation`) and ``dv/dy``."""
         iw, _, _, _, iz = _slots(shape)
         x, zr, dlzr = self._to_x(y, shape)
-        v, J = self.log_expectation(x, shape)
         z = np.exp(x[iz])
+        g, h = zr * dlzr / z, np.exp(y[iz]) / z   # d log zeta / d (log wn, y_z)
+        if self.leak is None:
+            return _log_spectrum(x, shape, self._w2, chain=(g, h))
+        v, J = self.log_expectation(x, shape)
         Jz = J[:, iz]          # a copy (fancy indexing)
-        J[:, iz] = Jz * (np.exp(y[iz]) / z)
-        J[:, iw] += Jz * (zr * dlzr / z)
+        J[:, iz] = Jz * h
+        J[:, iw] += Jz * g
         return v, J
 
     def __call__(self, y, shape):

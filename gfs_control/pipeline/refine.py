@@ -205,6 +205,13 @@ _EXACT_DB = 1e-9
 #: multiplicative noise about 0.2 dB.
 LAWSON_NOISE_DB = 0.05
 
+#: Lawson rounds after the least-squares fit, by objective.
+LAWSON_ROUNDS = {"lsq": 16, "minimax": 30}
+
+#: The least-squares polish on samples of a spectrum stops once its cost has
+#: gained less than this fraction over 6 steps.
+CLEAN_REL_GAIN = 1e-6
+
 
 def refine_filter(zeros, poles, gain, omega, S, *, objective="lsq",
                   max_steps=None, max_points=1024, starts="both",
@@ -355,8 +362,8 @@ def refine_filter(zeros, poles, gain, omega, S, *, objective="lsq",
     # (Lawson's rounds chase the largest error: not on samples with noise,
     # even below the pipeline's NOISY_DB, where that error is the noise's)
     rounds = 0 if (custom or not prob.clean
-                   or prob.noise_db > LAWSON_NOISE_DB) else (
-        30 if objective == "minimax" else 16)
+                   or prob.noise_db > LAWSON_NOISE_DB) else \
+        LAWSON_ROUNDS[objective]
     scale = prob.weights * _DB
 
     def key(y, shape):
@@ -406,7 +413,7 @@ def refine_filter(zeros, poles, gain, omega, S, *, objective="lsq",
         # rounds, and so the result, to rounding); on an estimate the stop
         # at a 0.1 % gain over 6 steps keeps the fit off the noise
         y = levenberg_marquardt(fun, y, lo, hi, max_iter=steps,
-                                rel_gain=1e-6 if prob.clean else 1e-3,
+                                rel_gain=CLEAN_REL_GAIN if prob.clean else 1e-3,
                                 done=done).y
         if rounds and not done(y):
             # a fixed number of rounds (no stop on the gain): the path, and

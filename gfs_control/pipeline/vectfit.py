@@ -158,16 +158,17 @@ def vector_fit(w, log_samples, weights, zeros, poles, *, iterations=8,
     S = np.exp(ls - ls.max())
     q = _pairs_sorted(-poles ** 2 / xs)
     c = np.ones(x.size)
+    ones = np.ones(x.size)
     best, prev = None, np.inf
     for it in range(1, iterations + 1):
         Phi, A, b = _partial_fractions(x, q)
-        An = np.c_[Phi, np.ones(x.size)] if rd == 0 else Phi
-        M = np.c_[An * (wt * c / S)[:, None], -Phi * (wt * c)[:, None]]
+        An = np.column_stack((Phi, ones)) if rd == 0 else Phi
+        M = np.hstack((An * (wt * c / S)[:, None], -Phi * (wt * c)[:, None]))
         rhs = wt * c
         if rd >= 2:
             C = _moments(A, b, rd - 1)
-            M = np.r_[M, 1e6 * np.c_[C, np.zeros(C.shape)]]
-            rhs = np.r_[rhs, np.zeros(C.shape[0])]
+            M = np.vstack((M, 1e6 * np.hstack((C, np.zeros(C.shape)))))
+            rhs = np.concatenate((rhs, np.zeros(C.shape[0])))
         with np.errstate(all="ignore"):
             sol = _solve(M, rhs)
             if not np.all(np.isfinite(sol)):
@@ -179,13 +180,13 @@ def vector_fit(w, log_samples, weights, zeros, poles, *, iterations=8,
         if not np.all(np.isfinite(q)) or np.any(q == 0):
             break
         Phi, A, b = _partial_fractions(x, q)
-        An = np.c_[Phi, np.ones(x.size)] if rd == 0 else Phi
+        An = np.column_stack((Phi, ones)) if rd == 0 else Phi
         Mn = An * (wt * c / S)[:, None]
         rn = wt * c
         if rd >= 2:
             C = _moments(A, b, rd - 1)
-            Mn = np.r_[Mn, 1e6 * C]
-            rn = np.r_[rn, np.zeros(C.shape[0])]
+            Mn = np.vstack((Mn, 1e6 * C))
+            rn = np.concatenate((rn, np.zeros(C.shape[0])))
         with np.errstate(all="ignore"):
             res = _solve(Mn, rn)
         fit = An @ res
