@@ -205,12 +205,22 @@ _EXACT_DB = 1e-9
 #: multiplicative noise about 0.2 dB.
 LAWSON_NOISE_DB = 0.05
 
-#: Lawson rounds after the least-squares fit, by objective.
+#: Lawson rounds after the least-squares fit, by objective (8 for 'lsq'
+#: instead of 16 saved about 8 % of the quick benchmark's time, but left
+#: the ocean-waves notebook's heave filter behind Fossen's model on one
+#: output, and a JONSWAP order-4 fit without the resonance whose variance
+#: tests/test_numbers.py warns of).
 LAWSON_ROUNDS = {"lsq": 16, "minimax": 30}
 
+#: Pole relocations of the vector fitting that starts each search.
+VF_ITERATIONS = 5
+
 #: The least-squares polish on samples of a spectrum stops once its cost has
-#: gained less than this fraction over 6 steps.
-CLEAN_REL_GAIN = 1e-6
+#: gained less than this fraction over 6 steps: with 1e-6 the quick benchmark
+#: took about 6 % longer (in one process, alternating), and no error of its
+#: 72 fits was lower by more than 0.005 dB or 1 % (jonswap-0.2-3 r=2 is
+#: 21.2 dB with 1e-4 against 22.2 dB).
+CLEAN_REL_GAIN = 1e-4
 
 
 def refine_filter(zeros, poles, gain, omega, S, *, objective="lsq",
@@ -241,7 +251,8 @@ def refine_filter(zeros, poles, gain, omega, S, *, objective="lsq",
     objective : {'lsq', 'minimax'}
         'lsq': the RMS dB error, followed on samples of a spectrum (no
         estimate's window, a :func:`noise_level` of at most
-        ``LAWSON_NOISE_DB = 0.05`` dB) by a short Lawson phase (16 rounds);
+        ``LAWSON_NOISE_DB = 0.05`` dB) by a short Lawson phase (16 rounds,
+        ``LAWSON_ROUNDS``);
         'minimax': the same with a longer one (30 rounds) and the start at
         `features`.
     max_steps : int, optional
@@ -390,7 +401,8 @@ def refine_filter(zeros, poles, gain, omega, S, *, objective="lsq",
             return best
         # vector fitting has no window model: not on a leaking estimate
         vf = None if (custom or prob.leak is not None) else vector_fit(
-            prob.w, prob.log_samples, prob.weights, z, p, iterations=5)
+            prob.w, prob.log_samples, prob.weights, z, p,
+            iterations=VF_ITERATIONS)
         if vf is not None and vf.zeros.size == z.size and np.all(
                 vf.poles.real < 0) and np.all(vf.zeros.real < 0):
             xv, sv = _pack(vf.zeros, vf.poles, vf.gain)
@@ -408,10 +420,10 @@ def refine_filter(zeros, poles, gain, omega, S, *, objective="lsq",
         def done(u):
             return reached(u, shape)
 
-        # on samples of a spectrum the least-squares fit is converged (its
-        # valleys are flat: a looser stop leaves the start of the Lawson
-        # rounds, and so the result, to rounding); on an estimate the stop
-        # at a 0.1 % gain over 6 steps keeps the fit off the noise
+        # on samples of a spectrum the least-squares fit is the start of
+        # the Lawson rounds, which move it anyway: a 0.01 % gain over 6
+        # steps (CLEAN_REL_GAIN); on an estimate the stop at a 0.1 % gain
+        # over 6 steps keeps the fit off the noise
         y = levenberg_marquardt(fun, y, lo, hi, max_iter=steps,
                                 rel_gain=CLEAN_REL_GAIN if prob.clean else 1e-3,
                                 done=done).y
