@@ -81,6 +81,11 @@ class OrderSearch:
     leakage : tuple
         ``(window, bin_width, detrend)`` of the refinement.
     can_relocate : bool
+    refinements : dict, optional
+        Refinements already made on the same samples, by start: the
+        searches of two priors often refine the same start (a rational
+        one, which depends on the samples only), and a refinement without
+        an explicit prior depends on nothing else.
 
     Attributes
     ----------
@@ -94,10 +99,11 @@ class OrderSearch:
     """
 
     def __init__(self, reduced, samples, prior, opts, scorer, leakage,
-                 can_relocate=False):
+                 can_relocate=False, refinements=None):
         self.reduced, self.samples, self.prior = reduced, samples, prior
         self.opts, self.scorer, self.leakage = opts, scorer, leakage
         self.can_relocate = can_relocate
+        self.refinements = {} if refinements is None else refinements
         self.tried, self.missed = {}, None
         target = prior.s_fit if prior.explicit else samples.s
         self.features = resonance_finder(samples.w, target)
@@ -228,12 +234,18 @@ class OrderSearch:
         return best
 
     def _refined(self, cand, starts, target):
-        """`cand` refined (:func:`refine_stage`) from `starts`."""
-        r3, res, notes = refine_stage(cand.roots, self.samples, self.prior,
-                                      self.opts, self.leakage, self.features,
-                                      starts=starts, target_db=target)
+        """`cand` refined (:func:`refine_stage`) from `starts` (once per
+        start: :attr:`refinements`)."""
+        r = cand.roots
+        key = (r.zeros.tobytes(), r.poles.tobytes(), float(r.gain), starts,
+               target, self.prior.explicit and id(self.prior))
+        if key not in self.refinements:
+            self.refinements[key] = refine_stage(
+                r, self.samples, self.prior, self.opts, self.leakage,
+                self.features, starts=starts, target_db=target)
+        r3, res, notes = self.refinements[key]
         return replace(cand, roots=r3, score=self.scorer(r3), refined=res,
-                       kept_refinement=True, notes=notes)
+                       kept_refinement=True, notes=list(notes))
 
     def run(self):
         """The candidate to return.
