@@ -353,10 +353,10 @@ def _fit_samples(smp, opts, lam_n, names, free=None):
         # read at the top of the band itself
         choices = choices[:1]
     searches, errors = [], []
-    refinements = {}   # shared by the priors' searches (OrderSearch)
+    shared = {}   # work the priors' searches share (OrderSearch)
     for pri in choices:
         try:
-            searches.append(_search(smp, opts, lam_n, pri, refinements))
+            searches.append(_search(smp, opts, lam_n, pri, shared))
         except (NotPositiveRealError, np.linalg.LinAlgError) as err:
             if len(choices) == 1:   # no other prior to fall back on
                 raise
@@ -458,10 +458,10 @@ def _matrix(omega, S, *, siso_only, **kwargs):
     return fit_matrix_spectrum(omega, S, **kwargs)
 
 
-def _search(smp, opts, lam_n, pri, refinements=None):
+def _search(smp, opts, lam_n, pri, shared=None):
     """Basis, coefficients, positive summand, factor, and the decisions
-    (:class:`OrderSearch`) for one prior; `refinements` is the cache of
-    refinements the searches of one set of samples share."""
+    (:class:`OrderSearch`) for one prior; `shared` holds the work the
+    searches of one set of samples share."""
     notes = []
     basis = choose_basis(smp, pri.s_fit, lam_n, opts)
     est = estimate(smp, pri.s_fit, basis, lam_n, opts)
@@ -481,7 +481,7 @@ def _search(smp, opts, lam_n, pri, refinements=None):
                              can_relocate=(opts.basis is None and opts.relocate
                                            and opts.method == "lstsq"
                                            and opts.reduction == "stochastic"),
-                             refinements=refinements)
+                             shared=shared)
     search.run()
     search.notes = notes
     return search

@@ -81,11 +81,12 @@ class OrderSearch:
     leakage : tuple
         ``(window, bin_width, detrend)`` of the refinement.
     can_relocate : bool
-    refinements : dict, optional
-        Refinements already made on the same samples, by start: the
-        searches of two priors often refine the same start (a rational
-        one, which depends on the samples only), and a refinement without
-        an explicit prior depends on nothing else.
+    shared : dict, optional
+        Work already done on the same samples, which the searches of two
+        priors share: rational starts by order and relative degree (they
+        depend on the samples only), and refinements by start (two priors'
+        searches often refine the same rational start, and without an
+        explicit prior a refinement depends on nothing else).
 
     Attributes
     ----------
@@ -99,11 +100,11 @@ class OrderSearch:
     """
 
     def __init__(self, reduced, samples, prior, opts, scorer, leakage,
-                 can_relocate=False, refinements=None):
+                 can_relocate=False, shared=None):
         self.reduced, self.samples, self.prior = reduced, samples, prior
         self.opts, self.scorer, self.leakage = opts, scorer, leakage
         self.can_relocate = can_relocate
-        self.refinements = {} if refinements is None else refinements
+        self.shared = {} if shared is None else shared
         self.tried, self.missed = {}, None
         target = prior.s_fit if prior.explicit else samples.s
         self.features = resonance_finder(samples.w, target)
@@ -176,7 +177,10 @@ class OrderSearch:
         data = smp.scored
         out = []
         for r in range(min(pri.r, n), max(pri.r - 1, 0) - 1, -1):
-            roots = rational_start(smp.w[data], smp.s[data], n, r)
+            if ("rational", n, r) not in self.shared:
+                self.shared["rational", n, r] = rational_start(
+                    smp.w[data], smp.s[data], n, r)
+            roots = self.shared["rational", n, r]
             if roots is not None and roots.is_stable_minimum_phase():
                 out.append(self.scorer.fit_gain(roots))
         return out
@@ -235,15 +239,15 @@ class OrderSearch:
 
     def _refined(self, cand, starts, target):
         """`cand` refined (:func:`refine_stage`) from `starts` (once per
-        start: :attr:`refinements`)."""
+        start: `shared`)."""
         r = cand.roots
         key = (r.zeros.tobytes(), r.poles.tobytes(), float(r.gain), starts,
                target, self.prior.explicit and id(self.prior))
-        if key not in self.refinements:
-            self.refinements[key] = refine_stage(
+        if key not in self.shared:
+            self.shared[key] = refine_stage(
                 r, self.samples, self.prior, self.opts, self.leakage,
                 self.features, starts=starts, target_db=target)
-        r3, res, notes = self.refinements[key]
+        r3, res, notes = self.shared[key]
         return replace(cand, roots=r3, score=self.scorer(r3), refined=res,
                        kept_refinement=True, notes=list(notes))
 
