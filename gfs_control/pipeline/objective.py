@@ -392,14 +392,15 @@ class FilterResiduals:
         x[iz] = np.log(zr + np.exp(y[iz]))
         return x, zr, dlzr
 
-    def log_expectation(self, x, shape):
+    def log_expectation(self, x, shape, chain=None):
         """``v`` (the model's log spectrum at ``w``, through the window at
         an estimate's lowest bins) and ``dv/dx`` in the log parameters
-        `x` (``gfs_control.pipeline.refine._pack``)."""
-        v, J = _log_spectrum(x, shape, self._w2)
+        `x` (``gfs_control.pipeline.refine._pack``); with `chain`, ``dv/dy``
+        (:func:`_log_spectrum`)."""
+        v, J = _log_spectrum(x, shape, self._w2, chain)
         leak = self.leak
         if leak is not None:  # the estimate's expectation, low bins
-            vn, Jn = _log_spectrum(x, shape, self._n2)
+            vn, Jn = _log_spectrum(x, shape, self._n2, chain)
             Sn = np.exp(vn - vn.max())
             E = leak.K @ Sn
             v[leak.index] = np.log(E) + vn.max()
@@ -411,14 +412,9 @@ class FilterResiduals:
         iw, _, _, _, iz = _slots(shape)
         x, zr, dlzr = self._to_x(y, shape)
         z = np.exp(x[iz])
-        g, h = zr * dlzr / z, np.exp(y[iz]) / z   # d log zeta / d (log wn, y_z)
-        if self.leak is None:
-            return _log_spectrum(x, shape, self._w2, chain=(g, h))
-        v, J = self.log_expectation(x, shape)
-        Jz = J[:, iz]          # a copy (fancy indexing)
-        J[:, iz] = Jz * h
-        J[:, iw] += Jz * g
-        return v, J
+        # d log zeta / d log wn and d log zeta / d y_z
+        return self.log_expectation(x, shape, chain=(zr * dlzr / z,
+                                                     np.exp(y[iz]) / z))
 
     def __call__(self, y, shape):
         """Residuals at ``y`` and their Jacobian (cached for the last y)."""
