@@ -343,7 +343,8 @@ def _fit_samples(smp, opts, lam_n, names, free=None):
     """The stages after the samples: one search per plausible prior, the
     better one finished (:func:`finish`); the fit and its warning texts.
     On samples extended below the band, the `free` fit refined to hold
-    their level is a candidate too (:meth:`OrderSearch.hold_level`)."""
+    their level is a candidate too (:meth:`OrderSearch.hold_level`), and
+    of two plausible priors the one the free fit kept is searched."""
     # one search per plausible prior (two if the top-of-band slope lies
     # between relative degrees, or on a noisy estimate within two of its
     # standard errors of another), the better returned
@@ -352,6 +353,12 @@ def _fit_samples(smp, opts, lam_n, names, free=None):
         # the likelihood search tries relative degrees 1, 2 and the one
         # read at the top of the band itself
         choices = choices[:1]
+    between = choices
+    if free is not None and len(choices) > 1:
+        # the level below the band does not change the top of the band:
+        # the prior the free fit chose between the two
+        choices = [c for c in choices
+                   if c.r == free.relative_degree] or choices
     searches, errors = [], []
     shared = {}   # work the priors' searches share (OrderSearch)
     for pri in choices:
@@ -364,7 +371,12 @@ def _fit_samples(smp, opts, lam_n, names, free=None):
     if not searches:
         raise errors[0]
     search = min(searches, key=OrderSearch.rank)
-    if len(choices) > 1:
+    if len(between) > len(choices):
+        search.notes.append(
+            f"the slope ω^{between[0].slope:.2f} at the top of the band lies "
+            f"between relative degrees {between[0].r} and {between[1].r}: "
+            f"fitted with {search.prior.r}, as the free fit kept")
+    elif len(choices) > 1:
         what = ("both fitted, {} kept (the better score)" if not errors else
                 "{} kept: the other could not be factored (" +
                 " ".join(str(errors[0]).split()) + ")")

@@ -222,3 +222,24 @@ def test_no_unit_hint_on_the_families_own_outputs():
         fit, _ = _fit(w_, S_, order=4, **kw)
         assert not any("S**2" in m or "cycles=True" in m or "10**(S/10)" in m
                        for m in fit.notes), fit.notes
+
+
+def test_level_held_with_the_prior_the_free_fit_kept():
+    # Dodds-Robson with waviness 2.5 / 1.5: the slope omega^-1.5 at the top
+    # of the band lies between relative degrees 0 and 1, and the road rises
+    # towards the bottom of its band.  The search on the samples held level
+    # is made with the relative degree the free fit kept (the level below
+    # the band does not change the top of it), and says so
+    n = np.logspace(-2, 1, 100)
+    S = gfs.road.dodds_robson(n, c=1e-6, n0=1 / (2 * np.pi), w1=2.5, w2=1.5)
+    fit, _ = _fit(2 * np.pi * n, S, order=8)
+    free, _ = _fit(2 * np.pi * n, S, order=8, extrapolation="free")
+    assert fit.extrapolation == "flat"
+    assert any("between relative degrees" in note and "both fitted" in note
+               for note in free.notes)
+    kept = [note for note in fit.notes if "as the free fit kept" in note]
+    assert len(kept) == 1
+    assert f"fitted with {free.relative_degree}," in kept[0]
+    assert fit.relative_degree == free.relative_degree
+    # and it costs what extrapolation='auto' allows over the free fit
+    assert fit.score.max_db <= free.score.max_db + max(0.05, 0.1 * free.score.max_db)
