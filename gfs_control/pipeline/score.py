@@ -125,7 +125,7 @@ def log_spectrum(roots, omega):
 
     def log_squares(q):    # sum over q of ln |j omega - q|^2, per omega
         if not q.size:
-            return 0.0
+            return np.zeros(w.size)
         return np.log(np.square(q.real)[:, None]
                       + np.square(w - q.imag[:, None])).sum(axis=0)
 
