@@ -24,7 +24,7 @@ from .pipeline.prior import prior_choices
 from .result import SpectrumFit  # noqa: F401 (documented here)
 from .pipeline.samples import apply_floor, default_lam, extend_below, prepare_samples
 from .pipeline.score import Scorer
-from .selection import OrderSearch, _leakage, finish
+from .selection import OrderSearch, _leakage, finish, with_variance_hint
 from .pipeline.stages import (
     check_lam,
     check_options,
@@ -322,11 +322,15 @@ def fit_spectrum(omega, S, *, order=None, lam=None, basis=None, method="auto",
         if opts.extrapolation == "flat":
             fit, warned = _fit_samples(flat, opts, lam_n, names)
         else:
-            fit, warned = _fit_samples(smp, opts, lam_n, names)
+            # (where a fit held level may replace it, the free fit's
+            # variance warning names its order only if it is returned)
+            fit, warned = _fit_samples(smp, opts, lam_n, names,
+                                       hint=not flat.n_below)
             if flat.n_below and flat_level_missed(fit, flat):
                 fit, warned = choose_extrapolation(
                     (fit, warned),
                     _fit_samples(flat, opts, lam_n, names, free=fit))
+            warned = with_variance_hint(fit, warned)
         for text in warned:
             warnings.warn(text, FitWarning, stacklevel=2)
         return fit
@@ -345,7 +349,7 @@ def _with_dof(smp, opts):
     return replace(smp, dof=np.full(smp.w.size, nu), dof_estimated=True)
 
 
-def _fit_samples(smp, opts, lam_n, names, free=None):
+def _fit_samples(smp, opts, lam_n, names, free=None, hint=True):
     """The stages after the samples: one search per plausible prior, the
     better one finished (:func:`finish`); the fit and its warning texts.
     On samples extended below the band, the `free` fit refined to hold
@@ -394,7 +398,7 @@ def _fit_samples(smp, opts, lam_n, names, free=None):
             f"{choices[1].r}: " + what.format(search.prior.r))
     if free is not None:
         search.hold_level(free)
-    return finish(smp, opts, lam_n, search, names)
+    return finish(smp, opts, lam_n, search, names, hint=hint)
 
 
 def _names(**names):

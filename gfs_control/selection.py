@@ -22,7 +22,7 @@ from .pipeline.samples import ZERO_DB
 from .pipeline.score import Roots
 from .pipeline.stages import assemble, refine_stage, relocated, resonance_finder
 
-__all__ = ["Candidate", "OrderSearch", "finish"]
+__all__ = ["Candidate", "OrderSearch", "finish", "with_variance_hint"]
 
 
 @dataclass
@@ -344,8 +344,12 @@ def _data_scorer(search, samples):
             else search.scorer.restricted(scored))
 
 
-def finish(samples, opts, lam, search, names=None):
+def finish(samples, opts, lam, search, names=None, hint=True):
     """The filter in the user's units, measured once more, as a SpectrumFit.
+
+    With ``hint=False`` the variance warning names no order yet: the fit
+    keeps how to name it (:func:`with_variance_hint`), for a fit that may
+    not be returned.
 
     Returns the fit and the texts of the :class:`FitWarning` s it calls for
     (a missed ``tol_db``, the variance outside the band,
@@ -473,7 +477,10 @@ def finish(samples, opts, lam, search, names=None):
         cycles=opts.cycles, onesided=opts.onesided,
         extrapolation="flat" if samples.n_below else "free", floor=floor)
     band_notes, outside = band_check(fit, samples)
-    var_note, var_off = variance_check(fit, samples, search)
+    var_note, var_off = variance_check(fit, samples, search, hint=hint)
+    if var_off and not hint:
+        fit._pending_hint = (var_off, lambda: variance_check(
+            fit, samples, search)[1])
     out[measured:measured] = band_notes + ([var_note] if var_note else [])
     fit.dof = None if search.p_value is None else samples.dof
     fit.p_value, fit.lines = search.p_value, lines
@@ -481,6 +488,17 @@ def finish(samples, opts, lam, search, names=None):
                        (search.w, search.dof, search.gamma, search.leakage))
     return fit, [text for text in (search.missed, var_off, outside,
                                    line_text) if text]
+
+
+def with_variance_hint(fit, warned):
+    """The warning texts of the fit to be returned, its variance warning
+    with the order that would bring the variance within the tolerance (a
+    fit finished with ``hint=False``)."""
+    pending = fit.__dict__.pop("_pending_hint", None)
+    if pending is None:
+        return warned
+    partial, full = pending
+    return [full() if text is partial else text for text in warned]
 
 
 def _without_lines(search, samples):

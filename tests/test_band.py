@@ -243,3 +243,21 @@ def test_level_held_with_the_prior_the_free_fit_kept():
     assert fit.relative_degree == free.relative_degree
     # and it costs what extrapolation='auto' allows over the free fit
     assert fit.score.max_db <= free.score.max_db + max(0.05, 0.1 * free.score.max_db)
+
+
+def test_free_fit_returned_names_the_order_for_its_variance():
+    # Dodds-Robson 2.5 / 1.5 at order 1: the level held below the band costs
+    # too much, the free fit is returned, and its variance over the band is
+    # more than 20 % off the samples' integral.  The order its warning names
+    # is searched only once the free fit is the one returned (a fit held
+    # level may replace it), and that order's fit is within 20 %: no warning
+    n = np.logspace(-2, 1, 100)
+    S = gfs.road.dodds_robson(n, c=1e-6, n0=1 / (2 * np.pi), w1=2.5, w2=1.5)
+    fit, warned = _fit(2 * np.pi * n, S, order=1)
+    assert fit.extrapolation == "free" and not hasattr(fit, "_pending_hint")
+    text = [t for t in warned if "integral of the samples" in t]
+    assert len(text) == 1 and "would bring them within 20%" in text[0]
+    hint = int(text[0].split("; order ")[1].split()[0])
+    assert hint > 1
+    better, warned_n = _fit(2 * np.pi * n, S, order=hint)
+    assert not [t for t in warned_n if "integral of the samples" in t]

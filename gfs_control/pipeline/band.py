@@ -291,7 +291,7 @@ def band_check(fit, samples):
     return notes, (" ".join(warn) or None)
 
 
-def variance_check(fit, samples, search):
+def variance_check(fit, samples, search, hint=True):
     """A note, and a warning text, comparing the filter's variance over
     the data band with the integral of the samples.
 
@@ -312,6 +312,9 @@ def variance_check(fit, samples, search):
     ----------
     fit : SpectrumFit
     samples : Samples
+    hint : bool
+        Name the order (below) in the warning; False leaves the search
+        for it out (a fit that may not be returned).
     search : OrderSearch or LikelihoodSearch
         Asked, when the two differ by more than ``VARIANCE_RTOL = 20 %``
         (on an estimate of known degrees of freedom, or three standard
@@ -398,9 +401,9 @@ def variance_check(fit, samples, search):
     # refinement moves the variance less than that on the benchmark's wave
     # spectra), and the first whose fit, as order=n would return it, is
     # within the tolerance is named
-    top = min(search.max_order(), 2 * fit.order + 2)
+    top = min(search.max_order(), 2 * fit.order + 2) if hint else 0
     hint = (f"; no order up to {top} brings them within "
-            f"{rtol:.0%}")
+            f"{rtol:.0%}") if hint else ""
     for n in range(fit.order + 1, top + 1):
         if abs(measure(search.unrefined(n).roots) - 1.0) > 2 * rtol:
             continue
