@@ -39,7 +39,7 @@ __all__ = ["default_lam", "fit_spectrum", "paper_recipe", "shaping_filter"]
 
 def fit_spectrum(omega, S, *, order=None, lam=None, basis=None, method="auto",
                  weighting="auto", prior="auto", positivity="auto",
-                 reduction="auto", refine="auto", tol_db=1.0, relocate="auto",
+                 reduction="auto", refine="auto", tol_db=1.0, relocate=True,
                  leakage="auto", detrend="constant", n_grid=None,
                  interpolation="linear", s_pi=0.0, cycles=False,
                  onesided=True, extrapolation="auto", floor="auto",
@@ -144,19 +144,13 @@ def fit_spectrum(omega, S, *, order=None, lam=None, basis=None, method="auto",
     tol_db : float
         Tolerance of the automatic order (``order=None``), in dB: the
         largest ``|10 log10(|G|^2 / S)|`` over the samples.
-    relocate : {'auto', True, False}
+    relocate : bool
         With the default basis, least squares and ``reduction='stochastic'``,
         when the reduced model is more than `tol_db` from the data:
         add the poles of
         the reduced model to the basis, fit again and keep the new reduced
         model if it is closer to the data (one generalized-orthonormal-basis
         step, the paper's "prior knowledge" taken from a first fit).
-        'auto' (default): only with ``refine=False``; the refinement's
-        starts (vector fitting from the GFS poles, a rational fit in
-        ``omega^2``, poles interlaced over the band) supersede the relocated
-        one (on the benchmark's fits at orders 2, 4 and 8 and at the
-        automatic order, relocating too changed no error by more than
-        0.005 dB and took 15-18 % more time).
     leakage : {'auto', None, 'hann', 'hamming', 'boxcar'}
         What the samples are, for the refinement.  None: values of the
         spectrum.  A window name: an FFT-based estimate (Welch, periodogram)
@@ -427,11 +421,11 @@ def _radians(omega, cycles):
 
 
 _SISO_DEFAULTS = dict(reduction="auto", refine="auto", leakage="auto",
-                     detrend="constant", s_pi=0.0, relocate="auto",
+                     detrend="constant", s_pi=0.0, relocate=True,
                      extrapolation="auto", floor="auto", dof=None)
 # what a p x p fit also accepts besides the default (its own behaviour)
 _MATRIX_ALSO = dict(reduction=("stochastic",), refine=(False,),
-                    extrapolation=("flat", "free"), relocate=(True, False),
+                    extrapolation=("flat", "free"), relocate=(False,),
                     floor=(None,))
 
 

@@ -83,17 +83,17 @@ def test_the_quickstart_and_the_ride_study_in_the_right_units():
 
 
 # ------------------------------------------------------ the variance check
-@pytest.mark.parametrize("order, relocate", [(2, "auto"), (4, True)])
-def test_jonswap_at_low_order_says_its_variance_is_off(order, relocate):
+@pytest.mark.parametrize("order", [2, 4])
+def test_jonswap_at_low_order_says_its_variance_is_off(order):
     # Hs = 3 m: m0 = Hs^2/16 = 0.5625 m^2 (DNV-RP-C205 3.5.5).  Both
-    # filters miss tol_db (up to 20 dB at the peak), so their exact power
+    # filters miss tol_db (up to 15 dB at the peak), so their exact power
     # over the band is compared with the samples' integral: the order-2
-    # filter holds 0.08 times it; the order-4 one with the basis relocated
-    # (relocate=True) 1.6 times (a resonance between two samples, 16 dB
-    # above the data, that the trapezoid rule on the samples would not see:
-    # under that rule it is 1.1), and both warn with both figures (issue 21)
+    # filter holds 0.57 times it, the order-4 one 1.6 times (a resonance
+    # between two samples, 16 dB above the data, that the trapezoid rule on
+    # the samples would not see: under that rule it is 1.1), and both warn
+    # with both figures (issue 21)
     S = gfs.waves.jonswap(_W_SEA, Hs=3.0, Tp=9.0)
-    fit, warned = _fit(_W_SEA, S, order=order, relocate=relocate)
+    fit, warned = _fit(_W_SEA, S, order=order)
     band = fit.variance((0.2, 3.0))
     data = np.trapezoid(S, _W_SEA)
     assert np.abs(fit.error_db()).max() > 1.0
@@ -104,18 +104,8 @@ def test_jonswap_at_low_order_says_its_variance_is_off(order, relocate):
     hint = int(text[0].split("; order ")[1].split()[0])
     assert hint > order
     # that order does bring them within 20 %
-    better, _ = _fit(_W_SEA, S, order=hint, relocate=relocate)
+    better, _ = _fit(_W_SEA, S, order=hint)
     assert abs(better.variance((0.2, 3.0)) / data - 1) <= 0.2
-
-
-def test_jonswap_at_order_4_within_20_percent_says_nothing():
-    # the default order-4 filter (no relocation before the refinement)
-    # holds 0.88 times the samples' integral: within 20 %, no warning
-    S = gfs.waves.jonswap(_W_SEA, Hs=3.0, Tp=9.0)
-    fit, warned = _fit(_W_SEA, S, order=4)
-    data = np.trapezoid(S, _W_SEA)
-    assert abs(fit.variance((0.2, 3.0)) / data - 1) <= 0.2
-    assert not [t for t in warned if "integral of the samples" in t]
 
 
 def test_no_variance_warning_where_the_variances_agree():

@@ -303,9 +303,9 @@ def variance_check(fit, samples, search, hint=True):
     count against an exact filter.  A filter that misses ``tol_db``
     somewhere is not to be trusted between the samples either, and its
     exact figure, ``fit.variance(band)`` (:func:`band_power`), is compared
-    (JONSWAP on 0.2-3 rad/s at order 4 with ``relocate=True``: a resonance
-    between two samples, 16 dB above the data, holds 1.6 times the samples'
-    integral while the same rule finds 1.1).  The warning states ``fit.variance(band)`` beside the samples'
+    (JONSWAP at order 4: a resonance between two samples, 16 dB above the
+    data, holds 1.6 times the samples' integral while the same rule finds
+    1.1).  The warning states ``fit.variance(band)`` beside the samples'
     integral.
 
     Parameters

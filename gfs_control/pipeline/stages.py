@@ -146,7 +146,7 @@ def _real(name, value):
 
 def check_options(*, order=None, lam=None, basis=None, method="auto",
                   weighting="auto", prior="auto", positivity="auto",
-                  reduction="auto", refine="auto", tol_db=1.0, relocate="auto",
+                  reduction="auto", refine="auto", tol_db=1.0, relocate=True,
                   leakage="auto", detrend="constant", n_grid=None,
                   interpolation="linear", s_pi=0.0, cycles=False,
                   onesided=True, extrapolation="auto", floor="auto"):
@@ -187,17 +187,10 @@ def check_options(*, order=None, lam=None, basis=None, method="auto",
     tol = _real("tol_db", tol_db)
     if not (np.isfinite(tol) and tol > 0):
         raise ValueError(f"tol_db must be a positive number, got {tol_db=!r}")
-    if isinstance(relocate, str) and relocate == "auto":
-        # the refinement's starts supersede the relocated one: on the
-        # benchmark's 72 fits at orders 2/4/8 and its 24 automatic orders
-        # it changed no error by more than 0.005 dB, at 15-18 % of the time
-        relocate = refine is False
     for name, flag in (("relocate", relocate), ("cycles", cycles),
                        ("onesided", onesided)):
         if not isinstance(flag, (bool, np.bool_)):
-            raise ValueError(f"{name} must be True or False"
-                             + (" (or 'auto')" if name == "relocate" else "")
-                             + f", got {name}={flag!r}")
+            raise ValueError(f"{name} must be True or False, got {name}={flag!r}")
     if lam is not None:
         lam = _check_lam(lam)
     if basis is not None and not isinstance(basis, OrthonormalBasis):
