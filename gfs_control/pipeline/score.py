@@ -121,16 +121,10 @@ def log_spectrum(roots, omega):
     >>> np.round(np.exp(lg), 12)
     array([1. , 0.5])
     """
-    w = np.asarray(omega, dtype=float)
-
-    def log_squares(q):    # sum over q of ln |j omega - q|^2, per omega
-        if not q.size:
-            return np.zeros(w.size)
-        return np.log(np.square(q.real)[:, None]
-                      + np.square(w - q.imag[:, None])).sum(axis=0)
-
-    return (2.0 * np.log(roots.gain) + log_squares(roots.zeros)
-            - log_squares(roots.poles))
+    jw = 1j * np.asarray(omega, dtype=float)[:, None]
+    return (2.0 * np.log(roots.gain)
+            + np.sum(np.log(np.abs(jw - roots.zeros[None, :]) ** 2), axis=1)
+            - np.sum(np.log(np.abs(jw - roots.poles[None, :]) ** 2), axis=1))
 
 
 @dataclass(frozen=True)
