@@ -182,7 +182,9 @@ class OrderSearch:
                     smp.w[data], smp.s[data], n, r)
             roots = self.shared["rational", n, r]
             if roots is not None and roots.is_stable_minimum_phase():
-                out.append(self.scorer.fit_gain(roots))
+                # pairs that cancel removed, as from every other start
+                out.append(self.scorer.fit_gain(
+                    roots.without_cancelling_pairs()))
         return out
 
     def unrefined(self, n):
