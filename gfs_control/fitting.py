@@ -375,21 +375,17 @@ def _fit_samples(smp, opts, lam_n, names, free=None, hint=True):
     if not searches:
         raise errors[0]
     search = min(searches, key=OrderSearch.rank)
-    if len(between) > len(choices):
-        search.notes.append(
-            f"the slope ω^{between[0].slope:.2f} at the top of the band lies "
-            f"between relative degrees {between[0].r} and {between[1].r}: "
-            f"fitted with {search.prior.r}, as the free fit kept")
-    elif len(choices) > 1:
-        what = ("both fitted, {} kept (the better score)" if not errors else
-                "{} kept: the other could not be factored (" +
+    if len(between) > 1:
+        what = ("fitted with {}, as the free fit kept" if len(choices) == 1
+                else "both fitted, {} kept (the better score)" if not errors
+                else "{} kept: the other could not be factored (" +
                 " ".join(str(errors[0]).split()) + ")")
         where = ("is noisy: within two standard errors it fits"
                  if smp.noisy else "lies between")
         search.notes.append(
-            f"the slope ω^{choices[0].slope:.2f} at the top of the band "
-            f"{where} relative degrees {choices[0].r} and "
-            f"{choices[1].r}: " + what.format(search.prior.r))
+            f"the slope ω^{between[0].slope:.2f} at the top of the band "
+            f"{where} relative degrees {between[0].r} and "
+            f"{between[1].r}: " + what.format(search.prior.r))
     if free is not None:
         search.hold_level(free)
     return finish(smp, opts, lam_n, search, names, hint=hint)

@@ -45,10 +45,11 @@ HELD_TOL_DB, EXACT_DB = FLAT_DB / 3, 1e-6
 
 #: Most Levenberg-Marquardt steps of the polish that holds the level: the
 #: L4 loss of ``ToleratedError`` converges slowly.  At 80 steps (the
-#: refinement's default) the paper's road at order 8 stopped at the cap,
-#: 0.046 dB, with OpenBLAS's Haswell, SkylakeX and Zen kernels, and converged
-#: in 61 steps to 0.038 dB with its Sandybridge ones; at 200 it converges on
-#: all (178 steps, 0.039 dB).
+#: refinement's default) the paper's road at order 8 stops at the cap,
+#: 0.044 dB, with OpenBLAS's Haswell and Zen kernels (``OPENBLAS_CORETYPE``),
+#: and converges in 58-60 steps to 0.038 dB with its SkylakeX and Sandybridge
+#: ones; at 200 it converges with all four (158 steps, 0.039 dB, on the
+#: first two).
 HELD_STEPS = 200
 _DB = 10.0 / np.log(10.0)   # dB per neper of power
 #: ... and when more than this fraction of ``fit.variance()`` lies outside
@@ -312,9 +313,6 @@ def variance_check(fit, samples, search, hint=True):
     ----------
     fit : SpectrumFit
     samples : Samples
-    hint : bool
-        Name the order (below) in the warning; False leaves the search
-        for it out (a fit that may not be returned).
     search : OrderSearch or LikelihoodSearch
         Asked, when the two differ by more than ``VARIANCE_RTOL = 20 %``
         (on an estimate of known degrees of freedom, or three standard
@@ -322,6 +320,9 @@ def variance_check(fit, samples, search, hint=True):
         for the smallest higher order, up to twice the fit's and two more,
         whose filter (as ``order=n`` would return it) brings them within
         it, among the orders whose unrefined filter is within twice that.
+    hint : bool
+        Name that order in the warning; False leaves the search for it
+        out (for a fit that may not be returned).
 
     Returns
     -------
@@ -401,17 +402,17 @@ def variance_check(fit, samples, search, hint=True):
     # refinement moves the variance less than that on the benchmark's wave
     # spectra), and the first whose fit, as order=n would return it, is
     # within the tolerance is named
-    top = min(search.max_order(), 2 * fit.order + 2) if hint else 0
-    hint = (f"; no order up to {top} brings them within "
-            f"{rtol:.0%}") if hint else ""
-    for n in range(fit.order + 1, top + 1):
-        if abs(measure(search.unrefined(n).roots) - 1.0) > 2 * rtol:
-            continue
-        if abs(measure(search.at(n).roots) - 1.0) <= rtol:
-            hint = (f"; order {n} would bring them within "
-                    f"{rtol:.0%}")
-            break
+    named = ""
+    if hint:
+        top = min(search.max_order(), 2 * fit.order + 2)
+        named = f"; no order up to {top} brings them within {rtol:.0%}"
+        for n in range(fit.order + 1, top + 1):
+            if abs(measure(search.unrefined(n).roots) - 1.0) > 2 * rtol:
+                continue
+            if abs(measure(search.at(n).roots) - 1.0) <= rtol:
+                named = f"; order {n} would bring them within {rtol:.0%}"
+                break
     return note, (f"the filter's variance over the data band, {exact:.4g}, "
                   f"is {exact / (data * to_user):.3g} times the integral of "
                   f"the samples, {data * to_user:.4g} (more than "
-                  f"{rtol:.0%} off)" + hint)
+                  f"{rtol:.0%} off)" + named)

@@ -409,7 +409,7 @@ class FilterResiduals:
 
     def log_spectrum(self, y, shape):
         """``v`` (:meth:`log_expectation`) and ``dv/dy``."""
-        iw, _, _, _, iz = _slots(shape)
+        iz = _slots(shape)[4]
         x, zr, dlzr = self._to_x(y, shape)
         z = np.exp(x[iz])
         # d log zeta / d log wn and d log zeta / d y_z

@@ -100,20 +100,19 @@ def levenberg_marquardt(fun, y, lo, hi, *, max_iter=30, rel_gain=1e-3,
         # there: the step is solved for the others (a step projected
         # afterwards would creep along the bound)
         free = ~(((y <= lo) & (g > 0)) | ((y >= hi) & (g < 0)))
-        every = bool(free.all())
-        if not (every or free.any()):
+        if not free.any():
             reason = "stuck"
             break
+        every = bool(free.all())
         Af, gf = (A, g) if every else (A[np.ix_(free, free)], g[free])
         dA = Af.diagonal().copy()
         dA = np.maximum(dA, 1e-12 * max(dA.max(initial=0.0), 1e-300))
-        diag = np.arange(0, dA.size * dA.size, dA.size + 1)
         moved = False
         for _ in range(8):
             # Cholesky solve of the damped normal equations (LAPACK dposv
             # directly: scipy's wrappers cost more than the p x p solve)
             M = Af.copy()
-            M.flat[diag] += mu * dA
+            M.flat[::dA.size + 1] += mu * dA     # the damped diagonal
             _, sol, info = _posv(M, gf, overwrite_a=1)
             if info != 0 or not np.isfinite(sol).all():
                 mu *= 10.0
