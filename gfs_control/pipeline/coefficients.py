@@ -165,22 +165,44 @@ def _ldp(K, c0, G, h):
     """``c0 + K z`` with the least ``||z||`` such that ``G (c0 + K z) >= h``
     (least distance programming by NNLS, Lawson & Hanson ch. 23); None if
     infeasible.  `c0` itself without constraints (NNLS of scipy 1.17 aborts
-    the interpreter on a problem with no unknowns)."""
+    the interpreter on a problem with no unknowns).
+
+    The constraints are taken in by an active set: NNLS on those that
+    ``c0`` violates, then on those and every one its solution violates,
+    until it violates none (a constraint a solution on a subset meets
+    binds nothing, so this is the solution on all of them: the least
+    ``||z||`` is unique).  Of the thousands of angles the positivity stage
+    constrains, a few dozen enter (the paper's recipe: 2200 angles, a
+    128 x 2200 NNLS problem otherwise).
+    """
     if G.shape[0] == 0:
         return c0
     Gz = G @ K
     hz = h - G @ c0
     scale = np.maximum(np.abs(hz), np.linalg.norm(Gz, axis=1)) + 1e-300
     Gz, hz = Gz / scale[:, None], hz / scale
-    E = np.vstack([Gz.T, hz[None, :]])
-    f = np.zeros(E.shape[0])
-    f[-1] = 1.0
-    u, _ = nnls(E, f, maxiter=50 * E.shape[1])
-    r = E @ u - f
-    if abs(r[-1]) < 1e-12:
-        return None
-    z = -r[:-1] / r[-1]
+    active = hz > 0.0
+    z = np.zeros(K.shape[1])
+    while np.any(active):
+        E = np.vstack([Gz[active].T, hz[active][None, :]])
+        f = np.zeros(E.shape[0])
+        f[-1] = 1.0
+        u, _ = nnls(E, f, maxiter=50 * E.shape[1])
+        r = E @ u - f
+        if abs(r[-1]) < 1e-12:
+            return None
+        z = -r[:-1] / r[-1]
+        more = (Gz @ z - hz < -_LDP_SLACK) & ~active
+        if not np.any(more):
+            break
+        active |= more
     return c0 + K @ z
+
+
+#: A constraint of :func:`_ldp`, scaled to unit row, counts as met by the
+#: solution on the active set when violated by at most this much (the
+#: rounding of that solution on its own active constraints).
+_LDP_SLACK = 1e-12
 
 
 def constrained_lstsq_coefficients(basis, theta, S, theta_c, floor, *,
