@@ -190,6 +190,8 @@ def lawson(fun, errors, scale, y, lo, hi, *, rounds=8, done=None,
     e = errors(y)
     best_y, best = y, float(np.max(np.abs(e)))
     start = best
+    if done is not None and done(y):
+        return PolishResult(y, best, 0, "target")
     scale = np.maximum(np.abs(scale), 1e-300)
     v = np.full(e.size, 1.0 / e.size)
     k = 0
@@ -205,8 +207,10 @@ def lawson(fun, errors, scale, y, lo, hi, *, rounds=8, done=None,
         m = float(np.max(np.abs(e)))
         if m < best:
             best_y, best = y, m
-        if done is not None and done(best_y):
-            return PolishResult(best_y, best, k, "target")
+            # (only a new best can be done: the start and each earlier
+            # best were asked when they came)
+            if done is not None and done(best_y):
+                return PolishResult(best_y, best, k, "target")
     if keep == "last":
         last = float(np.max(np.abs(e)))
         if last < start and last <= 1.1 * best:
