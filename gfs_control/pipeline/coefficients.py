@@ -153,12 +153,18 @@ def _lsi(R, qb, G, h):
     Problems", 1974, ch. 23).  Returns None if the constraints are
     infeasible.
     """
+    return _ldp(*_lsi_distance(R, qb), G, h)
+
+
+def _lsi_distance(R, qb):
+    """``(K, c0)`` of the reduction of :func:`_lsi` to least distance
+    programming: ``c = c0 + K z``, ``||R c - qb|| = ||z||`` plus a constant
+    (once for every set of constraints on the same problem)."""
     U, sv, Vt = np.linalg.svd(R, full_matrices=False)
     keep = sv > sv[0] * 1e-13
     U, sv, Vt = U[:, keep], sv[keep], Vt[keep]
     K = Vt.T / sv                       # c = K (z + U^T qb)
-    c0 = K @ (U.T @ qb)                 # unconstrained solution
-    return _ldp(K, c0, G, h)
+    return K, K @ (U.T @ qb)            # (c0: the unconstrained solution)
 
 
 def _ldp(K, c0, G, h):

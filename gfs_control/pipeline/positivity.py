@@ -49,7 +49,7 @@ import control as ct
 
 from .coefficients import (MatrixLstsq, lstsq_coefficients, regressor,
                            spectrum_from_coefficients, _triangular_lstsq,
-                           _lsi)
+                           _ldp, _lsi_distance)
 from ..exceptions import NotPositiveRealError
 from .summand import spectral_summand
 from .response import evaluator, _check_system
@@ -704,8 +704,9 @@ def enforce_positive_real(basis, theta, S, floor, *, weights=None,
         theta_c = np.union1d(np.linspace(0.0, np.pi, 16 * len(basis) + 65),
                              np.asarray(theta, dtype=float))
     tc = np.asarray(theta_c, dtype=float)
+    distance = _lsi_distance(R, qb)     # the same problem every round
     for rounds in range(1, max_rounds + 1):
-        c = _lsi(R, qb, regressor(basis, tc), floor(tc))
+        c = _ldp(*distance, regressor(basis, tc), floor(tc))
         if c is None:
             break
         H = spectral_summand(basis, c)
