@@ -130,7 +130,8 @@ def fit_spectrum(omega, S, *, order=None, lam=None, basis=None, method="auto",
     refine : {'auto', 'lsq', 'minimax', False}
         Refinement of the dB error from the GFS estimate
         (:func:`refine_filter`), kept only if it improves: 'lsq' (default)
-        the RMS error, 'minimax' also the largest error; False: none.  On
+        the RMS error, 'minimax' also the largest error (Lawson's rounds,
+        then linear programs: :func:`chebyshev`); False: none.  On
         noisy samples (:func:`noise_level` above :data:`NOISY_DB` dB) every
         peak or notch of the refined filter spans at least sixteen sample
         spacings, or an eighth of the samples if fewer

@@ -200,7 +200,8 @@ class OrderSearch:
         table of dB errors).  Otherwise the plain start (the detected
         relative degree, :meth:`starts`) is refined (:func:`refine_filter`
         with ``starts='given'``); where that misses ``tol_db``, the best
-        other start too; then, unless within 1e-3 dB, the generic start
+        other start too (with ``refine='minimax'``, and the best start of
+        each other relative degree); then, unless within 1e-3 dB, the generic start
         against the better of them (``starts='generic'``).  Each search
         stops once within ``1e-9 tol_db``.  Whatever scores best is
         kept, so a refinement is kept only if it improves on every start.
@@ -219,6 +220,15 @@ class OrderSearch:
             refined = [self._refined(starts[0], "given", stop)]
             if self.tol_error(refined[0]) > tol and len(starts) > 1:
                 refined.append(self._refined(starts[1], "given", stop))
+                if self.opts.refine == "minimax":
+                    # the best start of every other relative degree too
+                    # (JONSWAP 0.4-3 rad/s at order 4: 6.10 dB from
+                    # relative degree 2, 4.02 from 1)
+                    seen = {c.roots.relative_degree for c in starts[:2]}
+                    for c in starts[2:]:
+                        if c.roots.relative_degree not in seen:
+                            seen.add(c.roots.relative_degree)
+                            refined.append(self._refined(c, "given", stop))
             top = min(refined, key=lambda c: c.score.key)
             if top.refined.after > 1e-3:     # refine_filter's own threshold
                 g = self._refined(top, "generic", stop)

@@ -13,7 +13,7 @@ from scipy.optimize import least_squares
 
 import gfs_control as gfs
 from gfs_control.pipeline.objective import FilterResiduals, LogError
-from gfs_control.pipeline.polish import lawson, levenberg_marquardt
+from gfs_control.pipeline.polish import chebyshev, lawson, levenberg_marquardt
 from gfs_control.pipeline.refine import _pack
 from gfs_control.pipeline.vectfit import vector_fit
 from ._util import assert_roots_close
@@ -109,6 +109,67 @@ def test_lawson_lowers_the_largest_error_below_the_least_squares_one():
     rms2, max2 = prob.rms_max(out.y, shape)
     assert max2 < 0.95 * max1 and out.cost == pytest.approx(max2)
     assert rms2 >= rms1 - 1e-9          # least squares had the smaller RMS
+
+
+def test_chebyshev_reaches_a_stationary_minimax_fit():
+    """Where Lawson's one-step rounds stop short, sequential linear
+    programming reaches a minimax fit: a lower largest error, and the
+    first-order condition of a minimax point holds (zero is a convex
+    combination of the signed gradients of the errors that reach the
+    largest; checked by NNLS, independently of the linear programs)."""
+    from scipy.optimize import nnls
+
+    # one pole and one zero for a spectrum with two poles and a zero: the
+    # minimax fit is inside the bounds (a pole-only fit of a second-order
+    # spectrum puts its pole on the lower bound of the box)
+    G0 = (s + 3) / ((s + 1) * (s + 5))
+    w = np.logspace(-1.5, 1.5, 200)
+    S = _spectrum(G0, w)
+    prob = FilterResiduals(w, S)
+    x, shape = _pack(np.array([-2.0 + 0j]), np.array([-1.0 + 0j]), 1.0)
+    y0, lo, hi = prob.start(x, shape)
+
+    def fun(y):
+        return prob(y, shape)
+
+    y1 = levenberg_marquardt(fun, y0, lo, hi, max_iter=100,
+                             rel_gain=1e-12).y
+    scale = prob.weights * 10 / np.log(10)
+    y2 = lawson(fun, lambda y: prob.errors(y, shape), scale, y1, lo, hi,
+                rounds=16).y
+    max2 = np.abs(prob.errors(y2, shape)).max()
+
+    def errors(y):
+        r, J = prob(y, shape)
+        return r / prob.weights, J / prob.weights[:, None]
+
+    out = chebyshev(errors, y2, lo, hi, rel_gain=1e-10, max_iter=50)
+    e, E = errors(out.y)
+    assert out.cost == pytest.approx(np.abs(e).max())
+    assert out.cost < max2 - 1e-3
+    assert np.all((out.y > lo) & (out.y < hi))
+    active = np.abs(e) >= out.cost * (1 - 1e-7)
+    assert np.count_nonzero(active) >= out.y.size + 1
+    signed = (np.sign(e[active])[:, None] * E[active]).T
+    lam, res = nnls(np.vstack([signed, np.ones(signed.shape[1])]),
+                    np.r_[np.zeros(signed.shape[0]), 1.0])
+    assert res < 1e-6, (res, lam)
+
+
+def test_minimax_refinement_reaches_the_trust_region_engines_optimum():
+    """JONSWAP (DNV-RP-C205, Hs = 4 m, Tp = 8 s) on 0.4-3 rad/s at orders
+    4 and 8, ``refine='minimax'``: at most the largest errors the
+    trust-region engine of c248204 reached (4.016 and 0.149 dB, its
+    ``benchmarks/targets22.py minimax`` figures) plus 1 %, and below the
+    least-squares default's."""
+    w = np.arange(40, 301) / 100
+    S = gfs.waves.jonswap(w, Hs=4.0, Tp=8.0)
+    for order, c248 in ((4, 4.016), (8, 0.149)):
+        mm = gfs.fit_spectrum(w, S, order=order, refine="minimax")
+        lsq = gfs.fit_spectrum(w, S, order=order)
+        assert mm.score.max_db <= 1.01 * c248, (order, mm.score.max_db)
+        assert mm.score.max_db < lsq.score.max_db
+        assert np.all(mm.G.poles().real < 0) and np.all(mm.G.zeros().real < 0)
 
 
 def test_refine_filter_recovers_an_exact_filter_in_few_evaluations():

@@ -16,6 +16,10 @@ that tens of steps suffice:
   iteratively reweighted least squares): each round multiplies a sample's
   weight by its absolute error and takes one LM step; it keeps the
   iterate with the smallest largest error.
+- :func:`chebyshev` finishes the minimax fit (``refine='minimax'``):
+  sequential linear programming, one linear program per step (the largest
+  linearized error, within a trust region), which converges to the local
+  minimax optimum where Lawson's one-step rounds stall.
 
 Examples
 --------
@@ -31,8 +35,9 @@ Examples
 
 import numpy as np
 from scipy.linalg.lapack import dposv as _posv
+from scipy.optimize import linprog
 
-__all__ = ["PolishResult", "levenberg_marquardt", "lawson"]
+__all__ = ["PolishResult", "levenberg_marquardt", "lawson", "chebyshev"]
 
 
 class PolishResult:
@@ -48,7 +53,8 @@ class PolishResult:
         Accepted steps (LM) or rounds (Lawson).
     reason : str
         Why it stopped: 'gain', 'target', 'steps' or 'stuck' ('target' or
-        'steps' for :func:`lawson`).
+        'steps' for :func:`lawson`; 'gain', 'target', 'steps', 'radius' or
+        'stuck' for :func:`chebyshev`).
     """
 
     def __init__(self, y, cost, steps, reason):
@@ -216,3 +222,122 @@ def lawson(fun, errors, scale, y, lo, hi, *, rounds=8, done=None,
         if last < start and last <= 1.1 * best:
             return PolishResult(y, last, k, "steps")
     return PolishResult(best_y, best, k, "steps")
+
+
+#: :func:`chebyshev`'s first trust-region radius (in the log parameters).
+CHEBYSHEV_RADIUS = 0.1
+
+
+def _minimax_step(e, E, lo, hi):
+    """``(d, t)``: the least ``t`` with ``|e + E d| <= t`` at every row and
+    ``lo <= d <= hi`` (a linear program), or None if HiGHS fails.
+
+    Solved on the rows of the largest errors first, 4 per unknown, then
+    with every row whose constraint that solution breaks, until it breaks
+    none: then it is the solution on all rows (an exchange; a near-minimax
+    filter reaches its largest error at a few samples only).
+    """
+    m, n = E.shape
+    rows = np.argsort(-np.abs(e), kind="stable")[:min(m, 4 * (n + 1))]
+    take = np.zeros(m, dtype=bool)
+    take[rows] = True
+    cost = np.zeros(n + 1)
+    cost[-1] = 1.0
+    bounds = np.vstack((np.column_stack((lo, hi)), [0.0, np.inf]))
+    while True:
+        Es, es = E[take], e[take]
+        ones = np.ones((es.size, 1))
+        lp = linprog(cost, A_ub=np.block([[Es, -ones], [-Es, -ones]]),
+                     b_ub=np.r_[-es, es], bounds=bounds, method="highs-ds",
+                     options={"presolve": False})
+        if lp.status != 0:
+            return None
+        d, t = lp.x[:n], float(lp.x[-1])
+        broken = (np.abs(e + E @ d) > t + 1e-12 * max(t, 1e-300)) & ~take
+        if not broken.any():
+            return d, t
+        take |= broken
+
+
+def chebyshev(errors, y, lo, hi, *, max_iter=20, rel_gain=1e-4,
+              done=None):
+    """Sequential linear programming towards the smallest largest error.
+
+    Each step solves the linear program ``min t`` subject to
+    ``|e + E d| <= t`` at every sample (``e, E = errors(y)``) and
+    ``|d_i| <= radius`` within the box, by HiGHS
+    (``scipy.optimize.linprog``), and takes ``y + d`` if the largest error
+    falls.  The radius halves where the fall is under a quarter of the
+    predicted one, and doubles (up to 1) where it is over three quarters.
+    Near a minimax optimum, where the largest error is reached at several
+    samples, one-step reweighting (:func:`lawson`) stalls and this
+    converges (K. Madsen, "An algorithm for minimax solution of
+    overdetermined systems of non-linear equations", J. Inst. Maths
+    Applics 16:321-328, 1975).
+
+    Parameters
+    ----------
+    errors : callable
+        ``errors(y) -> (e, E)``: the errors and their Jacobian.
+    y, lo, hi : ndarray
+        Start, inside ``[lo, hi]``, and bounds (``-inf``/``inf`` allowed).
+    max_iter : int
+        Most linear programs.
+    rel_gain : float
+        Stop once the predicted fall is below this fraction of the largest
+        error, or the radius below ``1e-6``.
+    done : callable, optional
+        ``done(y) -> bool``: stop when true.
+
+    Returns
+    -------
+    PolishResult
+        Its ``cost`` is the largest absolute error at ``y``.
+
+    Examples
+    --------
+    The best line through three points of a parabola, in the sense of the
+    largest error (it is 1/8, reached at both ends and in the middle):
+
+    >>> from gfs_control.pipeline.polish import chebyshev
+    >>> t = np.linspace(0.0, 1.0, 3)
+    >>> errs = lambda y: (y[0] + y[1] * t - t**2,
+    ...                   np.column_stack([np.ones(3), t]))
+    >>> res = chebyshev(errs, np.zeros(2), np.full(2, -5.0), np.full(2, 5.0))
+    >>> round(res.cost, 12), np.round(res.y, 12).tolist()
+    (0.125, [-0.125, 1.0])
+    """
+    e, E = errors(y)
+    best = float(np.max(np.abs(e)))
+    radius, steps, reason = CHEBYSHEV_RADIUS, 0, "steps"
+    if done is not None and done(y):
+        return PolishResult(y, best, 0, "target")
+    for _ in range(max_iter):
+        step = _minimax_step(e, E, np.maximum(-radius, lo - y),
+                             np.minimum(radius, hi - y))
+        if step is None:
+            reason = "stuck"
+            break
+        d, t = step
+        predicted = best - t
+        if predicted <= rel_gain * best:
+            reason = "gain"
+            break
+        y2 = np.minimum(np.maximum(y + d, lo), hi)
+        e2, E2 = errors(y2)
+        m2 = float(np.max(np.abs(e2)))
+        rho = (best - m2) / predicted if np.isfinite(m2) else -1.0
+        if rho > 0.0:
+            y, e, E, best = y2, e2, E2, m2
+            steps += 1
+            if done is not None and done(y):
+                reason = "target"
+                break
+        if rho < 0.25:
+            radius *= 0.5
+        elif rho > 0.75:
+            radius = min(2.0 * radius, 1.0)
+        if radius < 1e-6:
+            reason = "radius"
+            break
+    return PolishResult(y, best, steps, reason)

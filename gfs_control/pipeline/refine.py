@@ -15,7 +15,8 @@ linear least-squares solves), a Levenberg-Marquardt polish of the dB
 residuals in the parametrization above (:func:`levenberg_marquardt`, tens
 of steps), and on samples of a spectrum Lawson's reweighting towards the
 smallest largest error (:func:`lawson`); ``objective='minimax'`` has a
-longer Lawson phase.  The starts are the given filter and a deterministic
+longer Lawson phase, and takes the best result to the minimax optimum
+near it by sequential linear programming (:func:`chebyshev`).  The starts are the given filter and a deterministic
 generic one, and the result is kept only if it improves on the given
 filter.  With more than ``max_points`` samples the data are averaged in
 log-spaced frequency bins first.  What is minimized is a part of its own
@@ -254,7 +255,9 @@ def refine_filter(zeros, poles, gain, omega, S, *, objective="lsq",
         ``LAWSON_NOISE_DB = 0.05`` dB) by a short Lawson phase (16 rounds,
         ``LAWSON_ROUNDS``);
         'minimax': the same with a longer one (30 rounds) and the start at
-        `features`.
+        `features`, and the best result then taken to the minimax optimum
+        near it by sequential linear programming (:func:`chebyshev`),
+        unless within 1e-3 dB.
     max_steps : int, optional
         Bound on the Levenberg-Marquardt steps per start; default 80.
     max_points : int
@@ -335,7 +338,7 @@ def refine_filter(zeros, poles, gain, omega, S, *, objective="lsq",
     >>> res.accepted, bool(res.after < 1e-6), bool(np.allclose(res.poles, -1))
     (True, True, True)
     """
-    from .polish import lawson, levenberg_marquardt
+    from .polish import chebyshev, lawson, levenberg_marquardt
     from .vectfit import vector_fit
 
     zeros = np.asarray(zeros, dtype=complex)
@@ -376,6 +379,7 @@ def refine_filter(zeros, poles, gain, omega, S, *, objective="lsq",
                    or prob.noise_db > LAWSON_NOISE_DB) else \
         LAWSON_ROUNDS[objective]
     scale = prob.weights * _DB
+    unit = np.maximum(prob.weights, 1e-300)   # residuals / dB errors
 
     def key(y, shape):
         if custom:
@@ -393,10 +397,11 @@ def refine_filter(zeros, poles, gain, omega, S, *, objective="lsq",
             np.abs(prob.errors(y, shape)).max() <= stop)
 
     def search(z, p, k, box):
-        """VF, LM and Lawson from one start; the best (key, y, shape)."""
+        """VF, LM and Lawson from one start; the best (key, y, shape, lo,
+        hi)."""
         x, shape = _pack(z, p, k)
         y, lo, hi = prob.start(x, shape, box)
-        best = (key(y, shape), y, shape)
+        best = (key(y, shape), y, shape, lo, hi)
         if reached(y, shape):
             return best
         # vector fitting has no window model: not on a leaking estimate
@@ -409,8 +414,8 @@ def refine_filter(zeros, poles, gain, omega, S, *, objective="lsq",
             yv, lov, hiv = prob.start(xv, sv, box)
             kv = key(yv, sv)
             if kv < best[0]:
-                best, lo, hi = (kv, yv, sv), lov, hiv
-        _, y, shape = best
+                best = (kv, yv, sv, lov, hiv)
+        _, y, shape, lo, hi = best
         if reached(y, shape):
             return best
 
@@ -434,13 +439,13 @@ def refine_filter(zeros, poles, gain, omega, S, *, objective="lsq",
                        hi, rounds=rounds, done=done,
                        keep="last").y
         ky = key(y, shape)
-        return (ky, y, shape) if ky < best[0] else best
+        return (ky, y, shape, lo, hi) if ky < best[0] else best
 
     x0, shape0 = _pack(zeros, poles, abs(gain))
     box0 = prob.box_for(x0, shape0)
-    y0 = prob.start(x0, shape0, box0)[0]
+    y0, lo0, hi0 = prob.start(x0, shape0, box0)
     before = key(y0, shape0)
-    best = (before, y0, shape0)
+    best = (before, y0, shape0, lo0, hi0)
     if starts != "generic":
         best = min(best, search(zeros, poles, abs(gain), box0),
                    key=lambda b: b[0])
@@ -464,7 +469,22 @@ def refine_filter(zeros, poles, gain, omega, S, *, objective="lsq",
         k2 = np.exp(0.5 * np.mean(prob.log_samples - _log_spectrum(
             x2, sh2, prob.w ** 2)[0]))
         best = min(best, search(z2, p2, k2, prob.box), key=lambda b: b[0])
-    kbest, y, shape = best
+    if objective == "minimax" and rounds and best[0][0] > 1e-3 and not \
+            reached(best[1], best[2]):
+        # the minimax optimum near the best (Lawson's rounds stall short
+        # of it where the largest error is reached at several samples)
+        _, y, shape, lo, hi = best
+
+        def errors(u):   # dB errors (prob.errors) and their Jacobian
+            r, J = prob(u, shape)
+            return r / unit, J / unit[:, None]
+
+        y = chebyshev(errors, y, lo, hi,
+                      done=lambda u: reached(u, shape)).y
+        ky = key(y, shape)
+        if ky < best[0]:
+            best = (ky, y, shape, lo, hi)
+    kbest, y, shape = best[:3]
     accepted = bool(kbest < before and np.all(np.isfinite(y)))
     if not accepted:
         y, shape, kbest = y0, shape0, before
