@@ -201,10 +201,11 @@ class OrderSearch:
         relative degree, :meth:`starts`) is refined (:func:`refine_filter`
         with ``starts='given'``); where that misses ``tol_db``, the best
         other start too (with ``refine='minimax'``, and the best start of
-        each other relative degree); then, unless within 1e-3 dB, the generic start
-        against the better of them (``starts='generic'``).  Each search
-        stops once within ``1e-9 tol_db``.  Whatever scores best is
-        kept, so a refinement is kept only if it improves on every start.
+        each other relative degree); then, unless within 1e-3 dB, the
+        generic start against the better of them (``starts='generic'``).
+        Each search stops once within ``1e-9 tol_db``.  Whatever scores
+        best is kept, so a refinement is kept only if it improves on every
+        start.
         """
         if n in self.tried:
             return self.tried[n]

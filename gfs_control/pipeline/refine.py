@@ -16,12 +16,13 @@ residuals in the parametrization above (:func:`levenberg_marquardt`, tens
 of steps), and on samples of a spectrum Lawson's reweighting towards the
 smallest largest error (:func:`lawson`); ``objective='minimax'`` has a
 longer Lawson phase, and takes the best result to the minimax optimum
-near it by sequential linear programming (:func:`chebyshev`).  The starts are the given filter and a deterministic
-generic one, and the result is kept only if it improves on the given
-filter.  With more than ``max_points`` samples the data are averaged in
-log-spaced frequency bins first.  What is minimized is a part of its own
-(:class:`FilterResiduals` with a loss such as :class:`LogError`), so that
-another objective can take the place of the dB error.
+near it by sequential linear programming (:func:`chebyshev`).  The starts
+are the given filter and a deterministic generic one, and the result is
+kept only if it improves on the given filter.  With more than
+``max_points`` samples the data are averaged in log-spaced frequency bins
+first.  What is minimized is a part of its own (:class:`FilterResiduals`
+with a loss such as :class:`LogError`), so that another objective can take
+the place of the dB error.
 
 Two options make it fit estimates rather than samples of a spectrum:
 ``leakage`` compares the filter's spectrum seen through an FFT window with
