@@ -170,6 +170,11 @@ def test_minimax_refinement_reaches_the_trust_region_engines_optimum():
         assert mm.score.max_db <= 1.01 * c248, (order, mm.score.max_db)
         assert mm.score.max_db < lsq.score.max_db
         assert np.all(mm.G.poles().real < 0) and np.all(mm.G.zeros().real < 0)
+    # on other units the same optimum, to 1 % (Lawson's rounds alone ended
+    # 7 % apart here: 0.213 dB, and 0.228 with omega x 1e3, S x 1e6)
+    scaled = gfs.fit_spectrum(1e3 * w, 1e6 * S, order=8, refine="minimax")
+    assert mm.order == 8    # the last of the loop
+    assert scaled.score.max_db == pytest.approx(mm.score.max_db, rel=0.01)
 
 
 def test_refine_filter_recovers_an_exact_filter_in_few_evaluations():

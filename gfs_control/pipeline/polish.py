@@ -261,7 +261,7 @@ def _minimax_step(e, E, lo, hi):
         take |= broken
 
 
-def chebyshev(errors, y, lo, hi, *, max_iter=20, rel_gain=1e-4,
+def chebyshev(errors, y, lo, hi, *, max_iter=40, rel_gain=1e-4,
               done=None):
     """Sequential linear programming towards the smallest largest error.
 
