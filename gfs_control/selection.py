@@ -16,7 +16,7 @@ import control as ct
 
 from .pipeline.band import HELD_TOL_DB, band_check, held_below, variance_check
 from .pipeline._rational import rational_start
-from .pipeline.refine import _polynomials, _section_arrays
+from .pipeline.refine import GOOD_DB, _polynomials, _section_arrays
 from .result import SpectrumFit
 from .pipeline.samples import ZERO_DB
 from .pipeline.score import Roots
@@ -231,7 +231,7 @@ class OrderSearch:
                             seen.add(c.roots.relative_degree)
                             refined.append(self._refined(c, "given", stop))
             top = min(refined, key=lambda c: c.score.key)
-            if top.refined.after > 1e-3:     # refine_filter's own threshold
+            if top.refined.after > GOOD_DB:     # refine_filter's own
                 g = self._refined(top, "generic", stop)
                 if g.refined.accepted:
                     refined.append(g)

@@ -140,11 +140,16 @@ def test_chebyshev_reaches_a_stationary_minimax_fit():
     max2 = np.abs(prob.errors(y2, shape)).max()
 
     def errors(y):
-        r, J = prob(y, shape)
-        return r / prob.weights, J / prob.weights[:, None]
+        return prob.error_jacobian(y, shape)
 
     out = chebyshev(errors, y2, lo, hi, rel_gain=1e-10, max_iter=50)
     e, E = errors(out.y)
+    # the Jacobian against central differences of the errors
+    h = 1e-6
+    fd = np.column_stack([(prob.errors(out.y + h * u, shape)
+                           - prob.errors(out.y - h * u, shape)) / (2 * h)
+                          for u in np.eye(out.y.size)])
+    assert np.allclose(E, fd, rtol=1e-5, atol=1e-6 * np.abs(fd).max())
     assert out.cost == pytest.approx(np.abs(e).max())
     assert out.cost < max2 - 1e-3
     assert np.all((out.y > lo) & (out.y < hi))

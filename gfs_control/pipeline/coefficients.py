@@ -178,8 +178,8 @@ def _ldp(K, c0, G, h):
     until it violates none (a constraint a solution on a subset meets
     binds nothing, so this is the solution on all of them: the least
     ``||z||`` is unique).  Of the thousands of angles the positivity stage
-    constrains, a few dozen enter (the paper's recipe: 2200 angles, a
-    128 x 2200 NNLS problem otherwise).
+    constrains, a few dozen enter (the paper's recipe: 2181 angles, a
+    128 x 2181 NNLS problem otherwise).
     """
     if G.shape[0] == 0:
         return c0

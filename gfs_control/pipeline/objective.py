@@ -433,6 +433,15 @@ class FilterResiduals:
         v = self.log_spectrum(y, shape)[0]
         return _DB * (v - self.log_samples)
 
+    def error_jacobian(self, y, shape):
+        """:meth:`errors` and their Jacobian in ``y``."""
+        if isinstance(self.loss, LogError):
+            r, J = self(y, shape)
+            w = self.loss.weights
+            return r / w, J / w[:, None]
+        v, J = self.log_spectrum(y, shape)
+        return _DB * (v - self.log_samples), _DB * J
+
     def rms_max(self, y, shape):
         """Weighted RMS and largest absolute dB error."""
         e = self.errors(y, shape)

@@ -224,6 +224,10 @@ VF_ITERATIONS = 5
 #: 21.2 dB with 1e-4 against 22.2 dB).
 CLEAN_REL_GAIN = 1e-4
 
+#: A result whose largest error is at most this (dB) is good enough: no
+#: generic start is tried after it, and no minimax polish.
+GOOD_DB = 1e-3
+
 
 def refine_filter(zeros, poles, gain, omega, S, *, objective="lsq",
                   max_steps=None, max_points=1024, starts="both",
@@ -258,7 +262,7 @@ def refine_filter(zeros, poles, gain, omega, S, *, objective="lsq",
         'minimax': the same with a longer one (30 rounds) and the start at
         `features`, and the best result then taken to the minimax optimum
         near it by sequential linear programming (:func:`chebyshev`),
-        unless within 1e-3 dB.
+        unless within ``GOOD_DB`` (1e-3 dB).
     max_steps : int, optional
         Bound on the Levenberg-Marquardt steps per start; default 80.
     max_points : int
@@ -268,8 +272,8 @@ def refine_filter(zeros, poles, gain, omega, S, *, objective="lsq",
         zeros interlaced log-spaced over the band (the same numbers as
         given), the given filter being what it must improve on; 'both'
         (default) does the first, then the second unless the result is
-        already within 1e-3 dB (or `target_db`), and keeps the better.
-        All starts are deterministic.
+        already within ``GOOD_DB`` (1e-3 dB, or `target_db`), and keeps
+        the better.  All starts are deterministic.
     features : callable, optional
         Returns ``(peaks, notches)``, upper-half-plane roots for one more
         start with pole pairs at the peaks and zero pairs at the notches
@@ -380,7 +384,6 @@ def refine_filter(zeros, poles, gain, omega, S, *, objective="lsq",
                    or prob.noise_db > LAWSON_NOISE_DB) else \
         LAWSON_ROUNDS[objective]
     scale = prob.weights * _DB
-    unit = np.maximum(prob.weights, 1e-300)   # residuals / dB errors
 
     def key(y, shape):
         if custom:
@@ -433,9 +436,10 @@ def refine_filter(zeros, poles, gain, omega, S, *, objective="lsq",
         y = levenberg_marquardt(fun, y, lo, hi, max_iter=steps,
                                 rel_gain=CLEAN_REL_GAIN if prob.clean else 1e-3,
                                 done=done).y
-        if rounds and not done(y):
-            # a fixed number of rounds (no stop on the gain): the path, and
-            # so the result, is the same on any scale of omega and S
+        if rounds:
+            # a fixed number of rounds (no stop on the gain, but at once
+            # where `done`): the path, and so the result, is the same on
+            # any scale of omega and S
             y = lawson(fun, lambda u: prob.errors(u, shape), scale, y, lo,
                        hi, rounds=rounds, done=done,
                        keep="last").y
@@ -456,7 +460,7 @@ def refine_filter(zeros, poles, gain, omega, S, *, objective="lsq",
         if objective == "minimax" and features is not None:
             generic.append(features)
     for i, make in enumerate(generic):
-        if (not custom and best[0][0] <= 1e-3) or reached(best[1], best[2]):
+        if (not custom and best[0][0] <= GOOD_DB) or reached(best[1], best[2]):
             break
         if make is features:   # at the peaks and notches, if any found
             peaks, notches = make()
@@ -470,17 +474,11 @@ def refine_filter(zeros, poles, gain, omega, S, *, objective="lsq",
         k2 = np.exp(0.5 * np.mean(prob.log_samples - _log_spectrum(
             x2, sh2, prob.w ** 2)[0]))
         best = min(best, search(z2, p2, k2, prob.box), key=lambda b: b[0])
-    if objective == "minimax" and rounds and best[0][0] > 1e-3 and not \
-            reached(best[1], best[2]):
+    if objective == "minimax" and rounds and best[0][0] > GOOD_DB:
         # the minimax optimum near the best (Lawson's rounds stall short
         # of it where the largest error is reached at several samples)
         _, y, shape, lo, hi = best
-
-        def errors(u):   # dB errors (prob.errors) and their Jacobian
-            r, J = prob(u, shape)
-            return r / unit, J / unit[:, None]
-
-        y = chebyshev(errors, y, lo, hi,
+        y = chebyshev(lambda u: prob.error_jacobian(u, shape), y, lo, hi,
                       done=lambda u: reached(u, shape)).y
         ky = key(y, shape)
         if ky < best[0]:
