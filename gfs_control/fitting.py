@@ -348,8 +348,10 @@ def _fit_samples(smp, opts, lam_n, names, free=None, hint=True):
     """The stages after the samples: one search per plausible prior, the
     better one finished (:func:`finish`); the fit and its warning texts.
     On samples extended below the band, the `free` fit refined to hold
-    their level is a candidate too (:meth:`OrderSearch.hold_level`), and
-    of two plausible priors the one the free fit kept is searched."""
+    their level is a candidate too (:meth:`OrderSearch.hold_level`), or
+    with a given order, where it costs little enough, the fit without a
+    search (:meth:`OrderSearch.take_held`); of two plausible priors the one
+    the free fit kept is searched."""
     # one search per plausible prior (two if the top-of-band slope lies
     # between relative degrees, or on a noisy estimate within two of its
     # standard errors of another), the better returned
@@ -368,14 +370,30 @@ def _fit_samples(smp, opts, lam_n, names, free=None, hint=True):
     shared = {}   # work the priors' searches share (OrderSearch)
     for pri in choices:
         try:
-            searches.append(_search(smp, opts, lam_n, pri, shared))
+            searches.append(_search(smp, opts, lam_n, pri, shared, run=False))
         except (NotPositiveRealError, np.linalg.LinAlgError) as err:
             if len(choices) == 1:   # no other prior to fall back on
                 raise
             errors.append(err)
     if not searches:
         raise errors[0]
-    search = min(searches, key=OrderSearch.rank)
+    # the free filter held level, where it costs little enough, is returned
+    # without the searches (OrderSearch.take_held)
+    held = free is not None and searches[0].take_held(free)
+    if not held:
+        ran = []
+        for search in searches:
+            try:
+                search.run()
+                ran.append(search)
+            except (NotPositiveRealError, np.linalg.LinAlgError) as err:
+                if len(choices) == 1:
+                    raise
+                errors.append(err)
+        if not ran:
+            raise errors[0]
+        searches = ran
+    search = searches[0] if held else min(searches, key=OrderSearch.rank)
     if len(between) > 1:
         what = ("fitted with {}, as the free fit kept" if len(choices) == 1
                 else "both fitted, {} kept (the better score)" if not errors
@@ -387,7 +405,7 @@ def _fit_samples(smp, opts, lam_n, names, free=None, hint=True):
             f"the slope ω^{between[0].slope:.2f} at the top of the band "
             f"{where} relative degrees {between[0].r} and "
             f"{between[1].r}: " + what.format(search.prior.r))
-    if free is not None:
+    if free is not None and not held:
         search.hold_level(free)
     return finish(smp, opts, lam_n, search, names, hint=hint)
 
@@ -471,10 +489,10 @@ def _matrix(omega, S, *, siso_only, **kwargs):
     return fit_matrix_spectrum(omega, S, **kwargs)
 
 
-def _search(smp, opts, lam_n, pri, shared=None):
+def _search(smp, opts, lam_n, pri, shared=None, run=True):
     """Basis, coefficients, positive summand, factor, and the decisions
-    (:class:`OrderSearch`) for one prior; `shared` holds the work the
-    searches of one set of samples share."""
+    (:class:`OrderSearch`) for one prior, run unless `run` is False;
+    `shared` holds the work the searches of one set of samples share."""
     notes = []
     basis = choose_basis(smp, pri.s_fit, lam_n, opts)
     est = estimate(smp, pri.s_fit, basis, lam_n, opts)
@@ -495,7 +513,8 @@ def _search(smp, opts, lam_n, pri, shared=None):
                                            and opts.method == "lstsq"
                                            and opts.reduction == "stochastic"),
                              shared=shared)
-    search.run()
+    if run:
+        search.run()
     search.notes = notes
     return search
 

@@ -14,7 +14,8 @@ import numpy as np
 
 import control as ct
 
-from .pipeline.band import HELD_TOL_DB, band_check, held_below, variance_check
+from .pipeline.band import (FLAT_COST_DB, FLAT_COST_REL, HELD_TOL_DB,
+                            band_check, held_below, variance_check)
 from .pipeline._rational import rational_start
 from .pipeline.refine import GOOD_DB, _polynomials, _section_arrays
 from .result import SpectrumFit
@@ -275,25 +276,70 @@ class OrderSearch:
         self.best = self._run()
         return self.best
 
+    def held(self, free):
+        """The `free` fit's filter polished to hold the level of the
+        extended samples (``gfs_control.pipeline.band.held_below``), or None;
+        computed once for the searches of all priors (`shared`)."""
+        key = ("held", id(free))
+        if key not in self.shared:
+            self.shared[key] = held_below(
+                free._roots, self.samples, _data_scorer(self, self.samples),
+                free.score.max_db)
+        return self.shared[key]
+
     def hold_level(self, free):
         """On samples extended below the band: the `free` fit's filter,
-        polished to hold their level
-        (``gfs_control.pipeline.band.held_below``), replaces the best
+        polished to hold their level (:meth:`held`), replaces the best
         candidate if it scores better on the data (the samples without the
         extension, above a floor).  True if it did."""
         data = _data_scorer(self, self.samples)
-        error = free.score.max_db
-        held = held_below(free._roots, self.samples, data, error)
+        held = self.held(free)
         if held is None or not data(held) < data(self.best.roots):
             return False
-        note = (f"the free filter, polished on the data and the level held "
-                f"below the band (errors in tolerances: {error:.3g} dB on "
-                f"the data, {HELD_TOL_DB:g} dB on the level), scored better "
-                "on the data than the flat fit's search")
         self.best = replace(self.best, roots=held, score=self.scorer(held),
                             refined=None, kept_refinement=True,
-                            notes=self.best.notes + [note])
+                            notes=self.best.notes + [self._held_note(free)])
         return True
+
+    def take_held(self, free):
+        """With a given order, on samples extended below the band: the
+        `free` fit's filter polished to hold their level (:meth:`held`) as
+        the candidate to return, without a search, if its error on the data
+        is within what holding the level may cost,
+        ``max(FLAT_COST_DB, FLAT_COST_REL * e)`` above the free fit's ``e``
+        (``gfs_control.pipeline.band.choose_extrapolation`` then keeps it).
+        True if it did; otherwise the search is still to be run.
+
+        The search on the extended samples is the costlier half of such a
+        fit (55-110 ms of 100-160 on the benchmark's roads), and on none
+        of the 35 road fits of ``benchmarks/cases.py`` (orders 1-6 and 8)
+        that keep the held filter did it find a better one.
+        """
+        held = self.held(free) if self.opts.order is not None else None
+        if held is None:
+            return False
+        e0 = free.score.max_db
+        if not _data_scorer(self, self.samples)(held).max_db <= e0 + max(
+                FLAT_COST_DB, FLAT_COST_REL * e0):
+            return False
+        n = min(self.opts.order, self.max_order())
+        red = self.reduced
+        self.best = Candidate(held, self.scorer(held), red, red.g_hat(n)[1],
+                              kept_refinement=True,
+                              notes=[self._held_note(free, searched=False)])
+        return True
+
+    @staticmethod
+    def _held_note(free, searched=True):
+        e0 = free.score.max_db
+        return (f"the free filter, polished on the data and the level held "
+                f"below the band (errors in tolerances: {e0:.3g} dB on the "
+                f"data, {HELD_TOL_DB:g} dB on the level), "
+                + ("scored better on the data than the flat fit's search"
+                   if searched else
+                   f"is within max({FLAT_COST_DB:g} dB, {FLAT_COST_REL:.0%}) "
+                   "of the free fit on the data: no search on the extended "
+                   "samples"))
 
     def order_note(self, order):
         """What the automatic order is, for the notes (None for a given

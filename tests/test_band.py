@@ -245,6 +245,43 @@ def test_level_held_with_the_prior_the_free_fit_kept():
     assert fit.score.max_db <= free.score.max_db + max(0.05, 0.1 * free.score.max_db)
 
 
+def test_level_held_without_a_search_where_it_costs_little(monkeypatch):
+    # the paper's road at r = 8: the free filter polished to hold the level
+    # (band.held_below) is within max(0.05 dB, 10 %) of the free fit, so it
+    # is returned as it is, and the search on the extended samples is not
+    # run (the free fit's searches are the only ones)
+    from gfs_control.selection import OrderSearch
+    runs = []
+    run = OrderSearch.run
+    monkeypatch.setattr(OrderSearch, "run",
+                        lambda self: runs.append(self.samples.n_below)
+                        or run(self))
+    n, S = gfs.road.road_example(cycles=True)
+    fit, warned = _fit(n, S, cycles=True, order=8)
+    assert runs and not any(runs)        # no search on extended samples
+    monkeypatch.setattr(OrderSearch, "run", run)
+    free, _ = _fit(n, S, cycles=True, order=8, extrapolation="free")
+    smp = gfs.algorithm.prepare_samples(2 * np.pi * n, S)
+    flat = gfs.algorithm.extend_below(smp, "flat")
+    from gfs_control.pipeline.band import held_below
+    held = held_below(free._roots, flat, gfs.algorithm.Scorer(smp.w, smp.s),
+                      free.score.max_db)
+    np.testing.assert_allclose(np.sort_complex(fit._roots.poles),
+                               np.sort_complex(held.poles), rtol=1e-12)
+    np.testing.assert_allclose(fit._roots.gain, held.gain, rtol=1e-12)
+    e, e0 = fit.score.max_db, free.score.max_db
+    assert e0 < e <= e0 + max(0.05, 0.1 * e0) and not warned
+    assert any("no search on the extended samples" in note
+               for note in fit.notes)
+    # with order=None the search runs: the order is decided on its samples
+    runs.clear()
+    monkeypatch.setattr(OrderSearch, "run",
+                        lambda self: runs.append(self.samples.n_below)
+                        or run(self))
+    _fit(n, S, cycles=True)
+    assert any(runs)
+
+
 def test_free_fit_returned_names_the_order_for_its_variance():
     # Dodds-Robson 2.5 / 1.5 at order 1: the level held below the band costs
     # too much, the free fit is returned, and its variance over the band is
