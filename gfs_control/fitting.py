@@ -151,7 +151,9 @@ def fit_spectrum(omega, S, *, order=None, lam=None, basis=None, method="auto",
         add the poles of
         the reduced model to the basis, fit again and keep the new reduced
         model if it is closer to the data (one generalized-orthonormal-basis
-        step, the paper's "prior knowledge" taken from a first fit).
+        step, the paper's "prior knowledge" taken from a first fit).  With
+        a refinement, only where the refined filter still misses `tol_db`
+        (its vector fitting relocates the poles itself).
     leakage : {'auto', None, 'hann', 'hamming', 'boxcar'}
         What the samples are, for the refinement.  None: values of the
         spectrum.  A window name: an FFT-based estimate (Welch, periodogram)

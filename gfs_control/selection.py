@@ -142,28 +142,58 @@ class OrderSearch:
         key = ("starts", n)
         if key in self.tried:
             return self.tried[key]
-        red, scorer = self.reduced, self.scorer
-        out = [Candidate(r, scorer(r), red, red.g_hat(n)[1])
-               for r in assemble(lambda m: red.g_hat(m)[0], self.prior, n,
-                                 scorer)]
+        out, rational = self._built(n)
         plain, rest = out[0], out[1:]
-        if (self.can_relocate and 0 < n < len(red.estimate.basis)
-                and self.tol_error(min(out, key=lambda c: c.score.key))
-                > self.opts.tol_db):
-            red2 = relocated(red, red.g_hat(n)[0], self.samples,
-                             self.opts.positivity)
-            if red2 is not None:
-                moved = [Candidate(r, scorer(r), red2, red2.g_hat(n)[1],
-                                   relocated=True)
-                         for r in assemble(lambda m: red2.g_hat(m)[0],
-                                           self.prior, n, scorer)]
-                if moved[0].score < plain.score:
-                    plain, moved[0] = moved[0], plain
-                rest += moved
-        rest += [Candidate(r, scorer(r), red, red.g_hat(n)[1])
-                 for r in self._rational(n)]
-        rest.sort(key=lambda c: c.score.key)
+        moved = list(self._moved(n))
+        if moved and moved[0].score < plain.score:
+            plain, moved[0] = moved[0], plain
+        rest = sorted(rest + moved + rational, key=lambda c: c.score.key)
         self.tried[key] = [plain] + rest
+        return self.tried[key]
+
+    def plain_starts(self, n):
+        """:meth:`starts` without a relocation of the basis: the plain
+        construction first, then the other assembled filters and the
+        rational fits, best first."""
+        out, rational = self._built(n)
+        return [out[0]] + sorted(out[1:] + rational,
+                                 key=lambda c: c.score.key)
+
+    def _built(self, n):
+        """The filters :func:`assemble` makes of the reduced factor, and
+        the rational fits (:meth:`_rational`), as Candidates (built
+        once)."""
+        key = ("built", n)
+        if key not in self.tried:
+            red, scorer = self.reduced, self.scorer
+            self.tried[key] = (
+                [Candidate(r, scorer(r), red, red.g_hat(n)[1])
+                 for r in assemble(lambda m: red.g_hat(m)[0], self.prior, n,
+                                   scorer)],
+                [Candidate(r, scorer(r), red, red.g_hat(n)[1])
+                 for r in self._rational(n)])
+        return self.tried[key]
+
+    def _moved(self, n):
+        """The filters assembled from one relocation of the basis
+        (:func:`relocated`), where relocation is allowed and the best
+        assembled filter is more than ``tol_db`` off; else none (built
+        once)."""
+        key = ("moved", n)
+        if key not in self.tried:
+            red, scorer = self.reduced, self.scorer
+            out = self._built(n)[0]
+            red2 = None
+            if (self.can_relocate and 0 < n < len(red.estimate.basis)
+                    and self.tol_error(min(out, key=lambda c: c.score.key))
+                    > self.opts.tol_db):
+                red2 = relocated(red, red.g_hat(n)[0], self.samples,
+                                 self.opts.positivity)
+            self.tried[key] = [] if red2 is None else [
+                Candidate(r, scorer(r), red2, red2.g_hat(n)[1],
+                          relocated=True)
+                for r in assemble(lambda m: red2.g_hat(m)[0], self.prior, n,
+                                  scorer)]
         return self.tried[key]
 
     def _rational(self, n):
@@ -199,19 +229,30 @@ class OrderSearch:
         Nothing is refined on samples of a spectrum that a start already
         meets within ``1e-3 tol_db`` (the refinement could not change a
         table of dB errors).  Otherwise the plain start (the detected
-        relative degree, :meth:`starts`) is refined (:func:`refine_filter`
-        with ``starts='given'``); where that misses ``tol_db``, the best
-        other start too (with ``refine='minimax'``, and the best start of
-        each other relative degree); then, unless within 1e-3 dB, the
-        generic start against the better of them (``starts='generic'``).
-        Each search stops once within ``1e-9 tol_db``.  Whatever scores
-        best is kept, so a refinement is kept only if it improves on every
-        start.
+        relative degree, :meth:`plain_starts`) is refined
+        (:func:`refine_filter` with ``starts='given'``); where that misses
+        ``tol_db``, the best other start too, the relocated ones of
+        :meth:`starts` among them (with ``refine='minimax'``, and the best
+        start of each other relative degree); then, unless within 1e-3 dB,
+        the generic start against the better of them
+        (``starts='generic'``).  Each search stops once within
+        ``1e-9 tol_db``.  Whatever scores best is kept, so a refinement is
+        kept only if it improves on every start.  Without a refinement the
+        candidate is the best of :meth:`starts`.
+
+        The basis is relocated (:func:`relocated`) for a refinement only
+        where the refined plain start misses ``tol_db``: vector fitting,
+        the refinement's first step, relocates the poles itself.  On the
+        24 cases of ``benchmarks/cases.py`` at orders 1-6, 8 and None that
+        changed 6 of 192 errors, by at most 0.006 dB.
         """
         if n in self.tried:
             return self.tried[n]
-        starts = self.starts(n)
-        best = self.unrefined(n)
+        # with a refinement, the basis is relocated only if the refined
+        # plain start misses tol_db (vector fitting, its first step,
+        # relocates the poles itself)
+        starts = self.plain_starts(n) if self.opts.refine else self.starts(n)
+        best = min(starts, key=lambda c: c.score.key)
         target = None if self.samples.noisy else 1e-3 * self.opts.tol_db
         exact = target is not None and best.score.max_db <= target
         # a search itself stops only where the filter is exact to rounding
@@ -220,6 +261,12 @@ class OrderSearch:
         if self.opts.refine and best.roots.order and not exact:
             tol = self.opts.tol_db
             refined = [self._refined(starts[0], "given", stop)]
+            if self.tol_error(refined[0]) > tol:
+                # every other start, the relocated ones too, best first
+                starts = [starts[0]] + sorted(
+                    (c for c in self.starts(n) if c is not starts[0]),
+                    key=lambda c: c.score.key)
+                best = min(starts, key=lambda c: c.score.key)
             if self.tol_error(refined[0]) > tol and len(starts) > 1:
                 refined.append(self._refined(starts[1], "given", stop))
                 if self.opts.refine == "minimax":
