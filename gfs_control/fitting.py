@@ -191,9 +191,10 @@ def fit_spectrum(omega, S, *, order=None, lam=None, basis=None, method="auto",
         towards the bottom of the band (slope below ``omega^-0.5``, not a
         noisy estimate, not ``method='dft'``) and the free filter leaves
         ``S(omega_min)`` by more than 3 dB below it, they are fitted again
-        held level (the search on the extended samples, and the free filter
-        polished to hold the level within 3 dB,
-        ``gfs_control.pipeline.band.held_below``; the better on the data),
+        held level (the free filter polished to hold the level within 3 dB,
+        ``gfs_control.pipeline.band.held_below``, at a given order returned
+        at once where it costs at most ``max(0.05 dB, 10 %)``; otherwise
+        also the search on the extended samples, the better on the data),
         and that fit is returned if its in-band error is at
         most ``max(0.05 dB, 10 %)`` above the free one's; otherwise the free
         fit is returned with a :class:`FitWarning` giving the share of its
