@@ -18,8 +18,12 @@ from .vectfit import vector_fit
 
 __all__ = ["rational_start"]
 
-#: Pole relocations of the vector fit.
-SK_ITERATIONS = 8
+#: Pole relocations of the vector fit: 5, as the refinement's
+#: (``refine.VF_ITERATIONS``).  At 8 the 200 Kaimal spectra of
+#: ``benchmarks/batch.py`` took 1.17 times as long with the same errors; over
+#: the 24 cases of ``benchmarks/cases.py`` at orders 1-6, 8 and None, 16 of
+#: 192 errors moved, by at most 0.006 dB.
+SK_ITERATIONS = 5
 
 
 def rational_start(omega, S, n, r):
