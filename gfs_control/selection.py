@@ -176,9 +176,9 @@ class OrderSearch:
 
     def _moved(self, n):
         """The filters assembled from one relocation of the basis
-        (:func:`relocated`), where relocation is allowed and the best
-        assembled filter is more than ``tol_db`` off; else none (built
-        once)."""
+        (``gfs_control.pipeline.stages.relocated``), where relocation is
+        allowed and the best assembled filter is more than ``tol_db`` off;
+        else none (built once)."""
         key = ("moved", n)
         if key not in self.tried:
             red, scorer = self.reduced, self.scorer
@@ -240,11 +240,12 @@ class OrderSearch:
         kept only if it improves on every start.  Without a refinement the
         candidate is the best of :meth:`starts`.
 
-        The basis is relocated (:func:`relocated`) for a refinement only
-        where the refined plain start misses ``tol_db``: vector fitting,
-        the refinement's first step, relocates the poles itself.  On the
-        24 cases of ``benchmarks/cases.py`` at orders 1-6, 8 and None that
-        changed 6 of 192 errors, by at most 0.006 dB.
+        The basis is relocated (``gfs_control.pipeline.stages.relocated``)
+        for a refinement only where the refined plain start misses
+        ``tol_db``: vector fitting, the refinement's first step, relocates
+        the poles itself.  On the 24 cases of ``benchmarks/cases.py`` at
+        orders 1-6, 8 and None that changed 6 of 192 errors, by at most
+        0.006 dB.
         """
         if n in self.tried:
             return self.tried[n]
