@@ -344,8 +344,10 @@ class OrderSearch:
         held = self.held(free)
         if held is None or not data(held) < data(self.best.roots):
             return False
+        # (not the relocated basis's filter, if the best was: no such note)
         self.best = replace(self.best, roots=held, score=self.scorer(held),
                             refined=None, kept_refinement=True,
+                            relocated=False,
                             notes=self.best.notes + [self._held_note(free)])
         return True
 

@@ -282,6 +282,19 @@ def test_level_held_without_a_search_where_it_costs_little(monkeypatch):
     assert any(runs)
 
 
+def test_held_filter_is_not_called_relocated():
+    # the paper's road without the refinement, order=None: the search on the
+    # samples held level keeps the filter of a relocated basis (order 4),
+    # which the free filter polished to hold the level then replaces; the
+    # notes name the polished filter, and no relocation
+    n, S = gfs.road.road_example(cycles=True)
+    fit, _ = _fit(n, S, cycles=True, refine=False)
+    assert fit.extrapolation == "flat" and fit.order == 4
+    assert any("the free filter, polished on the data" in note
+               for note in fit.notes)
+    assert not any("basis relocated" in note for note in fit.notes)
+
+
 def test_free_fit_returned_names_the_order_for_its_variance():
     # Dodds-Robson 2.5 / 1.5 at order 1: the level held below the band costs
     # too much, the free fit is returned, and its variance over the band is
