@@ -15,7 +15,8 @@ import numpy as np
 import control as ct
 
 from .pipeline.band import (FLAT_COST_DB, FLAT_COST_REL, HELD_TOL_DB,
-                            band_check, held_below, variance_check)
+                            band_check, flat_cost_ok, held_below,
+                            variance_check)
 from .pipeline._rational import rational_start
 from .pipeline.refine import GOOD_DB, _polynomials, _section_arrays
 from .result import SpectrumFit
@@ -268,8 +269,8 @@ class OrderSearch:
                     (c for c in self.starts(n) if c is not starts[0]),
                     key=lambda c: c.score.key)
                 best = min(starts, key=lambda c: c.score.key)
-            if self.tol_error(refined[0]) > tol and len(starts) > 1:
-                refined.append(self._refined(starts[1], "given", stop))
+                if len(starts) > 1:
+                    refined.append(self._refined(starts[1], "given", stop))
                 if self.opts.refine == "minimax":
                     # the best start of every other relative degree too
                     # (JONSWAP 0.4-3 rad/s at order 4: 6.10 dB from
@@ -355,22 +356,22 @@ class OrderSearch:
         """With a given order, on samples extended below the band: the
         `free` fit's filter polished to hold their level (:meth:`held`) as
         the candidate to return, without a search, if its error on the data
-        is within what holding the level may cost,
-        ``max(FLAT_COST_DB, FLAT_COST_REL * e)`` above the free fit's ``e``
-        (``gfs_control.pipeline.band.choose_extrapolation`` then keeps it).
-        True if it did; otherwise the search is still to be run.
+        is within what holding the level may cost
+        (``gfs_control.pipeline.band.flat_cost_ok``, by which
+        ``choose_extrapolation`` then keeps it).  True if it did; otherwise
+        the search is still to be run.
 
-        The search on the extended samples is the costlier half of such a
-        fit (55-110 ms of 100-160 on the benchmark's roads), and on none
-        of the 35 road fits of ``benchmarks/cases.py`` (orders 1-6 and 8)
-        that keep the held filter did it find a better one.
+        The search on the extended samples is the costlier part of such a
+        fit (36-89 ms of 64-160 in the 6 road fits of
+        ``benchmarks/cases.py``, orders 1-6 and 8, that keep the held
+        filter; an instrumented run), and in none of the 6 did it find a
+        better one.
         """
         held = self.held(free) if self.opts.order is not None else None
         if held is None:
             return False
-        e0 = free.score.max_db
-        if not _data_scorer(self, self.samples)(held).max_db <= e0 + max(
-                FLAT_COST_DB, FLAT_COST_REL * e0):
+        if not flat_cost_ok(_data_scorer(self, self.samples)(held).max_db,
+                            free.score.max_db):
             return False
         n = min(self.opts.order, self.max_order())
         red = self.reduced

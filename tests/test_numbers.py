@@ -86,10 +86,10 @@ def test_the_quickstart_and_the_ride_study_in_the_right_units():
 @pytest.mark.parametrize("order", [2, 4])
 def test_jonswap_at_low_order_says_its_variance_is_off(order):
     # Hs = 3 m: m0 = Hs^2/16 = 0.5625 m^2 (DNV-RP-C205 3.5.5).  Both
-    # filters miss tol_db (up to 15 dB at the peak), so their exact power
+    # filters miss tol_db (errors of 21 and 15 dB), so their exact power
     # over the band is compared with the samples' integral: the order-2
-    # filter holds 0.57 times it, the order-4 one 1.6 times (a resonance
-    # between two samples, 16 dB above the data, that the trapezoid rule on
+    # filter holds 0.72 times it, the order-4 one 1.4 times (a resonance
+    # between two samples, 17 dB above the data, that the trapezoid rule on
     # the samples would not see: under that rule it is 1.1), and both warn
     # with both figures (issue 21)
     S = gfs.waves.jonswap(_W_SEA, Hs=3.0, Tp=9.0)

@@ -178,6 +178,21 @@ def _outside_shares(fit):
     return float(parts[0] / total), float(parts[2] / total)
 
 
+def flat_cost_ok(e_flat, e_free):
+    """True if holding the level below the band costs at most what
+    ``extrapolation='auto'`` allows: an error over the data `e_flat` (dB)
+    at most ``max(FLAT_COST_DB, FLAT_COST_REL * e_free)`` above the free
+    fit's `e_free`.
+
+    Examples
+    --------
+    >>> from gfs_control.pipeline.band import flat_cost_ok
+    >>> flat_cost_ok(0.04, 0.0), flat_cost_ok(1.2, 1.12), flat_cost_ok(1.24, 1.12)
+    (True, True, False)
+    """
+    return bool(e_flat <= e_free + max(FLAT_COST_DB, FLAT_COST_REL * e_free))
+
+
 def choose_extrapolation(free, flat):
     """The fit to return with ``extrapolation='auto'``, given the free fit
     and the fit with the flat extension, each ``(fit, warning texts)``.
@@ -189,8 +204,7 @@ def choose_extrapolation(free, flat):
     """
     (f0, w0), (f1, w1) = free, flat
     e0, e1 = f0.score.max_db, f1.score.max_db
-    cost = max(FLAT_COST_DB, FLAT_COST_REL * e0)
-    if e1 <= e0 + cost:
+    if flat_cost_ok(e1, e0):
         f1.notes.insert(0, (
             f"extrapolation='auto': the spectrum is held level below the band "
             f"(the free filter left S(omega_min) by more than {FLAT_DB:g} dB "
@@ -304,8 +318,8 @@ def variance_check(fit, samples, search, hint=True):
     count against an exact filter.  A filter that misses ``tol_db``
     somewhere is not to be trusted between the samples either, and its
     exact figure, ``fit.variance(band)`` (:func:`band_power`), is compared
-    (JONSWAP at order 4: a resonance between two samples, 16 dB above the
-    data, holds 1.6 times the samples' integral while the same rule finds
+    (JONSWAP at order 4: a resonance between two samples, 17 dB above the
+    data, holds 1.4 times the samples' integral while the same rule finds
     1.1).  The warning states ``fit.variance(band)`` beside the samples'
     integral.
 
