@@ -364,6 +364,13 @@ def _fit_samples(smp, opts, lam_n, names, free=None, hint=True):
         # read at the top of the band itself
         choices = choices[:1]
     between = choices
+    if opts.order is not None and len(choices) > 1:
+        # an order-n filter has relative degree n at most: a prior of a
+        # higher degree is searched only if no prior is within the order
+        # (on the 24 + 6 spectra of benchmarks/cases.py at orders 1-4 such a
+        # search never scored better where the other prior was within it)
+        choices = [c for c in choices if c.r <= opts.order] or choices
+    within = len(choices) == 1 and len(between) > 1
     if free is not None and len(choices) > 1:
         # the level below the band does not change the top of the band:
         # the prior the free fit chose between the two
@@ -398,7 +405,9 @@ def _fit_samples(smp, opts, lam_n, names, free=None, hint=True):
         searches = ran
     search = searches[0] if held else min(searches, key=OrderSearch.rank)
     if len(between) > 1:
-        what = ("fitted with {}, as the free fit kept" if len(choices) == 1
+        what = (f"fitted with {{}}, the other exceeds order {opts.order}"
+                if within
+                else "fitted with {}, as the free fit kept" if len(choices) == 1
                 else "both fitted, {} kept (the better score)" if not errors
                 else "{} kept: the other could not be factored (" +
                 " ".join(str(errors[0]).split()) + ")")

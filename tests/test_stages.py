@@ -2,6 +2,8 @@
 priors, basis, coefficients, positive summand, factor and reduce, assembly,
 refinement, the order search and the one scoring function."""
 
+import warnings
+
 import numpy as np
 import pytest
 import control as ct
@@ -173,3 +175,32 @@ def test_order_search_stops_at_the_smallest_order_within_tol():
     assert search.missed is None
     assert all(search.tol_error(search.at(n)) > 1.0 for n in (1, 2)
                if n in search.tried)
+
+
+def test_prior_above_the_order_not_searched(monkeypatch):
+    # Pierson-Moskowitz falls like omega^-5 at the top of the band: between
+    # relative degrees 2 and 3.  An order-2 filter has relative degree 2 at
+    # most, so only that prior is searched; at order 4 both are
+    w = np.arange(40, 301) / 100
+    S = gfs.waves.pierson_moskowitz(w, Hs=4.0, Tp=8.0)
+    import gfs_control.fitting as fitting
+    priors = []
+    search = fitting._search
+
+    def counted(smp, opts, lam_n, pri, *a, **k):
+        priors.append(pri.r)
+        return search(smp, opts, lam_n, pri, *a, **k)
+
+    monkeypatch.setattr(fitting, "_search", counted)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", gfs.FitWarning)
+        fit = gfs.fit_spectrum(w, S, order=2)
+        assert priors == [2]
+        assert any("relative degrees 2 and 3: fitted with 2, the other "
+                   "exceeds order 2" in n for n in fit.notes), fit.notes
+        assert np.all(fit.G.poles().real < 0) and np.all(fit.G.zeros().real < 0)
+        assert len(fit.G.poles()) - len(fit.G.zeros()) <= 2
+        priors.clear()
+        fit4 = gfs.fit_spectrum(w, S, order=4)
+    assert sorted(priors) == [2, 3]
+    assert any("both fitted" in n for n in fit4.notes), fit4.notes
