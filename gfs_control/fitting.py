@@ -393,6 +393,7 @@ def _fit_samples(smp, opts, lam_n, names, free=None, hint=True):
     if not held:
         ran = []
         for search in searches:
+            search.free = free
             try:
                 search.run()
                 ran.append(search)

@@ -96,6 +96,11 @@ class OrderSearch:
         Order -> Candidate, every order tried.
     missed : str or None
         With ``order=None``, the warning text if no order met ``tol_db``.
+    free : SpectrumFit or None
+        On samples extended below the band, the free fit whose filter,
+        held level (:meth:`hold_level`), competes with this search's; set
+        before :meth:`run`.  Such a search makes no generic start, unless
+        ``refine='minimax'``.
     full_rms : float or None
         On a noisy estimate, the RMS error of the full-order estimate:
         ``tol_db`` bounds how much a filter's RMS error may exceed it.
@@ -107,7 +112,7 @@ class OrderSearch:
         self.opts, self.scorer, self.leakage = opts, scorer, leakage
         self.can_relocate = can_relocate
         self.shared = {} if shared is None else shared
-        self.tried, self.missed = {}, None
+        self.tried, self.missed, self.free = {}, None, None
         target = prior.s_fit if prior.explicit else samples.s
         self.features = resonance_finder(samples.w, target)
         self.full_rms = None
@@ -234,8 +239,10 @@ class OrderSearch:
         (:func:`refine_filter` with ``starts='given'``); where that misses
         ``tol_db``, the best other start too, the relocated ones of
         :meth:`starts` among them (with ``refine='minimax'``, and the best
-        start of each other relative degree); then, unless within 1e-3 dB,
-        the generic start against the better of them
+        start of each other relative degree); then, unless within 1e-3 dB
+        or (with ``refine='lsq'``) beside a free fit held level
+        (:attr:`free`, which had it), the generic start against the better
+        of them
         (``starts='generic'``).  Each search stops once within
         ``1e-9 tol_db``.  Whatever scores best is kept, so a refinement is
         kept only if it improves on every start.  Without a refinement the
@@ -281,7 +288,13 @@ class OrderSearch:
                             seen.add(c.roots.relative_degree)
                             refined.append(self._refined(c, "given", stop))
             top = min(refined, key=lambda c: c.score.key)
-            if top.refined.after > GOOD_DB:     # refine_filter's own
+            # (with the default refinement not beside a free fit held level,
+            # which had the generic start on the data: on the 24 cases of
+            # benchmarks/cases.py at orders 1-6, 8 and None this one changed
+            # no returned filter; with 'minimax' dodds-robson-3-2 r=8 went
+            # 0.021 -> 0.039 dB without it)
+            if top.refined.after > GOOD_DB and (
+                    self.free is None or self.opts.refine == "minimax"):
                 g = self._refined(top, "generic", stop)
                 if g.refined.accepted:
                     refined.append(g)
