@@ -208,7 +208,8 @@ def fit_spectrum(omega, S, *, order=None, lam=None, basis=None, method="auto",
     floor : 'auto', None or float
         Samples below ``floor`` times the largest one are raised to that
         level, and the filter is fitted, decided and measured above it
-        (:func:`apply_floor`): for spectra with exponential cuts
+        (:func:`apply_floor`); a raised sample counts only where the filter
+        stands above the level (the spectrum lies below it): for spectra with exponential cuts
         (Pierson-Moskowitz, JONSWAP) sampled far below their peak, which
         span more dynamic range than a rational filter and its Riccati
         factor can follow.  'auto' (default): ``1e-6`` (60 dB below the
@@ -517,7 +518,8 @@ def _search(smp, opts, lam_n, pri, shared=None, run=True):
     by_likelihood = _by_likelihood(smp, opts, pri)
     scorer = Scorer(smp.w, smp.s, noisy=smp.noisy, leakage=leak[0],
                     bin_width=leak[1], detrend=leak[2],
-                    dof=smp.dof if by_likelihood else None)
+                    dof=smp.dof if by_likelihood else None,
+                    floor=smp.floor_level)
     if by_likelihood:
         search = LikelihoodSearch(red, smp, pri, opts, scorer, leak)
     else:

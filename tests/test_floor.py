@@ -71,9 +71,35 @@ def test_pm_from_0p2_is_fitted_above_the_floor(pm_fit):
     assert any("raised to that floor" in n for n in fit.notes)
     assert f"{max_db:.3g} dB over the {above.sum()} samples" in fit.notes[-1]
     assert np.all(fit.G.poles().real < 0) and np.all(fit.G.zeros().real < 0)
-    # below the floor the filter stays near it, not at the data
+    # below the floor the spectrum lies under it: the filter is at most its
+    # largest error above the floor there (a raised sample counts only where
+    # the filter stands above it)
     below = gfs.filter_spectrum(fit.G, W[~above])
-    assert np.all(below < 100 * fit.floor)
+    assert np.all(below <= fit.floor * 10 ** (max_db / 10) * (1 + 1e-9))
+    # (counted on both sides, the raised samples cost 0.48 dB above the floor)
+    assert max_db < 0.25
+
+
+def test_a_sample_at_the_floor_counts_only_above_it():
+    # |1/(s + 1)|^2 with its top 4 samples raised to a floor: the scorer and
+    # the refinement's loss count a raised sample only where the filter is
+    # above it, so the refinement recovers the filter exactly; counted on
+    # both sides the raise costs 2.6 dB
+    w = np.logspace(-1, 1, 30)
+    exact = 1 / (1 + w**2)
+    level = exact[-5]
+    S = np.maximum(exact, level)
+    g = gfs.algorithm.Roots([], [-1.0], 1.0)
+    assert gfs.algorithm.Scorer(w, S, floor=level)(g).max_db < 1e-12
+    assert gfs.algorithm.Scorer(w, S)(g).max_db > 5.0
+    up = gfs.algorithm.Roots([], [-1.0], np.sqrt(2.0))   # 3 dB above S
+    assert np.isclose(gfs.algorithm.Scorer(w, S, floor=level)(up).max_db,
+                      10 * np.log10(2.0), rtol=1e-12)
+    res = gfs.algorithm.refine_filter([], [-1.3], 1.2, w, S, floor=level)
+    np.testing.assert_allclose(res.poles, [-1.0], rtol=1e-9)
+    assert np.isclose(res.gain, 1.0, rtol=1e-9) and res.after < 1e-9
+    two_sided = gfs.algorithm.refine_filter([], [-1.3], 1.2, w, S)
+    assert two_sided.after > 1.0
 
 
 def test_floor_does_not_depend_on_units(pm_fit):

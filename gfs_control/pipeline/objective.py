@@ -211,9 +211,16 @@ class LogError:
     ``r_k = c_k (v_k - ln S_k)`` with ``c_k = weight_k * 10 / ln 10``: in dB,
     times the sample weights.
 
+    With a `log_floor`, a sample at the floor (raised to it by
+    ``gfs_control.pipeline.samples.apply_floor``: the spectrum lies below)
+    counts only where the model is above it: ``r_k = c_k max(v_k - ln S_k,
+    0)``.
+
     Attributes
     ----------
     log_samples, weights : ndarray
+    floored : ndarray of bool or None
+        The samples at the floor.
 
     Examples
     --------
@@ -221,17 +228,29 @@ class LogError:
     >>> r, drdv = LogError(np.zeros(2), np.ones(2))(np.log([10.0, 1.0]))
     >>> np.round(r, 9).tolist(), bool(np.allclose(drdv, 10 / np.log(10)))
     ([10.0, 0.0], True)
+    >>> r, _ = LogError(np.zeros(2), np.ones(2), log_floor=0.0)(
+    ...     np.log([10.0, 0.1]))
+    >>> np.round(r, 9).tolist()     # below the floor: no error
+    [10.0, 0.0]
     """
 
-    def __init__(self, log_samples, weights):
+    def __init__(self, log_samples, weights, log_floor=None):
         self.log_samples = np.asarray(log_samples, dtype=float)
         self.weights = np.asarray(weights, dtype=float)
         self._c = self.weights * _DB
+        self.floored = None
+        if log_floor is not None:
+            low = self.log_samples <= log_floor + 1e-9
+            self.floored = low if low.any() else None
 
     def __call__(self, v):
         """Residuals at the log spectrum `v`, and their derivative in `v`
         (one per residual: the loss is separable)."""
-        return self._c * (v - self.log_samples), self._c
+        r = self._c * (v - self.log_samples)
+        if self.floored is None:
+            return r, self._c
+        below = self.floored & (r < 0)
+        return np.where(below, 0.0, r), np.where(below, 0.0, self._c)
 
 
 class ToleratedError:
@@ -282,6 +301,9 @@ class FilterResiduals:
         ``loss(v) -> (r, dr/dv)`` for the log spectrum ``v`` at the binned
         frequencies ``w``; default :class:`LogError` of the binned
         samples.
+    floor : float, optional
+        The level samples were raised to (``Samples.floor_level``): the
+        default loss counts a sample at it only where the model is above.
 
     Attributes
     ----------
@@ -301,12 +323,13 @@ class FilterResiduals:
 
     def __init__(self, omega, S, *, max_points=1024, leakage=None,
                  bin_width=None, detrend="constant", min_width=0.25,
-                 loss=None):
+                 loss=None, floor=None):
         omega = np.asarray(omega, dtype=float)
         w, ls, wt = _binned(omega, np.asarray(S, dtype=float), max_points)
         self.w, self.log_samples, self.weights = w, ls, wt
         self._w2 = w * w
-        self.loss = LogError(ls, wt) if loss is None else loss
+        self.loss = LogError(ls, wt, None if floor is None else
+                             np.log(floor)) if loss is None else loss
         self.leak = None
         if leakage is not None:
             if bin_width is None:

@@ -233,7 +233,7 @@ def refine_filter(zeros, poles, gain, omega, S, *, objective="lsq",
                   max_steps=None, max_points=1024, starts="both",
                   features=None, leakage=None, bin_width=None,
                   detrend="constant", min_width=0.25, target_db=None,
-                  loss=None):
+                  loss=None, floor=None):
     """Lower the dB error of a stable, minimum-phase filter by local search.
 
     Each start goes through three steps: vector fitting of ``|G|^2`` as a
@@ -311,6 +311,10 @@ def refine_filter(zeros, poles, gain, omega, S, *, objective="lsq",
         default the weighted dB error.  Another loss is minimized by the
         polish alone (no vector fitting, no Lawson phase) and results are
         compared by its sum of squares.
+    floor : float, optional
+        The level samples of `S` were raised to, below which the spectrum
+        lies (``floor=`` of :func:`fit_spectrum`): a sample at it counts
+        only where the filter is above it.
 
     Returns
     -------
@@ -374,7 +378,7 @@ def refine_filter(zeros, poles, gain, omega, S, *, objective="lsq",
     steps = 80 if max_steps is None else int(max_steps)
     prob = FilterResiduals(omega, S, max_points=max_points, leakage=leakage,
                            bin_width=bin_width, detrend=detrend,
-                           min_width=min_width, loss=loss)
+                           min_width=min_width, loss=loss, floor=floor)
     # vector fitting and Lawson's rounds are steps of the log error; another
     # loss is minimized by the polish alone, and compared by its own cost
     custom = loss is not None

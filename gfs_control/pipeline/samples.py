@@ -434,11 +434,15 @@ def apply_floor(samples, floor):
         dB, is left alone), else none.  Measured on the DNV-RP-C205
         Pierson-Moskowitz and JONSWAP spectra (``Hs = 4 m, Tp = 8 s``, ``omega = 0.2 ... 3``) at
         order 8, scored where S exceeds 1e-4 times its peak: floors of
-        1e-4, 1e-6, 1e-8, 1e-10 and 1e-12 give 0.26, 0.35, 3.2, 9.0 and
-        12.6 dB (PM) and 0.85, 0.64, 2.2, 7.7 and 11.0 dB (JONSWAP); and
+        1e-4, 1e-6, 1e-8, 1e-10 and 1e-12 give 0.02, 0.16, 1.8, 4.9 and
+        17 dB (PM) and 0.21, 0.36, 1.1, 3.1 and 10 dB (JONSWAP); and
         without a floor, the same spectra from 0.36 and 0.33 rad/s (about
-        100 and 150 dB of range) are 2.5 and 9.8 dB (PM), 2.8 and 9.7 dB
-        (JONSWAP) off.  No spectrum of the
+        100 and 150 dB of range) are 1.8 and 24 dB (PM), 2.1 and 11 dB
+        (JONSWAP) off.  A raised sample counts, for the scorer and the
+        refinement, only where the filter stands above the floor
+        (``Scorer(floor=)``): counted on both sides the floors cost
+        0.17, 0.48, 2.5, 6.1 and 16 dB (PM) and 0.37, 0.43, 1.9, 7.0 and
+        15 dB (JONSWAP).  No spectrum of the
         benchmark other than these spans more than 100 dB.
 
     Returns

@@ -179,6 +179,10 @@ class Scorer:
         The equivalent degrees of freedom of an estimate, one per sample:
         candidates are then compared by their Whittle deviance
         (:mod:`gfs_control.pipeline.likelihood`), the estimate's likelihood.
+    floor : float, optional
+        The level samples were raised to (``Samples.floor_level``; the
+        spectrum lies below it there): a sample at it counts as an error
+        only where the filter is above it.
 
     Examples
     --------
@@ -190,10 +194,13 @@ class Scorer:
     """
 
     def __init__(self, omega, S, *, noisy=False, leakage=None, bin_width=None,
-                 detrend="constant", weights=None, dof=None):
+                 detrend="constant", weights=None, dof=None, floor=None):
         self.omega = np.asarray(omega, dtype=float)
         self.S = np.asarray(S, dtype=float)
         self.ok = self.S > 0
+        self.floored = (None if floor is None or not np.any(
+            self.S[self.ok] <= floor * (1 + 1e-9))
+            else self.S[self.ok] <= floor * (1 + 1e-9))
         self.dof = (None if dof is None else
                     np.broadcast_to(np.asarray(dof, dtype=float),
                                     self.S.shape)[self.ok])
@@ -209,7 +216,8 @@ class Scorer:
         wt = log_weights(self.omega[self.ok]) if weights is None else weights
         self.weights = np.asarray(wt, dtype=float) ** 2
         self._options = dict(noisy=noisy, leakage=leakage,
-                             bin_width=bin_width, detrend=detrend)
+                             bin_width=bin_width, detrend=detrend,
+                             floor=floor)
         self._dof = dof
 
     def restricted(self, mask):
@@ -237,6 +245,8 @@ class Scorer:
             e = _DB * (self.model(roots) - self.log_s)
         if not np.all(np.isfinite(e)):
             e = np.where(np.isfinite(e), e, np.inf)
+        if self.floored is not None:   # below the floor: no error
+            e = np.where(self.floored & (e < 0), 0.0, e)
         err = np.full(self.S.shape, np.nan)
         err[self.ok] = e
         mx = float(np.max(np.abs(e)))

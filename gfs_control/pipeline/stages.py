@@ -680,7 +680,8 @@ def refine_stage(start, samples, prior, opts, leakage, features, *,
                         leakage=window, bin_width=bin_width, detrend=detrend,
                         min_width=(min_width if np.ndim(min_width) == 0
                                    else min_width[pos]),
-                        starts=starts, target_db=target_db)
+                        starts=starts, target_db=target_db,
+                        floor=None if prior.explicit else samples.floor_level)
     z, p, k = res.zeros, res.poles, res.gain
     if prior.explicit:
         z, p = np.r_[z, prior.roots.zeros], np.r_[p, prior.roots.poles]
