@@ -69,6 +69,14 @@ def _leakage(opts, samples, prior):
     return window, samples.bin_width, opts.detrend
 
 
+#: With the default refinement, a refined filter within this many dB of
+#: every sample is not refined again from the generic start, which could
+#: gain at most that (on the 24 cases of ``benchmarks/cases.py`` at orders
+#: 1-6, 8 and None it changed no returned filter, at 0.94 times their time;
+#: ``refine='minimax'`` goes on down to ``GOOD_DB``).
+GENERIC_DB = 0.01
+
+
 class OrderSearch:
     """The order, relocation and refinement decisions of a fit.
 
@@ -239,8 +247,9 @@ class OrderSearch:
         (:func:`refine_filter` with ``starts='given'``); where that misses
         ``tol_db``, the best other start too, the relocated ones of
         :meth:`starts` among them (with ``refine='minimax'``, and the best
-        start of each other relative degree); then, unless within 1e-3 dB
-        or (with ``refine='lsq'``) beside a free fit held level
+        start of each other relative degree); then, unless within
+        ``GENERIC_DB = 0.01`` dB (with ``refine='minimax'`` 1e-3 dB) or
+        (with ``refine='lsq'``) beside a free fit held level
         (:attr:`free`, which had it), the generic start against the better
         of them
         (``starts='generic'``).  Each search stops once within
@@ -293,8 +302,9 @@ class OrderSearch:
             # benchmarks/cases.py at orders 1-6, 8 and None this one changed
             # no returned filter; with 'minimax' dodds-robson-3-2 r=8 went
             # 0.021 -> 0.039 dB without it)
-            if top.refined.after > GOOD_DB and (
-                    self.free is None or self.opts.refine == "minimax"):
+            minimax = self.opts.refine == "minimax"
+            if top.refined.after > (GOOD_DB if minimax else GENERIC_DB) and (
+                    self.free is None or minimax):
                 g = self._refined(top, "generic", stop)
                 if g.refined.accepted:
                     refined.append(g)

@@ -314,7 +314,7 @@ def test_free_fit_returned_names_the_order_for_its_variance():
 
 
 def test_no_generic_start_beside_the_free_fit_held_level(monkeypatch):
-    # Dodds-Robson 3 / 2 at r = 8 rises towards the bottom of its band: the
+    # Dodds-Robson 3 / 2 at r = 4 rises towards the bottom of its band: the
     # search on the samples extended below it runs beside the free fit, whose
     # filter held level competes with it and had the generic start on the
     # data; that search makes none.  With extrapolation='flat' (no free fit)
@@ -330,11 +330,10 @@ def test_no_generic_start_beside_the_free_fit_held_level(monkeypatch):
     monkeypatch.setattr(OrderSearch, "_refined", record)
     n = np.logspace(-2, 1, 100)
     S = gfs.road.dodds_robson(n, c=1e-6, n0=1 / (2 * np.pi), w1=3.0, w2=2.0)
-    fit, _ = _fit(n, S, cycles=True, order=8)
+    _fit(n, S, cycles=True, order=4)
     assert (True, "given") in calls and (False, "generic") in calls
     assert (True, "generic") not in calls
-    assert fit.extrapolation == "flat"
     for kw in (dict(extrapolation="flat"), dict(refine="minimax")):
         calls.clear()
-        _fit(n, S, cycles=True, order=8, **kw)
+        _fit(n, S, cycles=True, order=4, **kw)
         assert (True, "generic") in calls, kw

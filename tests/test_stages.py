@@ -204,3 +204,29 @@ def test_prior_above_the_order_not_searched(monkeypatch):
         fit4 = gfs.fit_spectrum(w, S, order=4)
     assert sorted(priors) == [2, 3]
     assert any("both fitted" in n for n in fit4.notes), fit4.notes
+
+
+def test_no_generic_start_after_a_refinement_within_generic_db(monkeypatch):
+    # IEC 61400-1 Kaimal (class A, 12 m/s at 90 m) at order 8: the refined
+    # GFS filter is within GENERIC_DB = 0.01 dB of every sample (but not
+    # within GOOD_DB), so the generic start, which could gain at most that,
+    # is not refined; with refine='minimax' it is
+    from gfs_control.selection import GENERIC_DB
+    from gfs_control.pipeline.refine import GOOD_DB
+    calls = []
+    refined = OrderSearch._refined
+
+    def record(self, cand, starts, target):
+        calls.append(starts)
+        return refined(self, cand, starts, target)
+
+    monkeypatch.setattr(OrderSearch, "_refined", record)
+    w = np.logspace(-3, 1, 100)
+    sigma, L = gfs.wind.kaimal_parameters(12.0, z_hub=90.0, I_ref=0.16)
+    S = gfs.wind.kaimal(w, sigma=sigma, L=L, V=12.0)
+    fit = gfs.fit_spectrum(w, S, order=8)
+    assert GOOD_DB < fit.score.max_db <= GENERIC_DB
+    assert calls == ["given"]
+    calls.clear()
+    mm = gfs.fit_spectrum(w, S, order=8, refine="minimax")
+    assert "generic" in calls and mm.score.max_db <= fit.score.max_db
