@@ -250,7 +250,7 @@ class OrderSearch:
         start of each other relative degree); then, unless within
         ``GENERIC_DB = 0.01`` dB (with ``refine='minimax'`` 1e-3 dB) or
         (with ``refine='lsq'``) beside a free fit held level
-        (:attr:`free`, which had it), the generic start against the better
+        (``free``, which had it), the generic start against the better
         of them
         (``starts='generic'``).  Each search stops once within
         ``1e-9 tol_db``.  Whatever scores best is kept, so a refinement is
