@@ -32,6 +32,7 @@ import numpy as np
 from .leakage import LeakageOperator, dft_bin_width
 from .likelihood import log_spectrum_sd
 from .placement import NOISY_DB, noise_level
+from .score import _at_floor, _one_sided
 
 __all__ = ["LogError", "ToleratedError", "FilterResiduals", "log_spectrum_band"]
 
@@ -220,7 +221,7 @@ class LogError:
     ----------
     log_samples, weights : ndarray
     floored : ndarray of bool or None
-        The samples at the floor.
+        The samples at the floor (``score._at_floor``).
 
     Examples
     --------
@@ -238,10 +239,7 @@ class LogError:
         self.log_samples = np.asarray(log_samples, dtype=float)
         self.weights = np.asarray(weights, dtype=float)
         self._c = self.weights * _DB
-        self.floored = None
-        if log_floor is not None:
-            low = self.log_samples <= log_floor + 1e-9
-            self.floored = low if low.any() else None
+        self.floored = _at_floor(self.log_samples, log_floor)
 
     def __call__(self, v):
         """Residuals at the log spectrum `v`, and their derivative in `v`
@@ -249,8 +247,8 @@ class LogError:
         r = self._c * (v - self.log_samples)
         if self.floored is None:
             return r, self._c
-        below = self.floored & (r < 0)
-        return np.where(below, 0.0, r), np.where(below, 0.0, self._c)
+        r, below = _one_sided(r, self.floored)
+        return r, np.where(below, 0.0, self._c)
 
 
 class ToleratedError:

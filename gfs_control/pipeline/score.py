@@ -159,6 +159,39 @@ class Score:
         return self.key < other.key
 
 
+def _at_floor(log_s, log_floor):
+    """Mask of the samples (``ln S``) at a floor they were raised to
+    (``gfs_control.pipeline.samples.apply_floor``, ``ln`` of its level), or
+    None where there is no floor or no sample at it.
+
+    Examples
+    --------
+    >>> from gfs_control.pipeline.score import _at_floor
+    >>> _at_floor(np.log([1e-6, 1.0]), np.log(1e-6)).tolist(), _at_floor(np.zeros(2), None)
+    ([True, False], None)
+    """
+    if log_floor is None:
+        return None
+    low = np.asarray(log_s) <= log_floor + 1e-9
+    return low if low.any() else None
+
+
+def _one_sided(e, floored):
+    """Errors `e` with those of the samples at the floor (`floored`, from
+    ``_at_floor``) that lie below it set to 0 (the spectrum lies below
+    the floor there), and the mask of those set.
+
+    Examples
+    --------
+    >>> from gfs_control.pipeline.score import _one_sided
+    >>> e, below = _one_sided(np.array([-1.0, -1.0, 2.0]), np.array([False, True, True]))
+    >>> e.tolist(), below.tolist()
+    ([-1.0, 0.0, 2.0], [False, True, False])
+    """
+    below = floored & (e < 0)
+    return np.where(below, 0.0, e), below
+
+
 class Scorer:
     """The measure of candidate filters against the (normalized) samples.
 
@@ -198,13 +231,12 @@ class Scorer:
         self.omega = np.asarray(omega, dtype=float)
         self.S = np.asarray(S, dtype=float)
         self.ok = self.S > 0
-        self.floored = (None if floor is None or not np.any(
-            self.S[self.ok] <= floor * (1 + 1e-9))
-            else self.S[self.ok] <= floor * (1 + 1e-9))
         self.dof = (None if dof is None else
                     np.broadcast_to(np.asarray(dof, dtype=float),
                                     self.S.shape)[self.ok])
         self.log_s = np.log(self.S[self.ok])
+        self.floored = _at_floor(self.log_s,
+                                None if floor is None else np.log(floor))
         self.noisy = bool(noisy)
         self.leakage = None
         if leakage is not None:
@@ -246,7 +278,7 @@ class Scorer:
         if not np.all(np.isfinite(e)):
             e = np.where(np.isfinite(e), e, np.inf)
         if self.floored is not None:   # below the floor: no error
-            e = np.where(self.floored & (e < 0), 0.0, e)
+            e = _one_sided(e, self.floored)[0]
         err = np.full(self.S.shape, np.nan)
         err[self.ok] = e
         mx = float(np.max(np.abs(e)))
