@@ -22,8 +22,8 @@ from .pipeline.polish import levenberg_marquardt
 from .pipeline.objective import _pack, _unpack
 from .pipeline.refine import _interlaced
 from .pipeline.score import Roots
-from .selection import Candidate
-from .pipeline.stages import assemble, noisy_widths, resonance_finder
+from .selection import _assembled
+from .pipeline.stages import noisy_widths, resonance_finder
 
 __all__ = ["LikelihoodSearch"]
 
@@ -119,11 +119,8 @@ class LikelihoodSearch:
     def _gfs(self, n):
         key = ("gfs", n)
         if key not in self.tried:
-            red = self.reduced
-            self.tried[key] = [
-                Candidate(r, self.scorer(r), red, red.g_hat(n)[1])
-                for r in assemble(lambda m: red.g_hat(m)[0], self.prior, n,
-                                  self.scorer)]
+            self.tried[key] = _assembled(self.reduced, self.prior, n,
+                                         self.scorer)
         return self.tried[key]
 
     def unrefined(self, n):

@@ -69,6 +69,21 @@ def _leakage(opts, samples, prior):
     return window, samples.bin_width, opts.detrend
 
 
+def _candidates(red, n, roots, scorer, moved=False):
+    """`roots` (order n, of the factor and reduction `red`) scored by
+    `scorer`, as Candidates (`moved`: of a relocated basis)."""
+    summand = red.g_hat(n)[1]
+    return [Candidate(r, scorer(r), red, summand, relocated=moved)
+            for r in roots]
+
+
+def _assembled(red, prior, n, scorer, moved=False):
+    """The order-n filters :func:`assemble` makes of `red` with `prior`,
+    as Candidates (:func:`_candidates`)."""
+    return _candidates(red, n, assemble(lambda m: red.g_hat(m)[0], prior, n,
+                                        scorer), scorer, moved)
+
+
 #: With the default refinement, a refined filter within this many dB of
 #: every sample is not refined again from the generic start, which could
 #: gain at most that (on the 24 cases of ``benchmarks/cases.py`` at orders
@@ -180,12 +195,8 @@ class OrderSearch:
         key = ("built", n)
         if key not in self.tried:
             red, scorer = self.reduced, self.scorer
-            self.tried[key] = (
-                [Candidate(r, scorer(r), red, red.g_hat(n)[1])
-                 for r in assemble(lambda m: red.g_hat(m)[0], self.prior, n,
-                                   scorer)],
-                [Candidate(r, scorer(r), red, red.g_hat(n)[1])
-                 for r in self._rational(n)])
+            self.tried[key] = (_assembled(red, self.prior, n, scorer),
+                               _candidates(red, n, self._rational(n), scorer))
         return self.tried[key]
 
     def _moved(self, n):
@@ -195,7 +206,7 @@ class OrderSearch:
         else none (built once)."""
         key = ("moved", n)
         if key not in self.tried:
-            red, scorer = self.reduced, self.scorer
+            red = self.reduced
             out = self._built(n)[0]
             red2 = None
             if (self.can_relocate and 0 < n < len(red.estimate.basis)
@@ -203,11 +214,9 @@ class OrderSearch:
                     > self.opts.tol_db):
                 red2 = relocated(red, red.g_hat(n)[0], self.samples,
                                  self.opts.positivity)
-            self.tried[key] = [] if red2 is None else [
-                Candidate(r, scorer(r), red2, red2.g_hat(n)[1],
-                          relocated=True)
-                for r in assemble(lambda m: red2.g_hat(m)[0], self.prior, n,
-                                  scorer)]
+            self.tried[key] = ([] if red2 is None else
+                               _assembled(red2, self.prior, n, self.scorer,
+                                          moved=True))
         return self.tried[key]
 
     def _rational(self, n):
