@@ -7,6 +7,7 @@ python-control's own frequency response (``sys.frequency_response``), not
 with the package's evaluator, so the package is not graded by itself.
 """
 
+import contextlib
 import inspect
 import time
 
@@ -283,7 +284,16 @@ def paired_times(fn, refs, repeats, min_total=0.0, within=None):
     """Median wall times of ``fn()`` and of each reference, called in turn.
 
     Each round calls every function of `refs` in order, then `fn`, so all
-    of them see the same machine load (see :func:`paired_time`).
+    of them see the same machine load (see :func:`paired_time`).  Each
+    reference is called once untimed right before its timed call, so that
+    every reference is timed warm, as in a loop of its own calls: a
+    sub-millisecond routine such as SB10YD run right after a fit of tens of
+    milliseconds takes about 1.4 times as long (cold caches), and before
+    this the first reference of a round was timed cold and the second warm,
+    whatever their BLAS threads (``benchmarks/README.md``, issue 22,
+    session 17), and their order turns from one round to the next.  `fn`
+    is timed as it comes: a fit run right after SB10YD and one run right
+    after itself took the same time to 1 %.
 
     Parameters
     ----------
@@ -312,16 +322,16 @@ def paired_times(fn, refs, repeats, min_total=0.0, within=None):
         raise ValueError("within must have one entry per reference")
     tf, tr, spent = [], [[] for _ in refs], 0.0
     while len(tf) < max(1, repeats) or spent < min_total:
-        for f, ts, ctx in zip(refs, tr, within):
-            if ctx is None:
+        # the references' order turns from round to round, so that none
+        # of them always comes first after the fit
+        k = len(tf) % max(len(refs), 1)
+        for f, ts, ctx in list(zip(refs, tr, within))[k:] + \
+                list(zip(refs, tr, within))[:k]:
+            with ctx() if ctx is not None else contextlib.nullcontext():
+                f()     # untimed: the timed call runs warm
                 t = time.perf_counter()
                 f()
                 ts.append(time.perf_counter() - t)
-            else:
-                with ctx():
-                    t = time.perf_counter()
-                    f()
-                    ts.append(time.perf_counter() - t)
         t = time.perf_counter()
         fn()
         tf.append(time.perf_counter() - t)
