@@ -288,12 +288,11 @@ def paired_times(fn, refs, repeats, min_total=0.0, within=None):
     reference is called once untimed right before its timed call, so that
     every reference is timed warm, as in a loop of its own calls: a
     sub-millisecond routine such as SB10YD run right after a fit of tens of
-    milliseconds takes about 1.4 times as long (cold caches), and before
-    this the first reference of a round was timed cold and the second warm,
-    whatever their BLAS threads (``benchmarks/README.md``, issue 22,
-    session 17), and their order turns from one round to the next.  `fn`
-    is timed as it comes: a fit run right after SB10YD and one run right
-    after itself took the same time to 1 %.
+    milliseconds takes 1.3-1.7 times as long (cold caches), whatever its
+    BLAS threads (``warm_reference.py``).  The references' order turns from
+    one round to the next, so that none always comes first after the fit.
+    `fn` is timed as it comes: a fit run right after SB10YD and one run
+    right after itself took the same time to 1.2 %.
 
     Parameters
     ----------
@@ -322,11 +321,9 @@ def paired_times(fn, refs, repeats, min_total=0.0, within=None):
         raise ValueError("within must have one entry per reference")
     tf, tr, spent = [], [[] for _ in refs], 0.0
     while len(tf) < max(1, repeats) or spent < min_total:
-        # the references' order turns from round to round, so that none
-        # of them always comes first after the fit
-        k = len(tf) % max(len(refs), 1)
-        for f, ts, ctx in list(zip(refs, tr, within))[k:] + \
-                list(zip(refs, tr, within))[:k]:
+        turn = list(zip(refs, tr, within))
+        k = len(tf) % max(len(turn), 1)
+        for f, ts, ctx in turn[k:] + turn[:k]:
             with ctx() if ctx is not None else contextlib.nullcontext():
                 f()     # untimed: the timed call runs warm
                 t = time.perf_counter()

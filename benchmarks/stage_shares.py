@@ -57,7 +57,7 @@ from methods import one_blas_thread, sb10yd_fit
 ROWS = (("jonswap-0.2-3", 2, {}), ("pm-0.2-3", 2, {}),
         ("ar2-welch", 4, {}), ("ar2-welch", 8, {}),
         ("dodds-robson-2.5-1.5", 8, {}), ("road-welch", 4, {}),
-        ("iso8608-C", 2, {}), ("road-split", 8, "recipe"))
+        ("iso8608-C", 2, {}), ("paper recipe", 8, "recipe"))
 
 STAGES = ("variance check", "held level", "likelihood", "positivity")
 
@@ -86,7 +86,6 @@ class _Clock:
                 if self._stack:
                     self._stack[-1] += dt
         setattr(owner, name, timed)
-        return fn
 
 
 def _instrument(clock):
@@ -133,18 +132,15 @@ def main(argv=None):
     print("|---|---|---|" + "---|" * len(STAGES) + "---|")
     with ctx() if ctx is not None else contextlib.nullcontext():
         for name, order, kw in ROWS:
-            c = cases[name]
-            if kw == "recipe":
+            if kw == "recipe":     # the paper's road, its Section V recipe
                 w, S = gfs.road.road_example()
-                label = f"paper recipe r={order}"
-                fit = lambda: gfs.fit_spectrum(  # noqa: E731
-                    w, S, order=order, **gfs.paper_recipe())
-                ref = lambda: sb10yd_fit(w, S, order)  # noqa: E731
+                kw = gfs.paper_recipe()
             else:
-                label = f"{name} r={order}"
-                fit = lambda: gfs.fit_spectrum(  # noqa: E731
-                    c.omega, c.S, order=order, **kw)
-                ref = lambda: sb10yd_fit(c.omega, c.S, order)  # noqa: E731
+                w, S = cases[name].omega, cases[name].S
+            label = f"{name} r={order}"
+            fit = lambda: gfs.fit_spectrum(  # noqa: E731
+                w, S, order=order, **kw)
+            ref = lambda: sb10yd_fit(w, S, order)  # noqa: E731
             fit(), ref()
             t, t_ref, st = _median_times(fit, ref, args.repeats, clock)
             later = st["variance check"] + st["held level"] + st["likelihood"]
