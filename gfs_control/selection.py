@@ -406,10 +406,10 @@ class OrderSearch:
                             free.score.max_db):
             return False
         n = min(self.opts.order, self.max_order())
-        red = self.reduced
-        self.best = Candidate(held, self.scorer(held), red, red.g_hat(n)[1],
-                              kept_refinement=True,
-                              notes=[self._held_note(free, searched=False)])
+        self.best = replace(
+            _candidates(self.reduced, n, [held], self.scorer)[0],
+            kept_refinement=True,
+            notes=[self._held_note(free, searched=False)])
         return True
 
     @staticmethod
